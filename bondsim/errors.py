@@ -1,0 +1,59 @@
+"""Typed errors of bondsim.
+
+Every error raised on bad input or a failed simulation is one of these, and its
+message names the component, port, parameter, equation or variable at fault.
+"""
+
+
+class BondsimError(Exception):
+    """Base class of every error bondsim raises on purpose."""
+
+
+class ConnectionError(BondsimError):  # noqa: A001 - the domain name is the right one
+    """Ports that cannot be connected (different domains, unknown port, duplicate)."""
+
+
+class StructureError(BondsimError):
+    """The equation system is structurally over- or under-determined or singular.
+
+    Attributes
+    ----------
+    equations : list[str]
+        The offending equations, each with the component it came from.
+    variables : list[str]
+        The variables that no equation determines (or that are over-determined).
+    """
+
+    def __init__(self, message, equations=(), variables=()):
+        self.equations = list(equations)
+        self.variables = list(variables)
+        super().__init__(message)
+
+
+class UnitError(BondsimError):
+    """An equation whose terms disagree in physical dimension."""
+
+
+class ParameterError(BondsimError, ValueError):
+    """A parameter (or parameter-file key) that is missing, unknown, mistyped or unphysical."""
+
+
+class MediumRangeError(BondsimError, ValueError):
+    """A medium (equation of state) evaluated outside its valid range."""
+
+
+class SimulationError(BondsimError):
+    """The solver failed or a variable left its physical range.
+
+    Attributes
+    ----------
+    time : float or None
+        Simulation time [s] at which the failure was detected.
+    variables : list[str]
+        The variables that went non-finite or out of bounds.
+    """
+
+    def __init__(self, message, time=None, variables=()):
+        self.time = time
+        self.variables = list(variables)
+        super().__init__(message)

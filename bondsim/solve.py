@@ -1,0 +1,341 @@
+"""Numerical solution of a compiled model.
+
+ODE (every algebraic block explicit) → SUNDIALS CVODE (BDF); semi-explicit
+index-1 DAE (torn nonlinear blocks remain) → SUNDIALS IDA.  scipy's
+``solve_ivp`` (Radau, BDF, LSODA) is the fallback.  Events are located by the
+solvers' root finding; after each event the affect is applied, the algebraic
+unknowns are made consistent again, and the integrator restarts.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.optimize
+
+from .errors import SimulationError
+from .result import EventRecord, Result
+
+SOLVERS = ("auto", "cvode", "ida", "scipy-radau", "scipy-bdf", "scipy-lsoda")
+
+
+class EventContext:
+    """What an event affect sees: values by symbol, and mode/state setters."""
+
+    def __init__(self, model, t, y, z):
+        self.model, self.t, self.y, self.z = model, t, np.array(y, dtype=float), np.array(z, dtype=float)
+        self.symbol_map = {}
+        self._values = None
+
+    def _flat(self, sym):
+        return self.symbol_map.get(sym, sym)
+
+    def __getitem__(self, sym):
+        sym = self._flat(sym)
+        m = self.model
+        if sym in m.mode_index:
+            return self.z[m.mode_index[sym]]
+        if sym in m.param_index:
+            return self.model._p[m.param_index[sym]]
+        if self._values is None:
+            self._values = m.code.outputs(self.t, self.y, m._p, self.z)
+        return float(self._values[sym.name])
+
+    def value_with(self, sym, **modes):
+        """Value of ``sym`` if the given modes (local symbols → value) were set."""
+        z = self.z.copy()
+        for msym, v in modes.items():
+            z[self.model.mode_index[self._flat(msym)]] = v
+        vals = self.model.code.outputs(self.t, self.y, self.model._p, z)
+        return float(vals[self._flat(sym).name])
+
+    def set_mode(self, sym, value):
+        self.z[self.model.mode_index[self._flat(sym)]] = value
+        self._values = None
+
+    def set_state(self, sym, value):
+        self.y[self.model.state_index[self._flat(sym)]] = value
+        self._values = None
+
+
+def _consistent_tears(model, t, y, z):
+    """Solve the torn residuals for the algebraic unknowns at fixed states."""
+    ns, nt = len(model.layout.states), len(model.layout.tears)
+    if nt == 0:
+        return y
+    y = np.array(y, dtype=float)
+    out = np.zeros(ns + nt)
+    yp = np.zeros(ns)
+    jac = np.zeros((ns + nt, ns + nt))
+
+    def fun(x):
+        y[ns:] = x
+        model.code.residual(t, y, np.concatenate([yp, np.zeros(nt)]), model._p, z, out)
+        return out[ns:].copy()
+
+    def fjac(x):
+        y[ns:] = x
+        jac[:] = 0.0
+        model.code.jacobian(t, y, model._p, z, jac)
+        return jac[ns:, ns:].copy()
+
+    sol = scipy.optimize.root(fun, y[ns:].copy(), jac=fjac, method="hybr", options={"xtol": 1e-13})
+    if not sol.success or not np.all(np.isfinite(sol.x)):
+        names = [s.name for s in model.layout.tears]
+        raise SimulationError(f"t = {t:.6g} s: cannot make the algebraic unknowns {names} consistent: "
+                              f"{sol.message}", t, names)
+    y[ns:] = sol.x
+    return y
+
+
+def _initial_modes(model, t, y):
+    """Relation modes from the indicator signs at the start (iterated to a fixed point)."""
+    z = model.initial_mode_vector()
+    nrel = len(model.reduced.relations)
+    if nrel == 0:
+        return z, _consistent_tears(model, t, y, z)
+    g = np.zeros(model.n_indicators)
+    for _ in range(10):
+        y = _consistent_tears(model, t, y, z)
+        model.code.indicators(t, y, model._p, z, g)
+        new = z.copy()
+        for k, rel in enumerate(model.reduced.relations):
+            new[model.mode_index[rel.mode]] = rel.initial_mode(g[k])
+        if np.array_equal(new, z):
+            return z, y
+        z = new
+    return z, y
+
+
+def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, solver="auto",
+             output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000):
+    """Simulate ``model`` from ``t_start`` to ``t_end`` [s]; returns a Result.
+
+    initial: {state name: value} (other states take their declared start);
+    params: {parameter name: value}; output: number of output points (default
+    501) or an array of times; solver: one of SOLVERS.
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+    if not (np.isfinite(t_end) and t_end > t_start):
+        raise ValueError(f"t_end = {t_end} must be finite and greater than t_start = {t_start}")
+    model.set_parameters(params or {})
+    y = model.initial_vector(initial or {})
+    times = (np.linspace(t_start, t_end, 501 if output is None else int(output))
+             if output is None or np.isscalar(output) else np.asarray(output, dtype=float))
+    t = t_start
+    z, y = _initial_modes(model, t, y)
+    if solver == "auto":
+        solver = "cvode" if not model.layout.tears else "ida"
+    if solver == "cvode" and model.layout.tears:
+        raise ValueError("CVODE cannot solve a model with torn algebraic blocks; use solver='ida'")
+    seg_t, seg_y, seg_z, events = [], [], [], []
+    _check_finite(model, t, y)
+    pending = times[times > t]
+    seg_t.append(np.array([t]))
+    seg_y.append(y[None, :].copy())
+    seg_z.append(z.copy())
+    n_events = 0
+    while True:
+        ts, ys, hit, t_hit, y_hit = _integrate(model, solver, t, y, z, pending, t_end, rtol, atol,
+                                              max_step, max_num_steps)
+        if len(ts):
+            seg_t.append(ts)
+            seg_y.append(ys)
+            seg_z.append(z.copy())
+        if hit is None:
+            break
+        n_events += 1
+        if n_events > max_events:
+            raise SimulationError(f"more than {max_events} events by t = {t_hit:.9g} s (chattering?)", t_hit)
+        # left limit at the event
+        seg_t.append(np.array([t_hit]))
+        seg_y.append(y_hit[None, :].copy())
+        seg_z.append(z.copy())
+        z, y_new, records = _apply_events(model, t_hit, y_hit, z, hit)
+        events.extend(records)
+        y = _consistent_tears(model, t_hit, y_new, z)
+        t = t_hit
+        seg_t.append(np.array([t]))
+        seg_y.append(y[None, :].copy())
+        seg_z.append(z.copy())
+        pending = times[times > t]
+        if t >= t_end:
+            break
+    return _assemble(model, seg_t, seg_y, seg_z, events, solver)
+
+
+def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, max_num_steps):
+    """Integrate one smooth segment until t_end or the first event.
+
+    Returns (output times, output states, fired indicator list or None, event time, event state).
+    """
+    code, p = model.code, model._p
+    ns = len(model.layout.states)
+    n_ind = model.n_indicators
+    g = np.zeros(n_ind)
+    tspan = np.concatenate([[t0], pending]) if len(pending) else np.array([t0, t_end])
+    if tspan[-1] < t_end:
+        tspan = np.append(tspan, t_end)
+    if solver in ("cvode", "ida"):
+        import sksundae as sun
+
+        opts = dict(rtol=rtol, atol=atol, max_num_steps=max_num_steps, max_step=max_step)
+        if n_ind:
+            def eventsfn(t, y, ev, *_):
+                code.indicators(t, y, p, z, ev)
+            eventsfn.terminal = [True] * n_ind
+            eventsfn.direction = [0] * n_ind
+            opts.update(eventsfn=eventsfn, num_events=n_ind)
+        if solver == "cvode":
+            def rhsfn(t, y, yp):
+                code.rhs(t, y, p, z, yp)
+
+            def jacfn(t, y, yp, jj):
+                jj[:, :] = 0.0
+                code.jacobian(t, y, p, z, jj)
+
+            sol_obj = sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts)
+            sol = sol_obj.solve(tspan, y0)
+        else:
+            nt = len(model.layout.tears)
+            jtmp = np.zeros((ns + nt, ns + nt))
+
+            def resfn(t, y, yp, res):
+                code.residual(t, y, yp, p, z, res)
+
+            def jacfn_ida(t, y, yp, res, cj, jj):
+                jtmp[:, :] = 0.0
+                code.jacobian(t, y, p, z, jtmp)
+                jj[:, :] = 0.0
+                jj[:ns, :] = -jtmp[:ns, :]
+                jj[ns:, :] = jtmp[ns:, :]
+                for k in range(ns):
+                    jj[k, k] += cj
+            yp0 = np.zeros(ns + nt)
+            f = np.zeros(ns + nt)
+            code.residual(t0, y0, yp0, p, z, f)
+            yp0[:ns] = -f[:ns]  # residual = yp - f(y) at yp = 0
+            sol_obj = sun.ida.IDA(resfn, jacfn=jacfn_ida, algebraic_idx=list(range(ns, ns + nt)) or None,
+                                  **opts)
+            sol = sol_obj.solve(tspan, y0, yp0)
+        if not sol.success:
+            t_fail = float(sol.t[-1]) if len(sol.t) else t0
+            y_fail = sol.y[-1] if len(sol.y) else y0
+            bad = _diagnose(model, t_fail, y_fail, z)
+            raise SimulationError(f"{solver.upper()} failed at t = {t_fail:.9g} s: {sol.message}"
+                                  + (f"; offending: {bad}" if bad else ""), t_fail, bad)
+        ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+        if sol.t_events is not None and len(sol.t_events):
+            t_hit = float(sol.t_events[-1])
+            y_hit = np.asarray(sol.y_events[-1], dtype=float)
+            fired = [(k, int(np.sign(d))) for k, d in enumerate(sol.i_events[-1]) if d != 0]
+            keep = ts < t_hit  # drop the appended terminal point: recorded as the left limit
+            return ts[1:][keep[1:]], ys[1:][keep[1:]], fired, t_hit, y_hit
+        return ts[1:], ys[1:], None, None, None
+    # scipy fallback
+    from scipy.integrate import solve_ivp
+
+    method = {"scipy-radau": "Radau", "scipy-bdf": "BDF", "scipy-lsoda": "LSODA"}[solver]
+    if model.layout.tears:
+        raise ValueError(f"{solver} solves ODEs only; this model has torn algebraic blocks (use 'ida')")
+    out = np.zeros(ns)
+    jj = np.zeros((ns, ns))
+
+    def fun(t, y):
+        code.rhs(t, y, p, z, out)
+        return out.copy()
+
+    def jac(t, y):
+        jj[:] = 0.0
+        code.jacobian(t, y, p, z, jj)
+        return jj.copy()
+
+    evs = []
+    for k in range(n_ind):
+        def ev(t, y, k=k):
+            code.indicators(t, y, p, z, g)
+            return g[k]
+        ev.terminal, ev.direction = True, 0
+        evs.append(ev)
+    kw = {} if method == "LSODA" else {"jac": jac}
+    if max_step:
+        kw["max_step"] = max_step
+    sol = solve_ivp(fun, (t0, t_end), y0, method=method, t_eval=pending if len(pending) else None,
+                    events=evs or None, rtol=rtol, atol=atol, **kw)
+    if sol.status < 0:
+        bad = _diagnose(model, float(sol.t[-1]) if len(sol.t) else t0, sol.y[:, -1] if sol.y.size else y0, z)
+        raise SimulationError(f"{method} failed: {sol.message}", float(sol.t[-1]) if len(sol.t) else t0, bad)
+    ts, ys = sol.t, sol.y.T
+    if sol.status == 1:
+        hits = [(k, te[0]) for k, te in enumerate(sol.t_events) if len(te)]
+        k0, t_hit = min(hits, key=lambda kv: kv[1])
+        y_hit = sol.y_events[k0][0]
+        code.indicators(t_hit, sol.y[:, -1] if len(ts) else y0, p, z, g)
+        before = np.zeros(n_ind)
+        prev = ys[-1] if len(ts) and ts[-1] < t_hit else y0
+        code.indicators(ts[-1] if len(ts) and ts[-1] < t_hit else t0, prev, p, z, before)
+        fired = [(k0, 1 if before[k0] < 0 else -1)]
+        keep = ts < t_hit
+        return ts[keep], ys[keep], fired, float(t_hit), np.asarray(y_hit, dtype=float)
+    return ts, ys, None, None, None
+
+
+def _apply_events(model, t, y, z, fired):
+    z = z.copy()
+    records = []
+    nrel = len(model.reduced.relations)
+    ctx = None
+    for k, direction in fired:
+        if k < nrel:
+            rel = model.reduced.relations[k]
+            z[model.mode_index[rel.mode]] = 1.0 if direction > 0 else 0.0
+            records.append(EventRecord(t, f"{rel.indicator} {'rises' if direction > 0 else 'falls'} through 0",
+                                       "relation", rel.origin))
+        else:
+            ev = model.reduced.events[k - nrel]
+            if ev.direction and ev.direction != direction:
+                continue
+            ctx = ctx or EventContext(model, t, y, z)
+            ctx.z = z
+            if ev.affect is not None:
+                ev.affect(ctx)
+            z, y = ctx.z.copy(), ctx.y.copy()
+            records.append(EventRecord(t, ev.name, "event", ev.origin))
+    return z, y, records
+
+
+def _check_finite(model, t, y):
+    bad = [s.name for s, v in zip(model.layout.y, y) if not np.isfinite(v)]
+    if bad:
+        raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
+
+
+def _diagnose(model, t, y, z):
+    """Names of variables that are non-finite or out of their declared bounds."""
+    try:
+        vals = model.code.outputs(t, np.asarray(y, dtype=float), model._p, z)
+    except (ArithmeticError, ValueError):
+        return [s.name for s in model.layout.y]
+    return [n for n, _ in model.bound_violations(vals)]
+
+
+def _assemble(model, seg_t, seg_y, seg_z, events, solver):
+    t_all = np.concatenate(seg_t)
+    series = {}
+    chunks = []
+    for ts, ys, z in zip(seg_t, seg_y, seg_z):
+        with np.errstate(all="ignore"):
+            chunks.append(model.code.outputs(ts, ys.T, model._p, z))
+    for name in chunks[0]:
+        series[name] = np.concatenate([np.broadcast_to(np.asarray(c[name], dtype=float), ts.shape)
+                                       for c, ts in zip(chunks, seg_t)])
+    for k, name in enumerate(model.mode_names):
+        series[name] = np.concatenate([np.full(ts.shape, z[k]) for ts, z in zip(seg_t, seg_z)])
+    violations = model.bound_violations(series)
+    if violations:
+        name, idx = min(violations, key=lambda v: v[1])
+        info = model.flat.variables[name]
+        raise SimulationError(
+            f"t = {t_all[idx]:.9g} s: variable {name} = {series[name][idx]:.6g} [{info.unit}] left its "
+            f"physical range [{info.min}, {info.max}]", float(t_all[idx]), [name])
+    units = {v.name: v.unit for v in model.flat.variables.values()}
+    return Result(t_all, series, events, units, {"solver": solver, "params": model.parameter_values()})

@@ -1,0 +1,120 @@
+"""Block-lower-triangular ordering, tearing, and per-block symbolic solving.
+
+The matched equation–variable graph is sorted into strongly connected
+components (Tarjan via networkx).  Each block is solved with sympy if it is
+linear in its unknowns and small; otherwise it is torn: tear variables become
+unknowns of the numeric solver, the rest of the block is solved explicitly.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+import sympy
+
+MAX_SYMBOLIC_LINEAR_BLOCK = 4
+
+
+@dataclass
+class Assign:
+    """``var := expr`` — an explicitly solved variable."""
+
+    var: sympy.Symbol
+    expr: sympy.Expr
+    origin: str = ""
+
+
+@dataclass
+class TornBlock:
+    """A nonlinear algebraic block: ``tears`` are numeric unknowns, ``assigns``
+    are explicit given the tears, and ``residuals`` must vanish."""
+
+    tears: list
+    assigns: list = field(default_factory=list)
+    residuals: list = field(default_factory=list)
+    origins: list = field(default_factory=list)
+
+
+def _linear_solution(expr, var):
+    coeff = sympy.diff(expr, var)
+    if coeff == 0 or coeff.has(var):
+        return None
+    rest = expr.subs(var, 0)
+    if rest.has(sympy.zoo, sympy.nan):
+        return None
+    return -rest / coeff
+
+
+def blt(exprs, origins, unknowns, e2v):
+    """Evaluation sequence of Assign and TornBlock items.
+
+    exprs: residual expressions; unknowns: list of symbols; e2v: equation index →
+    unknown index (a perfect matching).
+    """
+    unknown_set = {u: j for j, u in enumerate(unknowns)}
+    v2e = {v: e for e, v in e2v.items()}
+    inc = [{unknown_set[s] for s in e.free_symbols if s in unknown_set} for e in exprs]
+    dg = nx.DiGraph()
+    dg.add_nodes_from(range(len(exprs)))
+    for i, vs in enumerate(inc):
+        for j in vs:
+            if v2e[j] != i:
+                dg.add_edge(v2e[j], i)
+    sequence = []
+    cond = nx.condensation(dg)
+    for c in nx.topological_sort(cond):
+        block = sorted(cond.nodes[c]["members"])
+        sequence.extend(_solve_block(block, exprs, origins, unknowns, e2v, inc))
+    return sequence
+
+
+def _solve_block(block, exprs, origins, unknowns, e2v, inc):
+    if len(block) == 1:
+        i = block[0]
+        var = unknowns[e2v[i]]
+        sol = _linear_solution(exprs[i], var)
+        if sol is not None:
+            return [Assign(var, sol, origins[i])]
+        return [TornBlock([var], [], [exprs[i]], [origins[i]])]
+    vars_ = [unknowns[e2v[i]] for i in block]
+    if len(block) <= MAX_SYMBOLIC_LINEAR_BLOCK:
+        jac = sympy.Matrix([[sympy.diff(exprs[i], v) for v in vars_] for i in block])
+        if not any(entry.has(*vars_) for entry in jac):
+            rest = sympy.Matrix([exprs[i].subs({v: 0 for v in vars_}) for i in block])
+            if jac.det() != 0:
+                sol = jac.LUsolve(-rest)
+                return [Assign(v, sympy.together(s), origins[i]) for v, s, i in zip(vars_, sol, block)]
+    return [_tear(block, exprs, origins, unknowns, e2v, inc)]
+
+
+def _tear(block, exprs, origins, unknowns, e2v, inc):
+    """Greedy tearing: tear the most-connected variable, order the rest, recurse."""
+    torn = TornBlock([])
+    members = set(block)
+    block_vars = {e2v[i] for i in block}
+    degree = {j: sum(1 for i in block if j in inc[i]) for j in block_vars}
+    tear_var = max(sorted(block_vars), key=lambda j: degree[j])
+    v2e = {e2v[i]: i for i in block}
+    res_eq = v2e[tear_var]
+    torn.tears.append(unknowns[tear_var])
+    torn.residuals.append(exprs[res_eq])
+    torn.origins.append(origins[res_eq])
+    rest = sorted(members - {res_eq})
+    dg = nx.DiGraph()
+    dg.add_nodes_from(rest)
+    for i in rest:
+        for j in inc[i]:
+            if j in block_vars and j != tear_var and v2e[j] != i:
+                dg.add_edge(v2e[j], i)
+    cond = nx.condensation(dg)
+    for c in nx.topological_sort(cond):
+        sub = sorted(cond.nodes[c]["members"])
+        for item in _solve_block(sub, exprs, origins, unknowns, e2v, inc):
+            if isinstance(item, Assign):
+                torn.assigns.append(item)
+            else:  # nested nonlinear part: its tears join this block's
+                torn.assigns.extend(item.assigns)
+                torn.tears.extend(item.tears)
+                torn.residuals.extend(item.residuals)
+                torn.origins.extend(item.origins)
+    return torn

@@ -1,0 +1,78 @@
+"""Event-generating relations: every state- or time-dependent relation in a
+``Piecewise`` (also ``Abs``, ``sign``, ``Max``, ``Min``, ``Heaviside``) is
+replaced by a discrete mode symbol, and its two sides become a zero-crossing
+indicator.  Between events the equations are smooth; the solver locates each
+crossing and flips the mode (as Modelica does with event-generating relations).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy
+from sympy.core.relational import Relational
+
+from ..symbols import t
+
+
+@dataclass
+class Relation:
+    """A zero-crossing: ``indicator > 0`` (``>=`` when not strict) sets ``mode`` to 1."""
+
+    mode: sympy.Symbol
+    indicator: sympy.Expr
+    strict: bool
+    origin: str
+
+    def initial_mode(self, value: float) -> float:
+        return 1.0 if (value > 0 or (not self.strict and value == 0)) else 0.0
+
+
+_REWRITE = (sympy.Abs, sympy.sign, sympy.Max, sympy.Min, sympy.Heaviside)
+
+
+def _rewrite(expr):
+    if not expr.has(*_REWRITE):
+        return expr
+    return expr.replace(lambda e: isinstance(e, _REWRITE), lambda e: e.rewrite(sympy.Piecewise))
+
+
+class RelationTable:
+    """Collects relations across equations, one mode per distinct indicator."""
+
+    def __init__(self, variables):
+        self.variables = set(variables)
+        self.relations: list[Relation] = []
+        self._index: dict = {}
+
+    def _mode_for(self, rel: Relational, origin):
+        if isinstance(rel, (sympy.StrictGreaterThan, sympy.GreaterThan)):
+            g, strict = rel.lhs - rel.rhs, isinstance(rel, sympy.StrictGreaterThan)
+        elif isinstance(rel, (sympy.StrictLessThan, sympy.LessThan)):
+            g, strict = rel.rhs - rel.lhs, isinstance(rel, sympy.StrictLessThan)
+        else:
+            return None
+        if not (g.free_symbols & self.variables) and not g.has(t):
+            return None  # parameter-only relation: constant between compiles
+        key = (g, strict)
+        if key not in self._index:
+            mode = sympy.Symbol(f"__rel{len(self.relations)}", real=True)
+            self.relations.append(Relation(mode, g, strict, origin))
+            self._index[key] = mode
+        return sympy.StrictGreaterThan(self._index[key], sympy.Rational(1, 2))
+
+    def replace(self, expr, origin):
+        expr = _rewrite(expr)
+        if not expr.has(sympy.Piecewise):
+            return expr
+
+        def swap_condition(cond):
+            if isinstance(cond, Relational):
+                return self._mode_for(cond, origin) or cond
+            if isinstance(cond, (sympy.And, sympy.Or, sympy.Not)):
+                return cond.func(*[swap_condition(a) for a in cond.args])
+            return cond
+
+        def swap(pw):
+            return sympy.Piecewise(*[(self.replace(v, origin), swap_condition(c)) for v, c in pw.args])
+
+        return expr.replace(lambda e: isinstance(e, sympy.Piecewise), swap)

@@ -1,0 +1,85 @@
+"""Symbols of bondsim models: time, the derivative operator, and the metadata
+that variables and parameters carry (unit, default, bounds, description)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import sympy
+
+#: Simulation time [s], shared by every component.
+t = sympy.Symbol("t", real=True)
+
+
+class der(sympy.Function):
+    """Time derivative of a model variable: ``der(x)`` is dx/dt."""
+
+    nargs = 1
+
+    def _latex(self, printer):
+        return r"\dot{%s}" % printer._print(self.args[0])
+
+
+@dataclass
+class VarInfo:
+    """A model variable: unknown function of time.
+
+    Attributes: name (dotted, local or flat), unit, description, start (the
+    default initial value or initial guess), min/max (physical bounds, checked
+    during simulation), state_priority (higher = preferred as a state when
+    index reduction must choose).
+    """
+
+    name: str
+    unit: str
+    description: str = ""
+    start: float | None = None
+    min: float | None = None
+    max: float | None = None
+    state_priority: int = 0
+    symbol: sympy.Symbol | None = field(default=None, repr=False)
+
+    def renamed(self, name, symbol):
+        return VarInfo(name, self.unit, self.description, self.start, self.min, self.max,
+                       self.state_priority, symbol)
+
+
+@dataclass
+class ParamInfo:
+    """A model parameter: a constant kept symbolic in generated code.
+
+    ``min``/``max`` bound the value (``min_inclusive`` False means strictly
+    greater); ``structural`` parameters are not tunable after compile."""
+
+    name: str
+    value: float
+    unit: str
+    description: str = ""
+    min: float | None = None
+    max: float | None = None
+    min_inclusive: bool = True
+    symbol: sympy.Symbol | None = field(default=None, repr=False)
+
+    def renamed(self, name, symbol):
+        return ParamInfo(name, self.value, self.unit, self.description, self.min, self.max,
+                         self.min_inclusive, symbol)
+
+    def check(self, value, owner="") -> float:
+        """Validated float value; raises ParameterError naming the parameter."""
+        from .errors import ParameterError
+
+        where = f"{owner}.{self.name}" if owner else self.name
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"parameter {where} must be a number [{self.unit}], got {value!r}") from None
+        if not math.isfinite(value):
+            raise ParameterError(f"parameter {where} must be finite [{self.unit}], got {value}")
+        if self.min is not None:
+            bad = value < self.min if self.min_inclusive else value <= self.min
+            if bad:
+                rel = ">=" if self.min_inclusive else ">"
+                raise ParameterError(f"parameter {where} = {value} [{self.unit}] must be {rel} {self.min}")
+        if self.max is not None and value > self.max:
+            raise ParameterError(f"parameter {where} = {value} [{self.unit}] must be <= {self.max}")
+        return value
