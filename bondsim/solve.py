@@ -175,6 +175,8 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
     tspan = np.concatenate([[t0], pending]) if len(pending) else np.array([t0, t_end])
     if tspan[-1] < t_end:
         tspan = np.append(tspan, t_end)
+    if len(model.layout.y) == 0:  # purely algebraic (e.g. everything prescribed): nothing to integrate
+        return tspan[1:], np.zeros((len(tspan) - 1, 0)), None, None, None
     if solver in ("cvode", "ida"):
         import sksundae as sun
 

@@ -169,12 +169,11 @@ def dimension_of(expr, dims: dict) -> Dimension | _Wild:
         for a in expr.args:
             dimension_of(a, dims)
         return ONE
-    if hasattr(expr, "output_dimension"):  # user functions with declared units (tables)
-        for a, want in zip(expr.args, expr.input_dimensions()):
-            got = dimension_of(a, dims)
-            if got is not WILD and got != want:
-                raise DimensionMismatch(got, want, f"argument of {expr.func.__name__}")
-        return expr.output_dimension()
+    if hasattr(expr.func, "bondsim_unit"):  # signals: functions of time with a declared unit
+        got = dimension_of(expr.args[0], dims)
+        if got is not WILD and got != UNITS["s"]:
+            raise DimensionMismatch(got, UNITS["s"], f"argument of signal {expr.func.__name__}")
+        return parse_unit(expr.func.bondsim_unit)
     if isinstance(expr, sympy.Function):
         for a in expr.args:
             _require_dimensionless(dimension_of(a, dims), expr)

@@ -77,14 +77,30 @@ def _solve_block(block, exprs, origins, unknowns, e2v, inc):
             return [Assign(var, sol, origins[i])]
         return [TornBlock([var], [], [exprs[i]], [origins[i]])]
     vars_ = [unknowns[e2v[i]] for i in block]
-    if len(block) <= MAX_SYMBOLIC_LINEAR_BLOCK:
-        jac = sympy.Matrix([[sympy.diff(exprs[i], v) for v in vars_] for i in block])
-        if not any(entry.has(*vars_) for entry in jac):
-            rest = sympy.Matrix([exprs[i].subs({v: 0 for v in vars_}) for i in block])
-            if jac.det() != 0:
-                sol = jac.LUsolve(-rest)
-                return [Assign(v, sympy.together(s), origins[i]) for v, s, i in zip(vars_, sol, block)]
-    return [_tear(block, exprs, origins, unknowns, e2v, inc)]
+    linear = all(not sympy.diff(exprs[i], v).has(*vars_) for i in block for v in vars_ if v in exprs[i].free_symbols)
+    if linear and len(block) <= MAX_SYMBOLIC_LINEAR_BLOCK:
+        solved = _solve_linear([exprs[i] for i in block], vars_)
+        if solved is not None:
+            return [Assign(v, x, origins[i]) for v, x, i in zip(vars_, solved, block)]
+    torn = _tear(block, exprs, origins, unknowns, e2v, inc)
+    if linear and len(torn.tears) <= MAX_SYMBOLIC_LINEAR_BLOCK:
+        # linear block: eliminate the explicit part, solve the small tear system symbolically
+        inner = {}
+        for a in torn.assigns:
+            inner[a.var] = a.expr.xreplace(inner)
+        solved = _solve_linear([r.xreplace(inner) for r in torn.residuals], torn.tears)
+        if solved is not None:
+            return ([Assign(v, x, o) for v, x, o in zip(torn.tears, solved, torn.origins)] + torn.assigns)
+    return [torn]
+
+
+def _solve_linear(residuals, vars_):
+    """Symbolic solution of residuals linear in vars_, or None if singular."""
+    jac = sympy.Matrix([[sympy.diff(r, v) for v in vars_] for r in residuals])
+    rest = sympy.Matrix([r.xreplace({v: 0 for v in vars_}) for r in residuals])
+    if jac.det() == 0:
+        return None
+    return [sympy.together(x) for x in jac.LUsolve(-rest)]
 
 
 def _tear(block, exprs, origins, unknowns, e2v, inc):

@@ -128,7 +128,7 @@ def pantelides(g: DAEGraph, max_rounds=50):
             ce, cv = set(), set()
             if augment(i, ce, cv):
                 break
-            if not cv:
+            if not g.eq_vars[i]:
                 raise StructureError(
                     f"equation '{g.exprs[i]} = 0' of {g.origins[i]} cannot be assigned a variable "
                     "(structurally singular)", [f"{g.origins[i]}: {g.exprs[i]} = 0"], [])
