@@ -44,7 +44,7 @@ class _ScalarPrinter(PythonCodePrinter):
 class _VectorPrinter(NumPyPrinter):
     def _print_Function(self, expr):
         if hasattr(expr, "_imp_"):
-            return f"_f['{expr.func.__name__}']({', '.join(self._print(a) for a in expr.args)})"
+            return f"_vec(_f['{expr.func.__name__}'], {', '.join(self._print(a) for a in expr.args)})"
         return super()._print_Function(expr)
 
 
@@ -155,13 +155,24 @@ def _gradient_of(expr, grad):
     return out
 
 
+def _vectorised(f, *args):
+    """Apply a user function to arrays; falls back to element-wise calls."""
+    try:
+        out = np.asarray(f(*args), dtype=float)
+        if out.shape == np.broadcast(*args).shape:
+            return out
+    except (TypeError, ValueError):
+        pass
+    return np.vectorize(f, otypes=[float])(*args)
+
+
 class GeneratedCode:
     """Compiled Python callables of one reduced model."""
 
     def __init__(self, reduced: ReducedModel, layout: Layout, functions: dict):
         self.layout = layout
         self.source = self._generate(reduced, layout)
-        namespace = {"math": math, "numpy": np, "_f": functions}
+        namespace = {"math": math, "numpy": np, "_f": functions, "_vec": _vectorised}
         code = compile(self.source, f"<bondsim {reduced.flat.name}>", "exec")
         exec(code, namespace)  # generated from our own sympy expressions, never from user files
         self.residual = namespace.get("residual")
@@ -188,7 +199,7 @@ class GeneratedCode:
         # f(t, y, p, z) for ODE; residual for DAE
         em = body(scalar)
         ret_f = [names[d] if d in names else _print(d, names, scalar) for d in derivs]
-        if layout.tears:
+        if layout.tears:  # noqa: SIM108
             src.append("def residual(t, y, yp, p, z, out):")
             src += _header(layout) + em.lines
             for k, d in enumerate(ret_f):
@@ -222,12 +233,15 @@ class GeneratedCode:
             for k in row:
                 self.sparsity[i, k] = True
         # indicators (relations then component events)
-        inds = [r.indicator for r in reduced.relations] + [e.indicator for e in reduced.events]
+        inds = [(r.indicator, None) for r in reduced.relations] + [(e.indicator, e.active) for e in reduced.events]
         em = body(scalar)
         src.append("def indicators(t, y, p, z, out):")
         src += _header(layout) + em.lines
-        for k, g in enumerate(inds):
-            src.append(f"    out[{k}] = {_print(g, names, scalar)}")
+        for k, (g, active) in enumerate(inds):
+            value = _print(g, names, scalar)
+            if active is not None:  # an inactive event is held away from zero
+                value = f"({value}) if ({_print(active, names, scalar)}) != 0 else 1.0"
+            src.append(f"    out[{k}] = {value}")
         src.append("")
         # outputs: every flat variable, vectorised over time
         em = body(vector)

@@ -56,8 +56,8 @@ class CompiledModel:
                 close = [n for n in self.flat.parameters if n.split(".")[-1] == name.split(".")[-1]]
                 raise ParameterError(f"unknown parameter {name!r}" + (f"; did you mean {close}?" if close else ""))
             info = self.flat.parameters[name]
-            owner, _, local = name.rpartition(".")
-            self._p[self.param_index[info.symbol]] = info.check(value, owner)
+            # info.name is already the flat dotted name ("body.m"): no owner prefix
+            self._p[self.param_index[info.symbol]] = info.check(value)
 
     def initial_mode_vector(self):
         z = np.zeros(len(self.layout.modes))

@@ -72,6 +72,7 @@ class Mode:
     initial: float
     description: str = ""
     symbol: sympy.Symbol | None = field(default=None, repr=False)
+    values: tuple = (0.0, 1.0)
 
 
 @dataclass
@@ -163,9 +164,10 @@ class Component:
         self.variables[name] = info
         return info.symbol
 
-    def mode(self, name, initial, description=""):
-        """Declare a discrete mode variable switched by this component's events."""
-        m = Mode(name, float(initial), description, sympy.Dummy(name, real=True))
+    def mode(self, name, initial, description="", values=(0.0, 1.0)):
+        """Declare a discrete mode variable switched by this component's events;
+        ``values`` lists the values it can take."""
+        m = Mode(name, float(initial), description, sympy.Dummy(name, real=True), tuple(values))
         self.modes[name] = m
         return m.symbol
 

@@ -77,7 +77,7 @@ def flatten(root: Component) -> FlatModel:
             full = _join(prefix, local)
             sym = sympy.Symbol(full, real=True)
             mapping[m.symbol] = sym
-            modes[full] = Mode(full, m.initial, m.description, sym)
+            modes[full] = Mode(full, m.initial, m.description, sym, m.values)
         for p in comp.ports.values():
             ports[p.path] = p
             graph.add_node((p.path, "outside"))

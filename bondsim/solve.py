@@ -39,12 +39,13 @@ class EventContext:
             self._values = m.code.outputs(self.t, self.y, m._p, self.z)
         return float(self._values[sym.name])
 
-    def value_with(self, sym, **modes):
-        """Value of ``sym`` if the given modes (local symbols → value) were set."""
+    def value_with(self, sym, modes):
+        """Value of ``sym`` if the given modes ({mode symbol: value}) were set."""
         z = self.z.copy()
         for msym, v in modes.items():
             z[self.model.mode_index[self._flat(msym)]] = v
-        vals = self.model.code.outputs(self.t, self.y, self.model._p, z)
+        with np.errstate(all="raise"):
+            vals = self.model.code.outputs(self.t, self.y, self.model._p, z)
         return float(vals[self._flat(sym).name])
 
     def set_mode(self, sym, value):
@@ -182,18 +183,24 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
 
         opts = dict(rtol=rtol, atol=atol, max_num_steps=max_num_steps, max_step=max_step)
         if n_ind:
-            def eventsfn(t, y, ev, *_):
+            def eventsfn(t, y, ev):
                 code.indicators(t, y, p, z, ev)
             eventsfn.terminal = [True] * n_ind
             eventsfn.direction = [0] * n_ind
             opts.update(eventsfn=eventsfn, num_events=n_ind)
         if solver == "cvode":
             def rhsfn(t, y, yp):
-                code.rhs(t, y, p, z, yp)
+                try:
+                    code.rhs(t, y, p, z, yp)
+                except (ArithmeticError, ValueError):
+                    yp[:] = np.nan  # a trial point outside the model's domain: the step is rejected
 
             def jacfn(t, y, yp, jj):
                 jj[:, :] = 0.0
-                code.jacobian(t, y, p, z, jj)
+                try:
+                    code.jacobian(t, y, p, z, jj)
+                except (ArithmeticError, ValueError):
+                    jj[:, :] = np.nan
 
             sol_obj = sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts)
             sol = sol_obj.solve(tspan, y0)
@@ -202,7 +209,10 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
             jtmp = np.zeros((ns + nt, ns + nt))
 
             def resfn(t, y, yp, res):
-                code.residual(t, y, yp, p, z, res)
+                try:
+                    code.residual(t, y, yp, p, z, res)
+                except (ArithmeticError, ValueError):
+                    res[:] = np.nan
 
             def jacfn_ida(t, y, yp, res, cj, jj):
                 jtmp[:, :] = 0.0
@@ -266,7 +276,7 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
     if sol.status < 0:
         bad = _diagnose(model, float(sol.t[-1]) if len(sol.t) else t0, sol.y[:, -1] if sol.y.size else y0, z)
         raise SimulationError(f"{method} failed: {sol.message}", float(sol.t[-1]) if len(sol.t) else t0, bad)
-    ts, ys = sol.t, sol.y.T
+    ts, ys = sol.t, np.asarray(sol.y, dtype=float).reshape(ns, -1).T
     if sol.status == 1:
         hits = [(k, te[0]) for k, te in enumerate(sol.t_events) if len(te)]
         k0, t_hit = min(hits, key=lambda kv: kv[1])

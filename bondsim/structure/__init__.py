@@ -104,7 +104,8 @@ def reduce(flat: FlatModel) -> ReducedModel:
 
     residuals = [(replace_der(r), eq) for r, eq in residuals]
     # 3. aliases
-    kept, subst, dsubst = eliminate_aliases(residuals, var_set, _score(flat, set(dsym)), dsym)
+    conflicts = {}
+    kept, subst, dsubst = eliminate_aliases(residuals, var_set, _score(flat, set(dsym)), dsym, conflicts)
     for dx, rule in dsubst.items():
         if isinstance(rule, tuple):
             _, root, sign = rule
@@ -123,8 +124,10 @@ def reduce(flat: FlatModel) -> ReducedModel:
     exprs = [r for r, _ in kept]
     origins = [eq.origin for _, eq in kept]
     labels = [f"{eq.origin}: {eq}" for _, eq in kept]
+    # consumed alias equations that a kept equation contradicts (named with it in errors)
+    related = {k: [f"{eq.origin}: {eq}" for eq in eqs] for k, eqs in conflicts.items()}
     g = DAEGraph(exprs, origins, unknown_syms, pairs, prio)
-    _balance_check(g, labels, len(remaining))
+    _balance_check(g, labels, len(remaining), related)
     # 5. index reduction
     n0 = len(g.exprs)
     pantelides(g)
@@ -141,7 +144,10 @@ def reduce(flat: FlatModel) -> ReducedModel:
             [_label(g, i, labels) for i in sorted(over_e)], [g.syms[j].name for j in sorted(under_v)])
     # 6. BLT
     local = {j: k for k, j in enumerate(unknowns)}
-    seq = blt(g.exprs, g.origins, [g.syms[j] for j in unknowns], {e: local[v] for e, v in e2v.items()})
+    mode_values = {r.mode: (0.0, 1.0) for r in table.relations}
+    mode_values.update({m.symbol: m.values for m in flat.modes.values()})
+    seq = blt(g.exprs, g.origins, [g.syms[j] for j in unknowns], {e: local[v] for e, v in e2v.items()},
+              mode_values)
     # state symbols whose derivative is a dummy are plain algebraics; keep derivatives map
     derivatives = {g.syms[j]: g.syms[g.var_der[j]] for j in states}
     # derivative observables: der(x) for eliminated x are expressible by the others
@@ -149,6 +155,11 @@ def reduce(flat: FlatModel) -> ReducedModel:
     for ev in flat.events:
         ind = replace_der(table.replace(ev.indicator, ev.origin)).xreplace(full)
         events.append(type(ev)(ev.name, ind, ev.direction, ev.affect, ev.active, ev.origin))
+    # relation indicators were collected from the flat equations: express them, like the
+    # equations, in derivative symbols and the variables left after alias elimination
+    # (otherwise an eliminated alias such as ``ground.flange.s`` reaches code generation)
+    for rel in table.relations:
+        rel.indicator = replace_der(rel.indicator).xreplace(full)
     differentiated = [f"{g.origins[i]}: {g.exprs[i]} = 0" for i in range(n0) if g.eq_der[i] is not None]
     return ReducedModel(flat, [g.syms[j] for j in states], derivatives, seq, observables,
                         table.relations, events, sorted(g.syms[j].name for j in dummies), differentiated)
@@ -167,7 +178,7 @@ def _bad_der(e, flat):
     raise StructureError(f"der() applied to {e.args[0]}, which is not a model variable")
 
 
-def _balance_check(g: DAEGraph, labels, n_vars):
+def _balance_check(g: DAEGraph, labels, n_vars, related=None):
     """Equations vs variable families; names the culprits Dulmage–Mendelsohn style."""
     fam_eq_vars = [{g.family(j) for j in vs} for vs in g.eq_vars]
     n = len(g.syms)
@@ -184,6 +195,8 @@ def _balance_check(g: DAEGraph, labels, n_vars):
     else:
         kind = "structurally singular"
     eqs = [labels[i] for i in sorted(over_e)]
+    for i in sorted(over_e):  # alias equations consumed earlier that this one contradicts
+        eqs += [lab for lab in (related or {}).get(i, []) if lab not in eqs]
     vars_ = [g.syms[j].name for j in sorted(under_v)]
     msg = f"the model is {kind}"
     if eqs:

@@ -36,8 +36,7 @@ def _alias_form(res, variables, unknowns):
     return None
 
 
-def eliminate_aliases(residuals, variables, score, derivative_of):
-    unknowns = set(variables) | set(derivative_of.values())
+def eliminate_aliases(residuals, variables, score, derivative_of, conflicts=None):
     """Remove alias equations.
 
     Parameters
@@ -47,10 +46,20 @@ def eliminate_aliases(residuals, variables, score, derivative_of):
     score : callable(symbol) -> sortable; the higher-scored variable is kept.
     derivative_of : dict var -> derivative symbol (for variables that are differentiated).
 
+    conflicts : optional dict, filled with {position in kept: [tags of consumed equations]}
+        for kept equations that contradict (or duplicate) alias equations already
+        consumed, e.g. two ``Fixed`` grounds at different s0 joined by a connection:
+        the connection is kept (it becomes ``s0_a = s0_b``) and the two consumed
+        ``flange.s = s0`` equations are reported with it, so a StructureError can
+        name every equation of the conflict and not just the connection.
+
     Returns (kept residuals, substitution dict var -> expr, derivative substitution dict).
     """
+    unknowns = set(variables) | set(derivative_of.values())
     parent = {}   # var -> (parent var, sign)
     const = {}    # root var -> value expr
+    const_eq = {}  # root var -> index of the equation that fixed its value
+    related = {}  # index of a kept conflicting equation -> indices of consumed equations
     consumed = set()
 
     def find(v):
@@ -78,8 +87,11 @@ def eliminate_aliases(residuals, variables, score, derivative_of):
             ra, sa = find(a)
             rb, sb = find(b)
             if ra == rb:
+                if ra in const:
+                    related[i] = [const_eq[ra]]
                 continue  # redundant or contradictory: keep it for the balance check
             if ra in const and rb in const:
+                related[i] = [const_eq[ra], const_eq[rb]]
                 continue
             # a = sign*b → ra*sa = sign*rb*sb → ra = sign*sa*sb * rb
             rel = sign * sa * sb
@@ -92,8 +104,10 @@ def eliminate_aliases(residuals, variables, score, derivative_of):
             _, a, k = form
             ra, sa = find(a)
             if ra in const:
+                related[i] = [const_eq[ra]]
                 continue
             const[ra] = k * sa
+            const_eq[ra] = i
             consumed.add(i)
 
     subst, dsubst = {}, {}
@@ -107,5 +121,18 @@ def eliminate_aliases(residuals, variables, score, derivative_of):
             subst[v] = s * r
             if v in derivative_of:
                 dsubst[derivative_of[v]] = ("der", r, s)
-    kept = [(res, tag) for i, (res, tag) in enumerate(residuals) if i not in consumed]
+    # a kept equation all of whose unknowns have fixed values is a conflict too
+    # (e.g. a Position source s = sin(t) on a flange held by a Fixed)
+    for i, (res, _tag) in enumerate(residuals):
+        if i in consumed or i in related:
+            continue
+        vs = res.free_symbols & unknowns
+        if vs and vs <= variables and all(find(v)[0] in const for v in vs):
+            related[i] = sorted({const_eq[find(v)[0]] for v in vs})
+    kept_idx = [i for i in range(len(residuals)) if i not in consumed]
+    kept = [residuals[i] for i in kept_idx]
+    if conflicts is not None:
+        for pos, i in enumerate(kept_idx):
+            if i in related:
+                conflicts[pos] = [residuals[j][1] for j in related[i]]
     return kept, subst, dsubst

@@ -13,6 +13,7 @@ import networkx as nx
 import sympy
 
 MAX_SYMBOLIC_LINEAR_BLOCK = 4
+_MODE_VALUES: dict = {}  # mode symbol -> the values it can take (set per blt() call)
 
 
 @dataclass
@@ -45,12 +46,14 @@ def _linear_solution(expr, var):
     return -rest / coeff
 
 
-def blt(exprs, origins, unknowns, e2v):
+def blt(exprs, origins, unknowns, e2v, mode_values=None):
     """Evaluation sequence of Assign and TornBlock items.
 
     exprs: residual expressions; unknowns: list of symbols; e2v: equation index →
     unknown index (a perfect matching).
     """
+    global _MODE_VALUES
+    _MODE_VALUES = dict(mode_values or {})
     unknown_set = {u: j for j, u in enumerate(unknowns)}
     v2e = {v: e for e, v in e2v.items()}
     inc = [{unknown_set[s] for s in e.free_symbols if s in unknown_set} for e in exprs]
@@ -78,6 +81,10 @@ def _solve_block(block, exprs, origins, unknowns, e2v, inc):
         return [TornBlock([var], [], [exprs[i]], [origins[i]])]
     vars_ = [unknowns[e2v[i]] for i in block]
     linear = all(not sympy.diff(exprs[i], v).has(*vars_) for i in block for v in vars_ if v in exprs[i].free_symbols)
+    if linear:
+        split = _mode_split(block, exprs, origins, unknowns, e2v, inc, vars_)
+        if split is not None:
+            return split
     if linear and len(block) <= MAX_SYMBOLIC_LINEAR_BLOCK:
         solved = _solve_linear([exprs[i] for i in block], vars_)
         if solved is not None:
@@ -94,13 +101,44 @@ def _solve_block(block, exprs, origins, unknowns, e2v, inc):
     return [torn]
 
 
+def _mode_split(block, exprs, origins, unknowns, e2v, inc, vars_):
+    """A linear block whose coefficients depend on discrete modes (stick/slip)
+    is solved once per mode combination and the solutions joined by Piecewise,
+    so no mode ever divides by a coefficient that vanishes in another mode."""
+    import itertools
+
+    coeff_modes = sorted({m for i in block for v in vars_ for m in _MODE_VALUES
+                          if sympy.diff(exprs[i], v).has(m)}, key=str)
+    if not coeff_modes:
+        return None
+    cases = []
+    for combo in itertools.product(*(_MODE_VALUES[m] for m in coeff_modes)):
+        sub = dict(zip(coeff_modes, combo))
+        case_exprs = list(exprs)
+        for i in block:
+            case_exprs[i] = exprs[i].xreplace(sub)
+        items = _solve_block(block, case_exprs, origins, unknowns, e2v, inc)
+        if any(isinstance(it, TornBlock) for it in items):
+            return None
+        explicit = {}
+        for a in items:
+            explicit[a.var] = a.expr.xreplace(explicit)
+        cond = sympy.And(*[sympy.Lt((m - val) ** 2, sympy.Rational(1, 4)) for m, val in sub.items()])
+        cases.append((cond, explicit))
+    out = []
+    for v, i in zip(vars_, block):
+        pieces = [(explicit[v], cond) for cond, explicit in cases[:-1]] + [(cases[-1][1][v], True)]
+        out.append(Assign(v, sympy.Piecewise(*pieces), origins[i]))
+    return out
+
+
 def _solve_linear(residuals, vars_):
     """Symbolic solution of residuals linear in vars_, or None if singular."""
     jac = sympy.Matrix([[sympy.diff(r, v) for v in vars_] for r in residuals])
     rest = sympy.Matrix([r.xreplace({v: 0 for v in vars_}) for r in residuals])
     if jac.det() == 0:
         return None
-    return [sympy.together(x) for x in jac.LUsolve(-rest)]
+    return list(jac.LUsolve(-rest))
 
 
 def _tear(block, exprs, origins, unknowns, e2v, inc):

@@ -67,7 +67,9 @@ class RelationTable:
 
         def swap_condition(cond):
             if isinstance(cond, Relational):
-                return self._mode_for(cond, origin) or cond
+                mode_cond = self._mode_for(cond, origin)
+                # not `or`: the truth value of a sympy relational is undefined (TypeError)
+                return cond if mode_cond is None else mode_cond
             if isinstance(cond, (sympy.And, sympy.Or, sympy.Not)):
                 return cond.func(*[swap_condition(a) for a in cond.args])
             return cond

@@ -1,0 +1,309 @@
+"""Gas equations of state defined by their specific Helmholtz energy a(T, v).
+
+Every property follows from a(T, v) [J/kg] by differentiation, so an EOS is
+thermodynamically consistent by construction:
+
+    p = -(da/dv)_T,  s = -(da/dT)_v,  u = a + T s = -T^2 d(a/T)/dT,  h = u + p v,
+    c_v = (du/dT)_v,  c_p = c_v + T (dp/dT)_v^2 / (-(dp/dv)_T),
+    w = v sqrt(-(c_p/c_v) (dp/dv)_T).
+
+sympy derives the expressions once per instance; numpy evaluates them.
+"""
+
+from __future__ import annotations
+
+import abc
+from functools import cached_property
+
+import numpy as np
+import sympy as sp
+
+from bondsim.errors import MediumRangeError, ParameterError
+
+from .fluid import NITROGEN, Fluid, _require_positive
+
+#: Symbols the cached expressions are written in: temperature [K], specific volume [m^3/kg].
+#: Declared positive so sympy may simplify sqrt/log of physical states.
+T_SYM, V_SYM = sp.symbols("T v", positive=True)
+
+#: Reference state of the constant-c_v ideal-gas part: u = 0 and s = 0 at T_REF, P_REF.
+T_REF = 298.15  # K
+P_REF = 101325.0  # Pa
+
+#: Keys of :meth:`HelmholtzEOS.symbolic` (the interface the gas chamber relies on).
+SYMBOLIC_KEYS = ("p", "u", "h", "s", "cv", "cp", "dpdT_v", "dpdv_T")
+
+
+def _first_bad(values: np.ndarray, bad: np.ndarray) -> float:
+    return float(np.asarray(values)[bad].flat[0])
+
+
+class _LazyFunctions(dict):
+    """numpy functions f(T, v) of the cached expressions, lambdified on first use."""
+
+    def __init__(self, expressions: dict[str, sp.Expr]):
+        super().__init__()
+        self._expressions = expressions
+
+    def __missing__(self, key: str):
+        function = sp.lambdify((T_SYM, V_SYM), self._expressions[key], modules="numpy", cse=True)
+        self[key] = function
+        return function
+
+
+class HelmholtzEOS(abc.ABC):
+    """Base class of all gas equations of state.
+
+    Parameters
+    ----------
+    fluid : Fluid
+        Fluid constants (molar mass [kg/mol], Tc [K], pc [Pa], omega [-], cv0 [J/(kg K)]).
+    cv0 : float, optional
+        Ideal-gas isochoric heat capacity [J/(kg K)] of the default ideal part;
+        overrides ``fluid.cv0``.
+
+    Subclasses implement :meth:`helmholtz`; everything else is derived.
+    """
+
+    #: Human-readable EOS name.
+    name = "Helmholtz EOS"
+
+    def __init__(self, fluid: Fluid = NITROGEN, cv0: float | None = None):
+        if not isinstance(fluid, Fluid):
+            raise ParameterError(f"{type(self).__name__}: fluid must be a Fluid, got {fluid!r}")
+        self.fluid = fluid
+        owner = type(self).__name__
+        self.cv0 = fluid.cv0 if cv0 is None else _require_positive(owner, "cv0", cv0)
+
+    # -- definition -------------------------------------------------------------------
+
+    @property
+    def r(self) -> float:
+        """Specific gas constant [J/(kg K)] used by this EOS."""
+        return self.fluid.r
+
+    @property
+    def v_min(self) -> float:
+        """Smallest admissible specific volume [m^3/kg] (co-volume b for cubics)."""
+        return 0.0
+
+    @abc.abstractmethod
+    def helmholtz(self, T: sp.Expr, v: sp.Expr) -> sp.Expr:
+        """Specific Helmholtz energy a(T, v) [J/kg] as a sympy expression."""
+
+    def ideal_helmholtz(self, T: sp.Expr, v: sp.Expr) -> sp.Expr:
+        """Ideal-gas part with constant c_v0:
+
+        a0 = cv0 (T - T0) - T (cv0 ln(T/T0) + r ln(v/v0)),  v0 = r T0 / p0,
+
+        so that u0 = cv0 (T - T0) and s0 = 0 at (T0, p0) = (298.15 K, 101325 Pa).
+        """
+        cv0, r = self.cv0, self.r
+        v0 = r * T_REF / P_REF
+        return cv0 * (T - T_REF) - T * (cv0 * sp.log(T / T_REF) + r * sp.log(v / v0))
+
+    # -- symbolic layer ----------------------------------------------------------------
+
+    @cached_property
+    def _expressions(self) -> dict[str, sp.Expr]:
+        T, v = T_SYM, V_SYM
+        a = self.helmholtz(T, v)
+        p = -sp.diff(a, v)
+        s = -sp.diff(a, T)
+        # Gibbs-Helmholtz form: avoids carrying T*ln(T) terms that only cancel numerically.
+        u = sp.expand(-T**2 * sp.diff(a / T, T))
+        dpdT = sp.diff(p, T)
+        dpdv = sp.diff(p, v)
+        cv = sp.diff(u, T)
+        cp = cv + T * dpdT**2 / (-dpdv)
+        return {
+            "a": a,
+            "p": p,
+            "u": u,
+            "h": u + p * v,
+            "s": s,
+            "cv": cv,
+            "cp": cp,
+            "dpdT_v": dpdT,
+            "dpdv_T": dpdv,
+            "w": v * sp.sqrt(-cp / cv * dpdv),
+        }
+
+    @cached_property
+    def _numeric(self) -> "_LazyFunctions":
+        return _LazyFunctions(self._expressions)
+
+    def symbolic(self, T, v) -> dict[str, sp.Expr]:
+        """Property expressions in the caller's sympy symbols/expressions.
+
+        Parameters
+        ----------
+        T : sympy expression
+            Temperature [K].
+        v : sympy expression
+            Specific volume [m^3/kg].
+
+        Returns
+        -------
+        dict
+            ``"p"`` [Pa], ``"u"``, ``"h"`` [J/kg], ``"s"``, ``"cv"``, ``"cp"``
+            [J/(kg K)], ``"dpdT_v"`` [Pa/K], ``"dpdv_T"`` [Pa kg/m^3]; additionally
+            ``"a"`` [J/kg] and ``"w"`` [m/s].
+        """
+        mapping = {T_SYM: sp.sympify(T), V_SYM: sp.sympify(v)}
+        return {key: expr.xreplace(mapping) for key, expr in self._expressions.items()}
+
+    # -- numeric layer -----------------------------------------------------------------
+
+    def _check_temperature(self, T: np.ndarray) -> None:
+        bad = ~(np.isfinite(T) & (T > 0.0))
+        if bad.any():
+            raise MediumRangeError(
+                f"{self.name}: temperature must be positive and finite, got T = {_first_bad(T, bad)!r} K"
+            )
+
+    def _check_state(self, T: np.ndarray, rho: np.ndarray) -> None:
+        """Raise MediumRangeError outside the EOS's domain; subclasses may narrow it."""
+        self._check_temperature(T)
+        bad = ~(np.isfinite(rho) & (rho > 0.0))
+        if bad.any():
+            raise MediumRangeError(
+                f"{self.name}: density must be positive and finite, got rho = {_first_bad(rho, bad)!r} kg/m^3"
+            )
+        bad = 1.0 / rho <= self.v_min
+        if bad.any():
+            raise MediumRangeError(
+                f"{self.name}: specific volume v = {1.0 / _first_bad(rho, bad)!r} m^3/kg is not above "
+                f"the co-volume b = {self.v_min!r} m^3/kg"
+            )
+
+    def _evaluate(self, key: str, T, rho):
+        T, rho = np.broadcast_arrays(np.asarray(T, dtype=float), np.asarray(rho, dtype=float))
+        self._check_state(T, rho)
+        value = self._numeric[key](T, 1.0 / rho)
+        out = np.array(np.broadcast_to(value, T.shape), dtype=float)
+        return out[()]
+
+    def pressure(self, T, rho):
+        """Pressure p(T, rho) [Pa]; T [K], rho [kg/m^3]."""
+        return self._evaluate("p", T, rho)
+
+    def internal_energy(self, T, rho):
+        """Specific internal energy u [J/kg]."""
+        return self._evaluate("u", T, rho)
+
+    def enthalpy(self, T, rho):
+        """Specific enthalpy h [J/kg]."""
+        return self._evaluate("h", T, rho)
+
+    def entropy(self, T, rho):
+        """Specific entropy s [J/(kg K)]."""
+        return self._evaluate("s", T, rho)
+
+    def helmholtz_energy(self, T, rho):
+        """Specific Helmholtz energy a [J/kg]."""
+        return self._evaluate("a", T, rho)
+
+    def cv(self, T, rho):
+        """Isochoric specific heat capacity c_v [J/(kg K)]."""
+        return self._evaluate("cv", T, rho)
+
+    def cp(self, T, rho):
+        """Isobaric specific heat capacity c_p [J/(kg K)]."""
+        return self._evaluate("cp", T, rho)
+
+    def speed_of_sound(self, T, rho):
+        """Speed of sound w [m/s]."""
+        return self._evaluate("w", T, rho)
+
+    def dpdT_v(self, T, rho):
+        """(dp/dT) at constant v [Pa/K]."""
+        return self._evaluate("dpdT_v", T, rho)
+
+    def dpdv_T(self, T, rho):
+        """(dp/dv) at constant T [Pa kg/m^3]."""
+        return self._evaluate("dpdv_T", T, rho)
+
+    def compressibility(self, T, rho):
+        """Compressibility factor Z = p / (rho r T) [-]."""
+        T, rho = np.asarray(T, dtype=float), np.asarray(rho, dtype=float)
+        return self.pressure(T, rho) / (rho * self.r * T)
+
+    # -- inversion p(T, rho) = p --------------------------------------------------------
+
+    def _rho_max(self, T: np.ndarray) -> np.ndarray:
+        """Upper density bound [kg/m^3] of the root search."""
+        return np.full_like(T, np.inf)
+
+    def _check_pressure_state(self, p: np.ndarray, T: np.ndarray) -> None:
+        self._check_temperature(T)
+        bad = ~(np.isfinite(p) & (p > 0.0))
+        if bad.any():
+            raise MediumRangeError(
+                f"{self.name}: pressure must be positive and finite, got p = {_first_bad(p, bad)!r} Pa"
+            )
+
+    def density(self, p, T):
+        """Density [kg/m^3] of the gas (or supercritical) root of p(T, rho) = p.
+
+        Parameters: p [Pa], T [K] (broadcast together). Where several roots
+        exist (subcritical T) the lowest-density one is returned.
+        """
+        p, T = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(T, dtype=float))
+        self._check_pressure_state(p, T)
+        rho = self._gas_root(p.ravel(), T.ravel()).reshape(p.shape)
+        return rho[()]
+
+    def _gas_root(self, p: np.ndarray, T: np.ndarray) -> np.ndarray:
+        """Safeguarded Newton on p(rho): bracket the lowest-density root, then
+        Newton steps that fall back to bisection whenever they leave the bracket."""
+        P, DPDV = self._numeric["p"], self._numeric["dpdv_T"]
+
+        def pressure(rho):
+            return np.broadcast_to(P(T, 1.0 / rho), T.shape)
+
+        rho_max = self._rho_max(T)
+        lo = np.zeros_like(p)  # p(0) = 0 < target
+        hi = np.minimum(p / (self.r * T), 0.5 * rho_max)  # ideal-gas density
+        for _ in range(200):  # expand until p(hi) >= target
+            short = ~(pressure(hi) >= p)
+            if not short.any():
+                break
+            lo = np.where(short, hi, lo)
+            hi = np.where(short, np.minimum(2.0 * hi, 0.5 * (hi + rho_max)), hi)
+        else:
+            raise MediumRangeError(f"{self.name}: no gas root of p(T, rho) = p below rho_max; p too high")
+
+        # Below Tc the bracket may also hold liquid/loop roots: narrow it to the
+        # first crossing of a fine grid so the lowest-density root is the one found.
+        sub = T < self.fluid.Tc
+        if sub.any():
+            grid = hi[sub, None] * np.geomspace(1e-4, 1.0, 400)[None, :]
+            above = P(T[sub, None], 1.0 / grid) >= p[sub, None]
+            k = np.argmax(above, axis=1)
+            idx = np.arange(k.size)
+            lo[sub] = np.where(k > 0, grid[idx, np.maximum(k - 1, 0)], 0.0)
+            hi[sub] = grid[idx, k]
+
+        rho = np.where(sub, 0.5 * (lo + hi), np.clip(p / (self.r * T), lo, hi))
+        for _ in range(100):
+            v = 1.0 / rho
+            f = pressure(rho) - p
+            dfdrho = -np.broadcast_to(DPDV(T, v), T.shape) * v * v
+            lo = np.where(f < 0.0, rho, lo)
+            hi = np.where(f > 0.0, rho, hi)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = f / dfdrho
+            newton = rho - step
+            ok = (dfdrho > 0.0) & (newton >= lo) & (newton <= hi)
+            converged = ok & (np.abs(step) <= 4e-15 * rho)
+            rho = np.where(ok, newton, 0.5 * (lo + hi))
+            if converged.all():
+                break
+        residual = np.abs(pressure(rho) - p) / p
+        if not (residual < 1e-9).all():
+            raise MediumRangeError(f"{self.name}: density iteration did not converge (p = {p!r} Pa, T = {T!r} K)")
+        return rho
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(fluid={self.fluid.name!r}, cv0={self.cv0:.6g})"
