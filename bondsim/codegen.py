@@ -88,7 +88,10 @@ def _flat_assigns(sequence):
 
 
 def _print(expr, names, printer):
-    return printer.doprint(expr.xreplace({s: sympy.Symbol(n) for s, n in names.items() if s in expr.free_symbols}))
+    # iterate over the expression's few free symbols, not over all of ``names`` (which
+    # grows with the model): that made code generation quadratic in model size
+    free = expr.free_symbols
+    return printer.doprint(expr.xreplace({s: sympy.Symbol(names[s]) for s in free if s in names}))
 
 
 class _Emitter:
@@ -190,10 +193,17 @@ class GeneratedCode:
         derivs = [reduced.derivatives[s] for s in layout.states]
         src = []
 
+        bodies = {}  # the evaluation sequence printed once per printer (cse is costly)
+
         def body(printer):
+            if id(printer) not in bodies:
+                em = _Emitter(names, printer)
+                for a in _flat_assigns(reduced.sequence):
+                    em.emit(names[a.var], a.expr)
+                bodies[id(printer)] = (list(em.lines), em.tmp)
+            lines, tmp = bodies[id(printer)]
             em = _Emitter(names, printer)
-            for a in _flat_assigns(reduced.sequence):
-                em.emit(names[a.var], a.expr)
+            em.lines, em.tmp = list(lines), tmp
             return em
 
         # f(t, y, p, z) for ODE; residual for DAE

@@ -29,6 +29,8 @@ class CompiledModel:
         self._defaults = np.array([p.value for p in flat.parameters.values()], dtype=float)
         self._p = self._defaults.copy()
         self.n_indicators = len(reduced.relations) + len(reduced.events)
+        # relations flip both ways; component events watch only their declared direction
+        self.event_directions = [0] * len(reduced.relations) + [int(e.direction) for e in reduced.events]
         self._bounded = [(v.name, v.min, v.max) for v in flat.variables.values()
                          if v.min is not None or v.max is not None]
 

@@ -392,7 +392,8 @@ def _parts(model):
     if flat is None and hasattr(model, "equations") and hasattr(model, "variables"):
         flat = model
     if flat is None:
-        raise TypeError(f"to_latex() needs a CompiledModel, ReducedModel or FlatModel, got {type(model).__name__}")
+        raise TypeError("to_latex() needs a CompiledModel, ReducedModel or FlatModel, "
+                        f"got {type(model).__name__}")
     return flat, reduced
 
 
@@ -597,7 +598,8 @@ def _reduced_body(flat, reduced, p):
     out = [r"\section*{Reduced system of %s}" % _tt(flat.name), ""]
     out.append(f"After structural simplification the model is {kind}: {len(states)} states, {n_alg} "
                f"algebraic variables ({len(tears)} of them torn unknowns solved numerically), "
-               f"{len(reduced.observables)} eliminated aliases and {len(reduced.relations) + len(reduced.events)} "
+               f"{len(reduced.observables)} eliminated aliases and "
+               f"{len(reduced.relations) + len(reduced.events)} "
                "event indicators.\n")
     out.append(r"\subsection*{States}")
     if states:
@@ -647,9 +649,9 @@ def _reduced_body(flat, reduced, p):
     if reduced.dummies or reduced.differentiated:
         out.append(r"\subsection*{Index reduction}")
         if reduced.differentiated:
-            out.append("Pantelides' algorithm differentiated these equations (shown after alias "
-                       "elimination, as residuals):\n")
-            out.append(_align([_differentiated_row(s, flat, p) for s in reduced.differentiated]))
+            out.append("Pantelides' algorithm differentiated these equations (as the components "
+                       "state them) to make the system index 1:\n")
+            out.append(_align(_differentiated_rows(reduced, flat, p)))
         if reduced.dummies:
             out.append("Dummy derivatives (algebraic variables, no longer integrated): "
                        + _inline_list(p.namer.name(d) for d in reduced.dummies) + ".\n")
@@ -661,7 +663,7 @@ def _reduced_body(flat, reduced, p):
                 op = ">" if rel.strict else r"\geq"
                 rows.append(r"%s &= \left[\, %s %s 0 \,\right] \tag*{\small %s}" % (
                     p._print(rel.mode), p._print(rel.indicator), op, escape_text(rel.origin)))
-            out.append("Each mode $z_k$ is 1 while its relation holds and switches at the zero crossing:\n")
+            out.append("Each mode $z_{k}$ is 1 while its relation holds and switches at the zero crossing:\n")
             out.append(_align(rows))
         if reduced.events:
             out.append(_events(reduced.events, p))
@@ -670,37 +672,54 @@ def _reduced_body(flat, reduced, p):
     return "\n".join(out)
 
 
-def _differentiated_row(text, flat, p):
-    """A differentiated-equation string ``origin: expr = 0`` as an align* row."""
-    origin, _, eq = text.partition(": ")
-    tag = r" \tag*{\small %s}" % escape_text(origin)
-    expr_text = eq[:-4] if eq.endswith(" = 0") else eq
-    try:
-        expr = _parse(expr_text, flat)
-        return "0 &= %s%s" % (p._print(expr), tag)
-    except Exception:  # noqa: BLE001 - display only: fall back to the raw text
-        return r"&\text{%s}%s" % (escape_text(text), tag)
+def _der_to_symbols(expr):
+    """der(x) → the reduced model's derivative symbol ``der(x)``."""
+    if not expr.has(der):
+        return expr
+    return expr.replace(lambda e: isinstance(e, der) and isinstance(e.args[0], sympy.Symbol),
+                        lambda e: sympy.Symbol(f"der({e.args[0].name})", real=True))
 
 
-def _parse(text, flat):
-    """Parse sympy's str() of a residual back, with flat names as symbols (never eval'd
-    with a namespace beyond sympy and the model's own symbols)."""
-    from sympy.parsing.sympy_parser import parse_expr
+def _differentiated_rows(reduced, flat, p):
+    """The equations index reduction differentiated, as the components wrote them.
 
-    names = sorted(list(flat.variables) + list(flat.parameters) + list(flat.modes), key=len, reverse=True)
-    local, table = {"der": der, "t": sympy.Symbol("t", real=True)}, {}
-    for k, n in enumerate(names):
-        table[n] = f"_bsv{k}"
-        local[f"_bsv{k}"] = flat.symbol(n)
-    if names:
-        pattern = re.compile(r"(?<![\w.])(" + "|".join(re.escape(n) for n in names) + r")(?![\w.])")
-        text = pattern.sub(lambda m: table[m.group(1)], text)
-    for m in set(re.findall(r"\b(__rel\d+)\b", text)):
-        local[m] = sympy.Symbol(m, real=True)
-    for fname in set(re.findall(r"\b([A-Za-z_]\w*)\(", text)):
-        if fname not in local and not hasattr(sympy, fname):
-            local[fname] = sympy.Function(fname)
-    return parse_expr(text, local_dict=local)
+    ``ReducedModel.differentiated`` holds ``"origin: residual = 0"`` strings of the
+    equations after alias elimination; each is matched (no parsing, no eval) to the
+    flat equation of that component whose residual prints identically after the
+    same substitution.  Unmatched ones are shown verbatim.
+    """
+    sub = dict(reduced.observables)
+    params = {q.symbol for q in flat.parameters.values()}
+    for v, e in reduced.observables.items():
+        coeff, root = e.as_coeff_Mul()
+        dv = sympy.Symbol(f"der({v.name})", real=True)
+        if isinstance(root, sympy.Symbol) and root in params:
+            sub[dv] = sympy.Integer(0)
+        elif isinstance(root, sympy.Symbol) and coeff.is_number:
+            sub[dv] = coeff * sympy.Symbol(f"der({root.name})", real=True)
+    rows = []
+    for text in reduced.differentiated:
+        origin, _, eq_text = text.partition(": ")
+        residual_text = eq_text[:-4] if eq_text.endswith(" = 0") else eq_text
+        tag = r" \tag*{\small %s}" % escape_text(origin)
+        match = None
+        for eq in flat.equations:
+            if eq.origin != origin:
+                continue
+            try:
+                r = _der_to_symbols(eq.residual)
+                for _ in range(3):
+                    r = r.xreplace(sub)
+                if str(r) == residual_text:
+                    match = eq
+                    break
+            except Exception:  # noqa: BLE001 - display only
+                continue
+        if match is not None:
+            rows.extend(_rows(p, match.lhs, match.rhs, tag=origin))
+        else:
+            rows.append(r"&\text{\texttt{%s}}%s" % (escape_text(eq_text), tag))
+    return rows
 
 
 # ---------------------------------------------------------------------------------------------
@@ -715,7 +734,8 @@ def to_latex(model, flat=False, document=False) -> str:
     """
     flat_model, reduced = _parts(model)
     if not flat and reduced is None:
-        raise TypeError("to_latex(flat=False) needs a compiled or reduced model; pass flat=True for a FlatModel")
+        raise TypeError("to_latex(flat=False) needs a compiled or reduced model; "
+                        "pass flat=True for a FlatModel")
     p = _Printer(_namer(flat_model, reduced))
     body = _flat_body(flat_model, p) if flat else _reduced_body(flat_model, reduced, p)
     if not document:

@@ -87,9 +87,12 @@ def _consistent_tears(model, t, y, z):
     return y
 
 
-def _initial_modes(model, t, y):
-    """Relation modes from the indicator signs at the start (iterated to a fixed point)."""
+def _initial_modes(model, t, y, overrides=None):
+    """Relation modes from the indicator signs at the start (iterated to a fixed point);
+    component modes from their declared initial values or ``overrides`` {name: value}."""
     z = model.initial_mode_vector()
+    for name, value in (overrides or {}).items():
+        z[model.mode_names.index(name)] = float(value)
     nrel = len(model.reduced.relations)
     if nrel == 0:
         return z, _consistent_tears(model, t, y, z)
@@ -119,11 +122,13 @@ def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, s
     if not (np.isfinite(t_end) and t_end > t_start):
         raise ValueError(f"t_end = {t_end} must be finite and greater than t_start = {t_start}")
     model.set_parameters(params or {})
-    y = model.initial_vector(initial or {})
+    initial = dict(initial or {})
+    mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_names}
+    y = model.initial_vector(initial)
     times = (np.linspace(t_start, t_end, 501 if output is None else int(output))
              if output is None or np.isscalar(output) else np.asarray(output, dtype=float))
     t = t_start
-    z, y = _initial_modes(model, t, y)
+    z, y = _initial_modes(model, t, y, mode_overrides)
     if solver == "auto":
         solver = "cvode" if not model.layout.tears else "ida"
     if solver == "cvode" and model.layout.tears:
@@ -182,11 +187,15 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         import sksundae as sun
 
         opts = dict(rtol=rtol, atol=atol, max_num_steps=max_num_steps, max_step=max_step)
-        if n_ind:
+        if n_ind and solver == "cvode":
             def eventsfn(t, y, ev):
                 code.indicators(t, y, p, z, ev)
+        elif n_ind:
+            def eventsfn(t, y, yp, ev):
+                code.indicators(t, y, p, z, ev)
+        if n_ind:
             eventsfn.terminal = [True] * n_ind
-            eventsfn.direction = [0] * n_ind
+            eventsfn.direction = model.event_directions
             opts.update(eventsfn=eventsfn, num_events=n_ind)
         if solver == "cvode":
             def rhsfn(t, y, yp):
@@ -202,8 +211,8 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
                 except (ArithmeticError, ValueError):
                     jj[:, :] = np.nan
 
-            sol_obj = sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts)
-            sol = sol_obj.solve(tspan, y0)
+            solver_obj = sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts)
+            start = solver_obj.init_step(t0, y0)
         else:
             nt = len(model.layout.tears)
             jtmp = np.zeros((ns + nt, ns + nt))
@@ -226,23 +235,31 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
             f = np.zeros(ns + nt)
             code.residual(t0, y0, yp0, p, z, f)
             yp0[:ns] = -f[:ns]  # residual = yp - f(y) at yp = 0
-            sol_obj = sun.ida.IDA(resfn, jacfn=jacfn_ida, algebraic_idx=list(range(ns, ns + nt)) or None,
-                                  **opts)
-            sol = sol_obj.solve(tspan, y0, yp0)
-        if not sol.success:
-            t_fail = float(sol.t[-1]) if len(sol.t) else t0
-            y_fail = sol.y[-1] if len(sol.y) else y0
-            bad = _diagnose(model, t_fail, y_fail, z)
-            raise SimulationError(f"{solver.upper()} failed at t = {t_fail:.9g} s: {sol.message}"
-                                  + (f"; offending: {bad}" if bad else ""), t_fail, bad)
-        ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
-        if sol.t_events is not None and len(sol.t_events):
-            t_hit = float(sol.t_events[-1])
-            y_hit = np.asarray(sol.y_events[-1], dtype=float)
-            fired = [(k, int(np.sign(d))) for k, d in enumerate(sol.i_events[-1]) if d != 0]
-            keep = ts < t_hit  # drop the appended terminal point: recorded as the left limit
-            return ts[1:][keep[1:]], ys[1:][keep[1:]], fired, t_hit, y_hit
-        return ts[1:], ys[1:], None, None, None
+            solver_obj = sun.ida.IDA(resfn, jacfn=jacfn_ida, algebraic_idx=list(range(ns, ns + nt)) or None,
+                                     **opts)
+            start = solver_obj.init_step(t0, y0, yp0)
+        if not start.success:
+            raise SimulationError(f"{solver.upper()} could not start at t = {t0:.9g} s: {start.message}", t0,
+                                  _diagnose(model, t0, y0, z))
+        # step output time by output time, so events and restarts stay under our control
+        out_t, out_y = [], []
+        for tout in tspan[1:]:
+            step = solver_obj.step(float(tout), tstop=float(t_end))
+            if not step.success:
+                t_fail = float(np.atleast_1d(step.t)[-1])
+                y_fail = np.asarray(step.y, dtype=float).reshape(-1)
+                bad = _diagnose(model, t_fail, y_fail, z)
+                raise SimulationError(f"{solver.upper()} failed at t = {t_fail:.9g} s: {step.message}"
+                                      + (f"; offending: {bad}" if bad else ""), t_fail, bad)
+            t_now = float(np.atleast_1d(step.t)[-1])
+            y_now = np.asarray(step.y, dtype=float).reshape(-1)
+            if step.status == 2:  # root found: the segment ends at the event
+                info = np.asarray(step.i_events)[-1]
+                fired = [(k, int(np.sign(d))) for k, d in enumerate(info) if d != 0]
+                return (np.array(out_t), np.array(out_y).reshape(-1, len(y0)), fired, t_now, y_now)
+            out_t.append(t_now)
+            out_y.append(y_now)
+        return np.array(out_t), np.array(out_y).reshape(-1, len(y0)), None, None, None
     # scipy fallback
     from scipy.integrate import solve_ivp
 

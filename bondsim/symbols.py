@@ -15,6 +15,10 @@ class der(sympy.Function):
     """Time derivative of a model variable: ``der(x)`` is dx/dt."""
 
     nargs = 1
+    # model variables are real, so are their derivatives; without this sympy cannot
+    # rewrite Abs(der(x)), sign(der(x)), Max/Min of derivatives as Piecewise, and the
+    # event-generating relation on a velocity sign (e.g. v*|v| orifice laws) was lost
+    is_real = True
 
     def _latex(self, printer):
         return r"\dot{%s}" % printer._print(self.args[0])

@@ -8,7 +8,7 @@ one equation, stuck·dv/dt + (1 − stuck)·(F − F_slip) = 0, so the structure
 fixed and the block is solved symbolically for either mode.
 
 Events: while stuck, |F| reaching F_S breaks the bond (slip starts in the
-direction of F); while slipping, v crossing zero sticks again if the sticking
+direction of F); while slipping, v falling to zero against the slip direction sticks again if the sticking
 force needed is within ±F_S, else the slip reverses.  Karnopp's stick band dv
 is not needed: the zero crossing is located to solver tolerance.
 """
@@ -82,5 +82,6 @@ class KarnoppFriction(Component):
         return [
             Event("break away (+)", f - F_S, +1, break_away, active=stuck),
             Event("break away (-)", f + F_S, -1, break_away, active=stuck),
-            Event("velocity reversal", self.v, 0, velocity_zero, active=1 - stuck),
+            # only a decelerating slip (dirn·v falling through 0) can end in sticking
+            Event("velocity reversal", self.dirn * self.v, -1, velocity_zero, active=1 - stuck),
         ]

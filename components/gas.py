@@ -23,31 +23,42 @@ class GasChamber(Component):
     """Closed gas volume with a moving wall, an optional liquid inflow, and a
     heat port; internal-energy model with a replaceable EOS.
 
-    Parameters: V0 [m³] gas volume with the wall at s = 0 and no liquid in;
-    area [m²] wall area; direction (+1: wall motion in +s compresses the gas,
-    −1: expands it); p0 [Pa], T0 [K] precharge state (at the initial wall
+    Parameters: V0 [m³] gas volume with the walls at 0 (relative to the
+    housing) and no liquid in; area [m²] wall area; direction (+1: wall motion
+    in +s compresses the gas, −1: expands it); ``walls={name: (area, direction,
+    s0)}`` adds further walls, each its own port; p0 [Pa], T0 [K] precharge state (at the initial wall
     position wall_s0 [m]) which fixes the gas mass m [kg]; liquid_density
     [kg/m³] of liquid entering through ``liquid`` (it displaces gas).
     eos: an EOS object or short name ("ideal", "vdw", "rks", "pr", "span").
     States: T [K] (and V_liquid [m³] with a liquid port).
     Variables: V [m³], v [m³/kg], p [Pa], s_gas [J/(kg·K)] specific entropy, u [J/kg].
-    Ports: wall (translational, if area is given), heat (thermal),
+    Ports: wall and housing (translational, if area is given; V = V0 − A·(wall.s − housing.s)),
+    one port per extra wall, heat (thermal),
     liquid (hydraulic, if liquid=True).
     """
 
     def __init__(self, name, eos="ideal", V0=1e-3, p0=1e6, T0=293.15, area=None, direction=1,
-                 wall_s0=0.0, liquid=False, liquid_density=850.0):
+                 wall_s0=0.0, liquid=False, liquid_density=850.0, walls=None):
         super().__init__(name)
         self.eos: HelmholtzEOS = make_eos(eos)
-        self.V0 = self.parameter("V0", V0, "m^3", "gas volume with the wall at s = 0", positive=True)
+        self.V0 = self.parameter("V0", V0, "m^3", "gas volume with the walls at 0 and no liquid in", positive=True)
         self.p0 = self.parameter("p0", p0, "Pa", "precharge pressure", positive=True)
         self.T0 = self.parameter("T0", T0, "K", "precharge temperature", positive=True)
-        self.direction = 1 if direction >= 0 else -1
-        V_init = self.parameters["V0"].value
+        # walls: name -> (area symbol, direction, port); all move relative to one housing port
+        spec = dict(walls or {})
         if area is not None:
-            self.area = self.parameter("area", area, "m^2", "wall area", positive=True)
-            self.wall = self.port("wall", Translational, "moving wall")
-            V_init -= self.direction * self.parameters["area"].value * float(wall_s0)
+            spec = {"wall": (area, direction, wall_s0), **spec}
+        self.walls = {}
+        V_init = self.parameters["V0"].value
+        for wname, (w_area, w_dir, w_s0) in spec.items():
+            pname = "area" if wname == "wall" else f"area_{wname}"
+            sym = self.parameter(pname, w_area, "m^2", f"area of the moving wall {wname}", positive=True)
+            sign = 1 if w_dir >= 0 else -1
+            self.walls[wname] = (sym, sign, self.port(wname, Translational, f"moving wall {wname}"))
+            V_init -= sign * float(w_area) * float(w_s0)
+        if self.walls:
+            self.housing = self.port("housing", Translational, "chamber body (walls move relative to it)")
+            self.wall = self.walls.get("wall", (None, None, None))[2]
         if V_init <= 0:
             from bondsim import ParameterError
             raise ParameterError(f"{name}: initial gas volume {V_init} m^3 must be positive")
@@ -71,8 +82,8 @@ class GasChamber(Component):
     def volume_rate(self):
         """dV/dt [m³/s] from the wall and the liquid inflow."""
         rate = sympy.Integer(0)
-        if "area" in self.parameters:
-            rate -= self.direction * self.area * der(self.wall.s)
+        for area, sign, port in self.walls.values():
+            rate -= sign * area * (der(port.s) - der(self.housing.s))
         if self.has_liquid:
             rate -= self.liquid.m_flow / self.rho_liquid
         return rate
@@ -81,10 +92,14 @@ class GasChamber(Component):
         props = self.eos.symbolic(self.T, self.v)
         volume = self.V0
         eqs = []
-        if "area" in self.parameters:
-            volume = volume - self.direction * self.area * self.wall.s
-            # the gas pushes the wall against the compression direction
-            eqs.append(sympy.Eq(self.wall.f, self.direction * self.p * self.area))
+        housing_force = sympy.Integer(0)
+        for area, sign, port in self.walls.values():
+            volume = volume - sign * area * (port.s - self.housing.s)
+            # the gas pushes each wall against its compression direction, the housing back
+            eqs.append(sympy.Eq(port.f, sign * self.p * area))
+            housing_force -= sign * self.p * area
+        if self.walls:
+            eqs.append(sympy.Eq(self.housing.f, housing_force))
         if self.has_liquid:
             volume = volume - self.V_liquid
             eqs += [sympy.Eq(der(self.V_liquid), self.liquid.m_flow / self.rho_liquid),

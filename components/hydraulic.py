@@ -20,7 +20,8 @@ class OilChamber(Component):
     Parameters: V0 [m³] volume with the wall at s = 0; area [m²] wall area
     (optional); direction (+1: +s compresses); p_start [Pa]; T_start [K].
     States: p [Pa], T [K].  Variables: V [m³], rho [kg/m³].
-    Ports: port_a, port_b (hydraulic), wall (translational, with area), heat (thermal).
+    Ports: port_a, port_b (hydraulic), wall and housing (translational, with area;
+    V = V0 − A·(wall.s − housing.s)), heat (thermal).
     """
 
     def __init__(self, name, oil=None, V0=1e-3, area=None, direction=1, p_start=1e5, T_start=293.15):
@@ -31,6 +32,7 @@ class OilChamber(Component):
         if area is not None:
             self.area = self.parameter("area", area, "m^2", "wall area", positive=True)
             self.wall = self.port("wall", Translational, "moving wall")
+            self.housing = self.port("housing", Translational, "chamber body")
         self.port_a = self.port("port_a", Hydraulic)
         self.port_b = self.port("port_b", Hydraulic)
         self.heat = self.port("heat", Thermal)
@@ -44,9 +46,10 @@ class OilChamber(Component):
         beta, alpha, cp = props["beta"], props["alpha"], props["cp"]
         volume, dVdt, eqs = self.V0, sympy.Integer(0), []
         if "area" in self.parameters:
-            volume = volume - self.direction * self.area * self.wall.s
-            dVdt = -self.direction * self.area * der(self.wall.s)
-            eqs.append(sympy.Eq(self.wall.f, self.direction * self.p * self.area))
+            volume = volume - self.direction * self.area * (self.wall.s - self.housing.s)
+            dVdt = -self.direction * self.area * (der(self.wall.s) - der(self.housing.s))
+            eqs += [sympy.Eq(self.wall.f, self.direction * self.p * self.area),
+                    sympy.Eq(self.housing.f, -self.direction * self.p * self.area)]
         m_flow = self.port_a.m_flow + self.port_b.m_flow
         return eqs + [
             sympy.Eq(self.V, volume),

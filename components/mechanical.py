@@ -10,6 +10,12 @@ import sympy
 from bondsim import Component, Translational, der
 
 
+# Unevaluated equations: sympy.Eq would try to decide each equation with assumption
+# queries (~2 ms apiece), which dominated flattening of large models.
+def _Eq(lhs, rhs):
+    return sympy.Eq(lhs, rhs, evaluate=False)
+
+
 class Fixed(Component):
     """Ground: a flange held at position ``s0`` [m].
 
@@ -22,7 +28,7 @@ class Fixed(Component):
         self.flange = self.port("flange", Translational)
 
     def equations(self):
-        return [sympy.Eq(self.flange.s, self.s0)]
+        return [_Eq(self.flange.s, self.s0)]
 
 
 class Mass(Component):
@@ -41,9 +47,9 @@ class Mass(Component):
         self.flange = self.port("flange", Translational)
 
     def equations(self):
-        return [sympy.Eq(self.flange.s, self.s),
-                sympy.Eq(der(self.s), self.v),
-                sympy.Eq(self.m * der(self.v), self.flange.f - self.m * self.g)]
+        return [_Eq(self.flange.s, self.s),
+                _Eq(der(self.s), self.v),
+                _Eq(self.m * der(self.v), self.flange.f - self.m * self.g)]
 
 
 class _Compliant(Component):
@@ -56,7 +62,7 @@ class _Compliant(Component):
         self.f = self.variable("f", "N", "force in the element (tension positive)")
 
     def _balance(self):
-        return [sympy.Eq(self.flange_b.f, self.f), sympy.Eq(self.flange_a.f, -self.f)]
+        return [_Eq(self.flange_b.f, self.f), _Eq(self.flange_a.f, -self.f)]
 
 
 class Spring(_Compliant):
@@ -71,7 +77,7 @@ class Spring(_Compliant):
         self.s_rel0 = self.parameter("s_rel0", s_rel0, "m", "unstretched length")
 
     def equations(self):
-        return [sympy.Eq(self.f, self.k * (self.flange_b.s - self.flange_a.s - self.s_rel0))] + self._balance()
+        return [_Eq(self.f, self.k * (self.flange_b.s - self.flange_a.s - self.s_rel0))] + self._balance()
 
 
 class Damper(_Compliant):
@@ -82,7 +88,7 @@ class Damper(_Compliant):
         self.d = self.parameter("d", d, "N*s/m", "damping coefficient", nonnegative=True)
 
     def equations(self):
-        return [sympy.Eq(self.f, self.d * (der(self.flange_b.s) - der(self.flange_a.s)))] + self._balance()
+        return [_Eq(self.f, self.d * (der(self.flange_b.s) - der(self.flange_a.s)))] + self._balance()
 
 
 class RigidLink(Component):
@@ -98,5 +104,5 @@ class RigidLink(Component):
         self.flange_b = self.port("flange_b", Translational)
 
     def equations(self):
-        return [sympy.Eq(self.flange_b.s, self.flange_a.s + self.length),
-                sympy.Eq(self.flange_a.f + self.flange_b.f, 0)]
+        return [_Eq(self.flange_b.s, self.flange_a.s + self.length),
+                _Eq(self.flange_a.f + self.flange_b.f, 0)]

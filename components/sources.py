@@ -12,6 +12,12 @@ from bondsim import Component, Equation, Translational
 from bondsim.signals import as_signal
 
 
+# Unevaluated equations: sympy.Eq would try to decide each equation with assumption
+# queries (~2 ms apiece), which dominated flattening of large models.
+def _Eq(lhs, rhs):
+    return sympy.Eq(lhs, rhs, evaluate=False)
+
+
 def _prescribed(comp, value, pname, unit, description):
     """A constant becomes a tunable parameter; anything else a signal of t."""
     if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -39,7 +45,7 @@ class Force(Component):
         self._value = _prescribed(self, F, "F_value", "N", "constant applied force")
 
     def equations(self):
-        return [_value_equation(self.F, self._value, "prescribed force"), sympy.Eq(self.flange.f, -self.F)]
+        return [_value_equation(self.F, self._value, "prescribed force"), _Eq(self.flange.f, -self.F)]
 
 
 class Position(Component):
@@ -57,5 +63,5 @@ class Position(Component):
         self._value = _prescribed(self, s, "s_value", "m", "constant prescribed position")
 
     def equations(self):
-        return [_value_equation(self.s_ref, self._value, "prescribed position"), sympy.Eq(self.flange.s, self.s_ref),
-                sympy.Eq(self.flange.f, -self.F)]
+        return [_value_equation(self.s_ref, self._value, "prescribed position"), _Eq(self.flange.s, self.s_ref),
+                _Eq(self.flange.f, -self.F)]

@@ -1,0 +1,145 @@
+"""Strut parameter files (TOML, parsed with tomllib — never executed).
+
+Every key is declared in SCHEMA with its unit and physical constraint; unknown,
+missing, mistyped or unphysical values raise ParameterError naming the key.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from pathlib import Path
+
+from bondsim.errors import ParameterError
+
+DATA = Path(__file__).parent / "data"
+
+# dotted key -> (unit, constraint, description); constraint: ">0", ">=0", "0..1", "str"
+SCHEMA = {
+    "name": ("", "str", "parameter-set name"),
+    "kind": ("", "str", "two_stage or single_stage"),
+    "description": ("", "str", "free text"),
+    "geometry.stroke": ("m", ">0", "full stroke"),
+    "geometry.pneumatic_area": ("m^2", ">0", "area compressing the primary gas"),
+    "geometry.hydraulic_area": ("m^2", ">0", "area pushing oil through the orifice"),
+    "geometry.lower_oil_volume": ("m^3", ">0", "lower oil chamber volume at full extension"),
+    "primary.volume": ("m^3", ">0", "primary gas volume at full extension"),
+    "primary.pressure": ("Pa", ">0", "primary precharge pressure"),
+    "primary.temperature": ("K", ">0", "primary precharge temperature"),
+    "primary.heat_conductance": ("W/K", ">=0", "primary wall heat transfer h·A (0 = adiabatic)"),
+    "secondary.volume": ("m^3", ">0", "secondary gas volume"),
+    "secondary.pressure": ("Pa", ">0", "secondary precharge pressure"),
+    "secondary.temperature": ("K", ">0", "secondary precharge temperature"),
+    "secondary.heat_conductance": ("W/K", ">=0", "secondary wall heat transfer h·A"),
+    "floating_piston.area": ("m^2", ">0", "floating (separator) piston area"),
+    "floating_piston.mass": ("kg", ">0", "floating piston mass"),
+    "floating_piston.travel": ("m", ">0", "floating piston travel"),
+    "orifice.discharge_coefficient": ("1", "0..1", "discharge coefficient c_q"),
+    "orifice.area_extended": ("m^2", ">0", "net orifice area at full extension"),
+    "orifice.area_compressed": ("m^2", ">0", "net orifice area at full stroke"),
+    "oil.density": ("kg/m^3", ">0", "oil density"),
+    "oil.bulk_modulus": ("Pa", ">0", "isothermal bulk modulus"),
+    "oil.expansion": ("1/K", ">0", "volumetric expansion coefficient"),
+    "oil.specific_heat": ("J/(kg*K)", ">0", "oil c_p"),
+    "friction.seals.stiction": ("N", ">=0", "main seal stiction F_S"),
+    "friction.seals.coulomb": ("N", ">=0", "main seal Coulomb F_C"),
+    "friction.seals.viscous": ("N*s/m", ">=0", "main seal viscous coefficient"),
+    "friction.seals.stribeck_velocity": ("m/s", ">0", "main seal Stribeck velocity"),
+    "friction.floating_piston.stiction": ("N", ">=0", "floating piston stiction"),
+    "friction.floating_piston.coulomb": ("N", ">=0", "floating piston Coulomb"),
+    "friction.floating_piston.viscous": ("N*s/m", ">=0", "floating piston viscous coefficient"),
+    "friction.floating_piston.stribeck_velocity": ("m/s", ">0", "floating piston Stribeck velocity"),
+    "end_stops.stiffness": ("N/m", ">0", "end-stop stiffness Kb"),
+    "end_stops.damping": ("N*s/m", ">=0", "end-stop damping Db"),
+    "end_stops.penetration": ("m", ">0", "penetration for full damping Pd"),
+    "thermal.wall_temperature": ("K", ">0", "wall temperature for heat transfer"),
+}
+SINGLE_STAGE_OPTIONAL = tuple(k for k in SCHEMA if k.startswith(("secondary.", "floating_piston.",
+                                                                "friction.floating_piston.")))
+
+
+def _flatten(tree, prefix=""):
+    for key, value in tree.items():
+        full = f"{prefix}{key}"
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{full}.")
+        else:
+            yield full, value
+
+
+def _set(tree, dotted, value):
+    parts = dotted.split(".")
+    node = tree
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ParameterError(f"{dotted}: {part} is not a table")
+    node[parts[-1]] = value
+
+
+def validate(params: dict, source="parameters") -> dict:
+    """Check every key against SCHEMA; returns the params (floats normalised)."""
+    flat = dict(_flatten(params))
+    for key in flat:
+        if key not in SCHEMA:
+            close = [k for k in SCHEMA if k.rsplit(".", 1)[-1] == key.rsplit(".", 1)[-1]]
+            raise ParameterError(f"{source}: unknown key {key!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+    kind = flat.get("kind", "two_stage")
+    if kind not in ("two_stage", "single_stage"):
+        raise ParameterError(f"{source}: kind must be 'two_stage' or 'single_stage', got {kind!r}")
+    for key, (unit, rule, _) in SCHEMA.items():
+        if key not in flat:
+            if key in ("name", "kind", "description") or (kind == "single_stage" and key in SINGLE_STAGE_OPTIONAL):
+                continue
+            raise ParameterError(f"{source}: missing key {key!r} [{unit}]")
+        value = flat[key]
+        if rule == "str":
+            if not isinstance(value, str):
+                raise ParameterError(f"{source}: {key} must be a string, got {type(value).__name__}")
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{source}: {key} must be a number [{unit}], got {value!r}")
+        value = float(value)
+        ok = math.isfinite(value) and {">0": value > 0, ">=0": value >= 0, "0..1": 0 < value <= 1}[rule]
+        if not ok:
+            raise ParameterError(f"{source}: {key} = {value} [{unit}] is unphysical (must be {rule})")
+        _set(params, key, value)
+    fr = params.get("friction", {})
+    for part, f in fr.items():
+        if f["coulomb"] > f["stiction"]:
+            raise ParameterError(f"{source}: friction.{part}.coulomb exceeds friction.{part}.stiction")
+    if kind == "two_stage" and params["secondary"]["pressure"] <= params["primary"]["pressure"]:
+        raise ParameterError(f"{source}: secondary.pressure must exceed primary.pressure")
+    return params
+
+
+def load_parameters(name_or_path, overrides=None) -> dict:
+    """Parameters from a shipped name (``"naval_two_stage"``) or a TOML path, with
+    ``overrides={"dotted.key": value}`` applied before validation."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = DATA / f"{name_or_path}.toml"
+    if not path.is_file():
+        shipped = sorted(p.stem for p in DATA.glob("*.toml"))
+        raise ParameterError(f"no strut parameter file {name_or_path!r} (shipped: {', '.join(shipped)})")
+    try:
+        params = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: invalid TOML: {exc}") from None
+    params = copy.deepcopy(params)
+    for key, value in (overrides or {}).items():
+        if key not in SCHEMA:
+            raise ParameterError(f"override: unknown key {key!r}")
+        _set(params, key, value)
+    return validate(params, str(path.name))
+
+
+def load_strut(name_or_path, eos="pr", overrides=None, name="strut"):
+    """A TwoStageStrut or SingleStageStrut component from a parameter file."""
+    from .strut import SingleStageStrut, TwoStageStrut
+
+    params = load_parameters(name_or_path, overrides)
+    cls = TwoStageStrut if params.get("kind", "two_stage") == "two_stage" else SingleStageStrut
+    strut = cls(name, params, eos=eos)
+    strut.params = params
+    return strut

@@ -1,0 +1,133 @@
+"""Test rigs of the seed paper's section 4, plus a drop test.
+
+Each rig puts a strut component into a System with sources, compiles, runs,
+and returns a Result with the standard channels: stroke [m], stroke_rate
+[m/s], force [N], p_primary, p_secondary [Pa], T_primary, T_secondary [K]
+(besides every model variable by name).
+"""
+from __future__ import annotations
+
+import numpy as np
+import sympy
+
+import bondsim as bs
+from bondsim.components import Fixed, Force, Mass, Position, Spring, Damper
+
+
+def _channels(res, strut, prefix="strut"):
+    for channel, name in strut.channels(prefix).items():
+        res.add_channel(channel, res[name])
+    if "p_secondary" not in res:
+        res.add_channel("p_secondary", np.full_like(res.t, np.nan))
+        res.add_channel("T_secondary", np.full_like(res.t, np.nan))
+    return res
+
+
+def ramp_stroke(stroke=0.44, duration=60.0):
+    """Default slow stroke history: smooth (C²) ramp 0 → stroke over duration [s]."""
+    tau = bs.t / duration
+    # (for t >= 0; a relation that starts exactly at its zero would never fire)
+    shape = sympy.Piecewise((1, tau >= 1), (10 * tau**3 - 15 * tau**4 + 6 * tau**5, True))
+    return stroke * shape
+
+
+def quasi_static_test(strut, stroke=None, duration=60.0, output=400, rtol=1e-6, atol=1e-9):
+    """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s).
+
+    Slow enough means the gas stays near wall temperature: the thermal time
+    constant m·c_v/G of each chamber must be short against the duration (with
+    the shipped G = 5 W/K, m·c_v ≈ 0.07 kg × 743 J/(kg K) / 5 W/K ≈ 10 s for the
+    primary gas); at 60 s the primary gas is within a few kelvin of the wall.
+    ``stroke``: a number (ramp target), a sympy expression of bondsim.t, a
+    callable, or a (times, strokes) table.
+    """
+    system = bs.System("quasi_static")
+    system.add(strut)
+    ground = system.add(Fixed("ground"))
+    value = ramp_stroke(0.44 if stroke is None else stroke, duration) if stroke is None or isinstance(stroke, (int, float)) else stroke
+    drive = system.add(Position("drive", s=value))
+    system.connect(ground.flange, strut.flange_a)
+    system.connect(drive.flange, strut.flange_b)
+    model = system.compile()
+    # a kinematically driven strut cannot stick: the seals start slipping
+    res = model.simulate(duration, initial={"strut.seals.stuck": 0.0}, output=output, rtol=rtol, atol=atol)
+    res = _channels(res, strut)
+    res.add_channel("force", res["drive.F"], "N")
+    res.model = model
+    return res
+
+
+def default_dynamic_force(F_max=250e3, rise=0.010, hold=0.300, fall=0.050):
+    """Ramp 0 → F_max in ``rise`` s, hold, ramp to 0 in ``fall`` s [N]."""
+    t = bs.t
+    return sympy.Piecewise((F_max * t / rise, t < rise), (F_max, t < rise + hold),
+                           (F_max * (1 - (t - rise - hold) / fall), t < rise + hold + fall), (0, True))
+
+
+def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450, rtol=1e-6, atol=1e-9):
+    """Prescribed force history drives the strut's piston with a moving mass [kg]."""
+    system = bs.System("dynamic")
+    system.add(strut)
+    ground = system.add(Fixed("ground"))
+    mass = system.add(Mass("rod", moving_mass, s_start=strut.static_extension))
+    actuator = system.add(Force("actuator", F=default_dynamic_force() if force is None else force))
+    system.connect(ground.flange, strut.flange_a)
+    system.connect(actuator.flange, mass.flange, strut.flange_b)
+    model = system.compile()
+    res = model.simulate(duration, output=output, rtol=rtol, atol=atol)
+    res = _channels(res, strut)
+    res.add_channel("force", res["actuator.F"], "N")
+    res.model = model
+    return res
+
+
+def drop_test(strut, mass=6000.0, sink_speed=6.0, lift_factor=1.0, tyre=None, duration=0.6, output=600,
+              rtol=1e-6, atol=1e-9, g=9.81):
+    """Drop mass with gravity and wing lift (lift = lift_factor·m·g) touching
+    down at ``sink_speed`` [m/s].  ``tyre``: None (rigid) or a dict with
+    stiffness [N/m], damping [N·s/m], unsprung_mass [kg].
+
+    Reports in ``res.info``: max_stroke, max_force, load_factor, efficiency
+    ∫F ds/(F_max·s_max), and the energy balance (energy in vs strut + tyre work).
+    """
+    system = bs.System("drop")
+    system.add(strut)
+    body = system.add(Mass("body", mass, g=g, s_start=0.0, v_start=-float(sink_speed)))
+    lift = system.add(Force("lift", F=lift_factor * mass * g))
+    ground = system.add(Fixed("ground", s0=strut.static_extension))
+    system.connect(body.flange, lift.flange, strut.flange_a)
+    if tyre is None:
+        system.connect(strut.flange_b, ground.flange)
+    else:
+        axle = system.add(Mass("axle", tyre.get("unsprung_mass", 100.0), g=g, s_start=strut.static_extension,
+                               v_start=-float(sink_speed)))
+        spring = system.add(Spring("tyre_spring", tyre.get("stiffness", 2e6)))
+        damper = system.add(Damper("tyre_damper", tyre.get("damping", 2e3)))
+        system.connect(strut.flange_b, axle.flange, spring.flange_b, damper.flange_b)
+        system.connect(ground.flange, spring.flange_a, damper.flange_a)
+    model = system.compile()
+    res = model.simulate(duration, output=output, rtol=rtol, atol=atol)
+    res = _channels(res, strut)
+    force = res["strut.flange_b.f"]
+    res.add_channel("force", force, "N")
+    x, v = res["stroke"], res["stroke_rate"]
+    i_max = int(np.argmax(x))
+    s_max, f_max = float(x[i_max]), float(np.max(force))
+    work = float(np.trapezoid(force[: i_max + 1], x[: i_max + 1]))
+    vb = res["body.v"]
+    e_in = 0.5 * mass * (sink_speed**2 - vb**2) + (mass * g - lift_factor * mass * g) * (0.0 - res["body.s"])
+    strut_work = np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] * v[1:] + force[:-1] * v[:-1]) * np.diff(res.t))])
+    tyre_work = np.zeros_like(res.t)
+    if tyre is not None:
+        va, fa = res["axle.v"], res["tyre_spring.f"] + res["tyre_damper.f"]
+        ma = tyre.get("unsprung_mass", 100.0)
+        e_in = e_in + 0.5 * ma * (sink_speed**2 - va**2) - ma * g * (res["axle.s"] - strut.static_extension)
+        tyre_work = np.concatenate([[0.0], np.cumsum(0.5 * (fa[1:] * -va[1:] + fa[:-1] * -va[:-1]) * np.diff(res.t))])
+    res.info.update(max_stroke=s_max, t_max_stroke=float(res.t[i_max]), max_force=f_max,
+                    load_factor=f_max / (mass * g), efficiency=work / (f_max * s_max) if s_max > 0 else np.nan,
+                    energy_in=float(e_in[i_max]), strut_work=float(strut_work[i_max]),
+                    tyre_work=float(tyre_work[i_max]),
+                    energy_balance_error=float(abs(e_in[i_max] - strut_work[i_max] - tyre_work[i_max])
+                                               / max(abs(e_in[i_max]), 1.0)))
+    res.model = model
+    return res
