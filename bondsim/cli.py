@@ -2,17 +2,19 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
-from .errors import BondsimError
+from .errors import BondsimError, ParameterError
 
 
 def _overrides(pairs):
     out = {}
     for item in pairs or []:
         key, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"bondsim: --set expects key=value, got {item!r}")
+        key, value = key.strip(), value.strip()
+        if not sep or not key:
+            raise ParameterError(f"--set expects KEY=VALUE (e.g. --set oil.bulk_modulus=1e12), got {item!r}")
         try:
             out[key] = float(value)
         except ValueError:
@@ -24,28 +26,43 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="bondsim", description="acausal modelling of oleo-pneumatic struts")
     sub = ap.add_subparsers(dest="command", required=True)
     st = sub.add_parser("study", help="run a study")
-    st.add_argument("which", choices=["eos"])
-    st.add_argument("--out", default="eos-study")
+    st.add_argument("which", choices=["eos"], help="eos: every EOS on naval_two_stage (takes minutes)")
+    st.add_argument("--out", default="eos-study", help="output folder for figures and tables (default ./eos-study)")
     sim = sub.add_parser("simulate", help="run one rig on a strut")
     sim.add_argument("strut", help="strut TOML path or shipped name")
-    sim.add_argument("--rig", choices=["quasi-static", "dynamic", "drop"], default="drop")
-    sim.add_argument("--eos", default="pr")
-    sim.add_argument("--set", action="append", metavar="KEY=VALUE")
-    sim.add_argument("--out", default="bondsim-out")
+    sim.add_argument("--rig", choices=["quasi-static", "dynamic", "drop"], default="drop",
+                     help="test rig (default drop; quasi-static takes tens of seconds)")
+    sim.add_argument("--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)")
+    sim.add_argument("--set", action="append", metavar="KEY=VALUE",
+                     help="override a parameter (dotted key as listed by `bondsim info`); repeatable")
+    sim.add_argument("--out", default="bondsim-out", help="output folder for RIG.csv and RIG.png")
     lx = sub.add_parser("latex", help="LaTeX document of a strut's equations")
-    lx.add_argument("strut")
-    lx.add_argument("--eos", default="pr")
-    lx.add_argument("--flat", action="store_true")
-    lx.add_argument("-o", "--output", default="strut.tex")
+    lx.add_argument("strut", help="strut TOML path or shipped name")
+    lx.add_argument("--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)")
+    lx.add_argument("--flat", action="store_true", help="flattened equations instead of the reduced system")
+    lx.add_argument("-o", "--output", default="strut.tex", help="output .tex file (default strut.tex)")
     info = sub.add_parser("info", help="parameters, states and equation count of a strut")
-    info.add_argument("strut")
-    info.add_argument("--eos", default="pr")
+    info.add_argument("strut", help="strut TOML path or shipped name")
+    info.add_argument("--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)")
     args = ap.parse_args(argv)
     try:
         return _run(args)
     except BondsimError as exc:
         print(f"bondsim: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # output folder or file not writable, input not readable
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"bondsim: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("bondsim: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug, not bad input: one line unless asked for the traceback
+        if os.environ.get("BONDSIM_DEBUG"):
+            raise
+        print(f"bondsim: internal error ({type(exc).__name__}): {exc}\n"
+              "  this is a bug in bondsim; rerun with BONDSIM_DEBUG=1 for the traceback", file=sys.stderr)
+        return 3
 
 
 def _run(args):
@@ -79,7 +96,11 @@ def _run(args):
         res.plot(["p_primary", "p_secondary"], ax=axs[2])
         fig.tight_layout()
         fig.savefig(out / f"{args.rig}.png", dpi=110)
+        plt.close(fig)
         print(f"wrote {out / (args.rig + '.csv')} and {out / (args.rig + '.png')}")
+        for key, value in res.info.items():
+            if isinstance(value, (int, float)):
+                print(f"  {key} = {value:.6g}")
         return 0
     if args.command == "latex":
         from . import System
@@ -109,7 +130,10 @@ def _run(args):
                     node = node[part]
             except KeyError:
                 continue
-            print(f"  {key:45s} {node!s:>12} [{unit}]  {desc}")
+            if rule == "str":
+                print(f"  {key:45s} {node!s}")
+            else:
+                print(f"  {key:45s} {node!s:>12} [{unit}]  {desc}")
         from .flatten import flatten
 
         flat = flatten(strut)

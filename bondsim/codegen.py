@@ -22,7 +22,19 @@ from .structure import Assign, ReducedModel, TornBlock
 from .symbols import t
 
 
+def _safe_exp(x):
+    """exp that overflows to inf instead of raising: a trial point of the solver
+    (or an inactive mode's branch during initialisation) must not abort the run."""
+    try:
+        return math.exp(x)
+    except OverflowError:
+        return math.inf
+
+
 class _ScalarPrinter(PythonCodePrinter):
+    def _print_exp(self, expr):
+        return f"_exp({self._print(expr.args[0])})"
+
     def _print_Piecewise(self, expr):
         # (a if c else b) chains, without the trailing error branch
         parts = []
@@ -120,12 +132,15 @@ def _header(layout, vector=False):
     return lines
 
 
-def _forward_gradients(sequence, layout, names):
-    """Symbols and expressions of d(var)/d(y_k) along the sequence (sparse)."""
+def _forward_gradients(sequence, layout, names, keep=None):
+    """Symbols and expressions of d(var)/d(y_k) along the sequence (sparse),
+    for the assigned variables in ``keep`` (all if None)."""
     grad = {s: {k: sympy.Integer(1)} for k, s in enumerate(layout.y)}
     gsym = {}
     steps = []  # (target name, expr)
     for a in _flat_assigns(sequence):
+        if keep is not None and a.var not in keep:
+            continue
         entries = {}
         deps = [s for s in a.expr.free_symbols if s in grad]
         for s in deps:
@@ -175,7 +190,7 @@ class GeneratedCode:
     def __init__(self, reduced: ReducedModel, layout: Layout, functions: dict):
         self.layout = layout
         self.source = self._generate(reduced, layout)
-        namespace = {"math": math, "numpy": np, "_f": functions, "_vec": _vectorised}
+        namespace = {"math": math, "numpy": np, "_f": functions, "_vec": _vectorised, "_exp": _safe_exp}
         code = compile(self.source, f"<bondsim {reduced.flat.name}>", "exec")
         exec(code, namespace)  # generated from our own sympy expressions, never from user files
         self.residual = namespace.get("residual")
@@ -183,6 +198,7 @@ class GeneratedCode:
         self.jacobian = namespace["jacobian"]
         self.indicators = namespace["indicators"]
         self.outputs = namespace["outputs"]
+        self.values = namespace["values"]
         self.digest = hashlib.sha256(self.source.encode()).hexdigest()[:16]
 
     def _generate(self, reduced, layout):
@@ -193,21 +209,39 @@ class GeneratedCode:
         derivs = [reduced.derivatives[s] for s in layout.states]
         src = []
 
-        bodies = {}  # the evaluation sequence printed once per printer (cse is costly)
+        assigns = list(_flat_assigns(reduced.sequence))
+        depends = {a.var: a.expr.free_symbols for a in assigns}
+        printed = {}  # per printer: each assignment's lines, printed once (cse is costly)
 
-        def body(printer):
-            if id(printer) not in bodies:
+        def needed(exprs):
+            """Assigned variables the given expressions depend on (transitively)."""
+            need, stack = set(), [s for e in exprs for s in sympy.sympify(e).free_symbols]
+            while stack:
+                sym = stack.pop()
+                if sym in depends and sym not in need:
+                    need.add(sym)
+                    stack.extend(depends[sym])
+            return need
+
+        def body(printer, targets=None):
+            """Straight-line code of the sequence, pruned to what ``targets`` need."""
+            if id(printer) not in printed:
                 em = _Emitter(names, printer)
-                for a in _flat_assigns(reduced.sequence):
+                chunks = []
+                for a in assigns:
+                    start = len(em.lines)
                     em.emit(names[a.var], a.expr)
-                bodies[id(printer)] = (list(em.lines), em.tmp)
-            lines, tmp = bodies[id(printer)]
+                    chunks.append((a.var, em.lines[start:]))
+                printed[id(printer)] = (chunks, em.tmp)
+            chunks, tmp = printed[id(printer)]
+            keep = None if targets is None else needed(targets)
             em = _Emitter(names, printer)
-            em.lines, em.tmp = list(lines), tmp
+            em.tmp = tmp
+            em.lines = [line for var, lines in chunks if keep is None or var in keep for line in lines]
             return em
 
         # f(t, y, p, z) for ODE; residual for DAE
-        em = body(scalar)
+        em = body(scalar, derivs + residuals)
         ret_f = [names[d] if d in names else _print(d, names, scalar) for d in derivs]
         if layout.tears:  # noqa: SIM108
             src.append("def residual(t, y, yp, p, z, out):")
@@ -223,8 +257,9 @@ class GeneratedCode:
                 src.append(f"    out[{k}] = {d}")
         src.append("")
         # Jacobian d(f or g)/dy by forward mode; dense output array
-        grad, steps = _forward_gradients(reduced.sequence, layout, names)
-        em = body(scalar)
+        keep = needed(derivs + residuals)
+        grad, steps = _forward_gradients(reduced.sequence, layout, names, keep)
+        em = body(scalar, derivs + residuals)
         gnames = dict(names)
         for sym, e in steps:
             gnames[sym] = sym.name
@@ -244,7 +279,7 @@ class GeneratedCode:
                 self.sparsity[i, k] = True
         # indicators (relations then component events)
         inds = [(r.indicator, None) for r in reduced.relations] + [(e.indicator, e.active) for e in reduced.events]
-        em = body(scalar)
+        em = body(scalar, [g for g, _ in inds] + [a for _, a in inds if a is not None])
         src.append("def indicators(t, y, p, z, out):")
         src += _header(layout) + em.lines
         for k, (g, active) in enumerate(inds):
@@ -253,29 +288,33 @@ class GeneratedCode:
                 value = f"({value}) if ({_print(active, names, scalar)}) != 0 else 1.0"
             src.append(f"    out[{k}] = {value}")
         src.append("")
-        # outputs: every flat variable, vectorised over time
-        em = body(vector)
-        outs = {}
+        # outputs: every flat variable — vectorised over time (numpy) for result
+        # series, and scalar (math) for single instants such as event affects
         flat = reduced.flat
+        outs = {}
         for v in flat.variables.values():
-            s = v.symbol
-            if s in names:
-                outs[v.name] = names[s]
-            elif s in reduced.observables:
-                outs[v.name] = None
-        src.append("def outputs(t, y, p, z):")
-        src += _header(layout) + em.lines
-        src.append("    _o = {}")
-        for name, target in outs.items():
-            if target is None:
-                em2 = _Emitter(names, vector)
-                em2.tmp = 10**6 + len(src)
-                em2.emit("_v", reduced.observables[flat.variables[name].symbol])
-                src += em2.lines
-                target = "_v"
-            src.append(f"    _o[{name!r}] = {target} + 0.0 * t")
-        for s, d in reduced.derivatives.items():
+            if v.symbol in names:
+                outs[v.name] = v.symbol
+            elif v.symbol in reduced.observables:
+                outs[v.name] = reduced.observables[v.symbol]
+        for state, d in reduced.derivatives.items():
             if d in names:
-                src.append(f"    _o[{('der(' + s.name + ')')!r}] = {names[d]} + 0.0 * t")
-        src.append("    return _o")
+                outs[f"der({state.name})"] = d
+        for fname, printer, broadcast in (("outputs", vector, " + 0.0 * t"), ("values", scalar, "")):
+            em = body(printer)
+            src.append(f"def {fname}(t, y, p, z):")
+            src += _header(layout) + em.lines
+            src.append("    _o = {}")
+            for name, expr in outs.items():
+                if expr in names:
+                    src.append(f"    _o[{name!r}] = {names[expr]}{broadcast}")
+                    continue
+                em2 = _Emitter(names, printer)
+                em2.tmp = 10**6 + len(src)
+                em2.emit("_v", expr)
+                src += em2.lines
+                src.append(f"    _o[{name!r}] = _v{broadcast}")
+            src.append("    return _o")
+        # every function starts with a no-op, so one with an empty body stays valid
+        src = [line + "\n    pass" if line.startswith("def ") else line for line in src]
         return "\n".join(src) + "\n"

@@ -84,7 +84,8 @@ class Event:
     values with ``ctx[symbol]`` and may set modes with ``ctx.set_mode(symbol,
     value)`` or reset states with ``ctx.set_state(symbol, value)``.
     ``active`` (an expression of modes, optional) must be nonzero for the
-    event to be watched.
+    event to be watched.  ``at_start=True`` makes it an initial-mode rule: its
+    affect runs once before integration (indicator unused).
     """
 
     name: str
@@ -93,6 +94,7 @@ class Event:
     affect: Callable | None = None
     active: sympy.Expr | None = None
     origin: str = ""
+    at_start: bool = False  # run the affect once at the start instead (consistent initial modes)
 
 
 class Port:

@@ -93,7 +93,7 @@ def flatten(root: Component) -> FlatModel:
             events.append(Event(ev.name, ev.indicator.xreplace(mapping), ev.direction,
                                 _bind_affect(ev.affect, mapping),
                                 None if ev.active is None else ev.active.xreplace(mapping),
-                                origin))
+                                origin, ev.at_start))
         for conn in comp.connections:
             nodes = [(p.path, "inside" if p.owner is comp else "outside") for p in conn]
             for a, b in zip(nodes, nodes[1:]):

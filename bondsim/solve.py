@@ -36,7 +36,7 @@ class EventContext:
         if sym in m.param_index:
             return self.model._p[m.param_index[sym]]
         if self._values is None:
-            self._values = m.code.outputs(self.t, self.y, m._p, self.z)
+            self._values = _scalar_values(m, self.t, self.y, self.z)
         return float(self._values[sym.name])
 
     def value_with(self, sym, modes):
@@ -44,8 +44,7 @@ class EventContext:
         z = self.z.copy()
         for msym, v in modes.items():
             z[self.model.mode_index[self._flat(msym)]] = v
-        with np.errstate(all="raise"):
-            vals = self.model.code.outputs(self.t, self.y, self.model._p, z)
+        vals = _scalar_values(self.model, self.t, self.y, z)
         return float(vals[self._flat(sym).name])
 
     def set_mode(self, sym, value):
@@ -53,8 +52,21 @@ class EventContext:
         self._values = None
 
     def set_state(self, sym, value):
-        self.y[self.model.state_index[self._flat(sym)]] = value
-        self._values = None
+        """Reset a state; a no-op if index reduction made ``sym`` algebraic."""
+        flat = self._flat(sym)
+        if flat in self.model.state_index:
+            self.y[self.model.state_index[flat]] = value
+            self._values = None
+
+
+def _scalar_values(model, t, y, z):
+    """Every variable at one instant; NaN where the current modes make a value undefined."""
+    try:
+        with np.errstate(all="ignore"):
+            return model.code.values(t, y, model._p, z)
+    except (ArithmeticError, ValueError):  # e.g. 0/0 in a mode that cannot hold
+        with np.errstate(all="ignore"):
+            return model.code.outputs(t, np.asarray(y, dtype=float), model._p, z)
 
 
 def _consistent_tears(model, t, y, z):
@@ -110,7 +122,7 @@ def _initial_modes(model, t, y, overrides=None):
 
 
 def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, solver="auto",
-             output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000):
+             output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000, max_order=None):
     """Simulate ``model`` from ``t_start`` to ``t_end`` [s]; returns a Result.
 
     initial: {state name: value} (other states take their declared start);
@@ -129,6 +141,13 @@ def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, s
              if output is None or np.isscalar(output) else np.asarray(output, dtype=float))
     t = t_start
     z, y = _initial_modes(model, t, y, mode_overrides)
+    if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
+        ctx = EventContext(model, t, y, z)
+        for rule in model.reduced.start_rules:
+            rule.affect(ctx)
+        chosen = {name: ctx.z[k] for k, name in enumerate(model.mode_names) if name in model.flat.modes}
+        chosen.update(mode_overrides)  # what the user asked for wins
+        z, y = _initial_modes(model, t, ctx.y, chosen)
     if solver == "auto":
         solver = "cvode" if not model.layout.tears else "ida"
     if solver == "cvode" and model.layout.tears:
@@ -142,7 +161,7 @@ def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, s
     n_events = 0
     while True:
         ts, ys, hit, t_hit, y_hit = _integrate(model, solver, t, y, z, pending, t_end, rtol, atol,
-                                              max_step, max_num_steps)
+                                              max_step, max_num_steps, max_order)
         if len(ts):
             seg_t.append(ts)
             seg_y.append(ys)
@@ -169,7 +188,7 @@ def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, s
     return _assemble(model, seg_t, seg_y, seg_z, events, solver)
 
 
-def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, max_num_steps):
+def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, max_num_steps, max_order=None):
     """Integrate one smooth segment until t_end or the first event.
 
     Returns (output times, output states, fired indicator list or None, event time, event state).
@@ -187,6 +206,8 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         import sksundae as sun
 
         opts = dict(rtol=rtol, atol=atol, max_num_steps=max_num_steps, max_step=max_step)
+        if max_order:
+            opts["max_order"] = int(max_order)
         if n_ind and solver == "cvode":
             def eventsfn(t, y, ev):
                 code.indicators(t, y, p, z, ev)
@@ -352,6 +373,9 @@ def _assemble(model, seg_t, seg_y, seg_z, events, solver):
     series = {}
     chunks = []
     for ts, ys, z in zip(seg_t, seg_y, seg_z):
+        if len(ts) == 1:  # event limits: one instant, cheaper in scalar code
+            chunks.append(_scalar_values(model, float(ts[0]), ys[0], z))
+            continue
         with np.errstate(all="ignore"):
             chunks.append(model.code.outputs(ts, ys.T, model._p, z))
     for name in chunks[0]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import sympy
 
-from bondsim import Component, Equation, Hydraulic, Thermal, Translational, der
+from bondsim import Component, Equation, Hydraulic, MediumRangeError, Thermal, Translational, der
 from bondsim.components.media import HelmholtzEOS, make_eos
 
 
@@ -62,7 +62,14 @@ class GasChamber(Component):
         if V_init <= 0:
             from bondsim import ParameterError
             raise ParameterError(f"{name}: initial gas volume {V_init} m^3 must be positive")
-        rho0 = float(self.eos.density(self.parameters["p0"].value, self.parameters["T0"].value))
+        # an impossible precharge (outside the EOS's range) must name this chamber and its
+        # parameters, not only the EOS (the bare MediumRangeError did not say which chamber)
+        p0_val, T0_val = self.parameters["p0"].value, self.parameters["T0"].value
+        try:
+            rho0 = float(self.eos.density(p0_val, T0_val))
+        except MediumRangeError as exc:
+            raise MediumRangeError(f"{name}: precharge state p0 = {p0_val} Pa, T0 = {T0_val} K is outside "
+                                   f"the range of the {self.eos.name} EOS: {exc}") from exc
         self.m = self.parameter("m", rho0 * V_init, "kg", "gas mass (from the precharge state)", positive=True)
         self.heat = self.port("heat", Thermal, "wall heat exchange")
         self.T = self.variable("T", "K", "gas temperature", start=self.parameters["T0"].value, min=0.0,

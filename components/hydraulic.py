@@ -7,6 +7,7 @@ import sympy
 from bondsim import Component, Equation, Hydraulic, ParameterError, Thermal, Translational, der
 from bondsim.components.media import HydraulicOil
 from bondsim.signals import table as _table
+from bondsim.symbols import ParamInfo
 
 
 class OilChamber(Component):
@@ -29,6 +30,10 @@ class OilChamber(Component):
         self.oil = oil or HydraulicOil()
         self.V0 = self.parameter("V0", V0, "m^3", "oil volume with the wall at s = 0", positive=True)
         self.direction = 1 if direction >= 0 else -1
+        # start values are not parameters, so nothing checked them (T_start = -5 K or a nan
+        # pressure only failed inside the solver): validate them like parameters
+        p_start = ParamInfo("p_start", 0.0, "Pa").check(p_start, name)
+        T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
         if area is not None:
             self.area = self.parameter("area", area, "m^2", "wall area", positive=True)
             self.wall = self.port("wall", Translational, "moving wall")
@@ -86,6 +91,14 @@ class MeteringPin:
     @classmethod
     def table(cls, strokes, areas):
         strokes, areas = np.asarray(strokes, float), np.asarray(areas, float)
+        # nan areas passed the `areas <= 0` test, and unsorted strokes failed only at compile
+        # time inside scipy's CubicSpline: check shape, finiteness and ordering here
+        if strokes.ndim != 1 or strokes.shape != areas.shape or len(strokes) < 2:
+            raise ParameterError("MeteringPin.table: strokes and areas must be 1-D arrays of equal length >= 2")
+        if not (np.all(np.isfinite(strokes)) and np.all(np.isfinite(areas))):
+            raise ParameterError("MeteringPin.table: strokes and areas must be finite")
+        if not np.all(np.diff(strokes) > 0):
+            raise ParameterError("MeteringPin.table: strokes must increase strictly")
         if np.any(areas <= 0):
             raise ParameterError("MeteringPin.table: areas must be > 0")
         return cls("table", (strokes, areas))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import sympy
 
 from bondsim import Component, Translational, der
+from bondsim.symbols import ParamInfo
 
 
 # Unevaluated equations: sympy.Eq would try to decide each equation with assumption
@@ -42,6 +43,10 @@ class Mass(Component):
         super().__init__(name)
         self.m = self.parameter("m", m, "kg", "mass", positive=True)
         self.g = self.parameter("g", g, "m/s^2", "gravitational acceleration (acts along -s)")
+        # start values are not parameters, so nothing checked them: a nan start surfaced only as a
+        # solver failure; validate them like parameters (ParameterError naming body.s_start)
+        s_start = ParamInfo("s_start", 0.0, "m").check(s_start, name)
+        v_start = ParamInfo("v_start", 0.0, "m/s").check(v_start, name)
         self.s = self.variable("s", "m", "position", start=s_start, state_priority=2)
         self.v = self.variable("v", "m/s", "velocity", start=v_start, state_priority=2)
         self.flange = self.port("flange", Translational)

@@ -4,6 +4,7 @@ from __future__ import annotations
 import sympy
 
 from bondsim import Component, Thermal, der
+from bondsim.symbols import ParamInfo
 
 
 class FixedTemperature(Component):
@@ -43,6 +44,8 @@ class HeatCapacitor(Component):
     def __init__(self, name, C=1000.0, T_start=293.15):
         super().__init__(name)
         self.C = self.parameter("C", C, "J/K", "heat capacity", positive=True)
+        # the start temperature is not a parameter: validate it like one (finite, > 0 K)
+        T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
         self.port = Component.port(self, "port", Thermal)
         self.T = self.variable("T", "K", "temperature", start=T_start, min=0.0)
 

@@ -106,7 +106,11 @@ def drop_test(strut, mass=6000.0, sink_speed=6.0, lift_factor=1.0, tyre=None, du
         system.connect(strut.flange_b, axle.flange, spring.flange_b, damper.flange_b)
         system.connect(ground.flange, spring.flange_a, damper.flange_a)
     model = system.compile()
-    res = model.simulate(duration, output=output, rtol=rtol, atol=atol)
+    # at touchdown the whole strut, floating piston included, moves at the sink speed
+    # (index reduction may keep the friction's relative velocity as the state instead: then 0 says the same)
+    piston_v = f"{strut.name}.floating_piston.v"
+    initial = {piston_v: -float(sink_speed)} if piston_v in model.states else {}
+    res = model.simulate(duration, initial=initial, output=output, rtol=rtol, atol=atol)
     res = _channels(res, strut)
     force = res["strut.flange_b.f"]
     res.add_channel("force", force, "N")

@@ -73,9 +73,11 @@ class _Strut(Component):
             fr = p["friction"]["floating_piston"]
             piston_parts = []
             if fr["stiction"] > 0 or fr["viscous"] > 0:  # zero friction: no component, no events
+                # the seal friction acts while the piston is off its stops (on a stop, the stop carries the load)
                 self.piston_friction = self.add(KarnoppFriction("piston_friction", fr["stiction"], fr["coulomb"],
                                                                 fr["viscous"], fr["stribeck_velocity"],
-                                                                stuck=fr["stiction"] > 0))
+                                                                stuck=fr["stiction"] > 0,
+                                                                free_range=(0.0, fp["travel"])))
                 piston_parts = [self.piston_friction]
             self.piston_stops = self.add(EndStop("piston_stops", 0.0, fp["travel"], st["stiffness"],
                                                  st["damping"], st["penetration"]))
@@ -94,7 +96,7 @@ class _Strut(Component):
               "p_primary": f"{base}primary.p", "T_primary": f"{base}primary.T", "p_lower": f"{base}lower.p"}
         if hasattr(self, "secondary"):
             ch.update({"p_secondary": f"{base}secondary.p", "T_secondary": f"{base}secondary.T",
-                       "floating_piston": f"{base}floating_piston.s"})
+                       "floating_piston": f"{base}piston_stops.x"})  # relative to the cylinder
         return ch
 
 

@@ -45,6 +45,7 @@ class ReducedModel:
     dummies: list = field(default_factory=list)
     differentiated: list = field(default_factory=list)
     names: dict = field(default_factory=dict)
+    start_rules: list = field(default_factory=list)
 
     @property
     def tears(self):
@@ -152,9 +153,12 @@ def reduce(flat: FlatModel) -> ReducedModel:
     derivatives = {g.syms[j]: g.syms[g.var_der[j]] for j in states}
     # derivative observables: der(x) for eliminated x are expressible by the others
     events = []
+    start_rules = [ev for ev in flat.events if ev.at_start]
     for ev in flat.events:
+        if ev.at_start:
+            continue
         ind = replace_der(table.replace(ev.indicator, ev.origin)).xreplace(full)
-        events.append(type(ev)(ev.name, ind, ev.direction, ev.affect, ev.active, ev.origin))
+        events.append(type(ev)(ev.name, ind, ev.direction, ev.affect, ev.active, ev.origin, ev.at_start))
     # relation indicators were collected from the flat equations: express them, like the
     # equations, in derivative symbols and the variables left after alias elimination
     # (otherwise an eliminated alias such as ``ground.flange.s`` reaches code generation)
@@ -162,7 +166,8 @@ def reduce(flat: FlatModel) -> ReducedModel:
         rel.indicator = replace_der(rel.indicator).xreplace(full)
     differentiated = [f"{g.origins[i]}: {g.exprs[i]} = 0" for i in range(n0) if g.eq_der[i] is not None]
     return ReducedModel(flat, [g.syms[j] for j in states], derivatives, seq, observables,
-                        table.relations, events, sorted(g.syms[j].name for j in dummies), differentiated)
+                        table.relations, events, sorted(g.syms[j].name for j in dummies), differentiated,
+                        start_rules=start_rules)
 
 
 def _label(g, i, labels):

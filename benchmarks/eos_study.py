@@ -1,0 +1,123 @@
+"""Wall time of the full EOS study against one drop test of the two-stage strut.
+
+Prints
+  * the full study (``bondsim.models.study.run_study``: 5 EOS × quasi-static,
+    dynamic and drop test, figures and table) with a per-EOS, per-rig breakdown
+    taken from its progress messages;
+  * one drop test of ``naval_two_stage`` with Peng–Robinson (the study's
+    overrides: floating-piston friction off): load_strut, System.compile and
+    Model.simulate separately, simulate as the median of 5 runs;
+  * ratios: study / drop test (compile + simulate), study / simulate,
+    compile / simulate.
+
+Run: python benchmarks/eos_study.py [--skip-study] [--out DIR]
+(the study takes about 5 minutes on 2 cores).
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import statistics
+import tempfile
+import time
+
+import bondsim as bs
+from bondsim.models import drop_test, load_strut
+from bondsim.models.study import STUDY_OVERRIDES, run_study
+
+REPEAT = 5
+
+
+def time_drop(eos="pr"):
+    """(load, compile, [simulate × REPEAT], result) for one drop test."""
+    t0 = time.perf_counter()
+    strut = load_strut("naval_two_stage", eos=eos, overrides=STUDY_OVERRIDES)
+    t_load = time.perf_counter() - t0
+
+    compile_times = []
+    original = bs.System.compile
+
+    def timed_compile(self, *args, **kwargs):  # drop_test compiles inside; time just that call
+        t = time.perf_counter()
+        try:
+            return original(self, *args, **kwargs)
+        finally:
+            compile_times.append(time.perf_counter() - t)
+
+    bs.System.compile = timed_compile
+    try:
+        t0 = time.perf_counter()
+        res = drop_test(strut)
+        t_first = time.perf_counter() - t0
+    finally:
+        bs.System.compile = original
+    (t_compile,) = compile_times
+    sims = []
+    for _ in range(REPEAT):  # the same call drop_test makes, on the already compiled model
+        t0 = time.perf_counter()
+        again = res.model.simulate(0.6, output=600, rtol=1e-6, atol=1e-9)
+        sims.append(time.perf_counter() - t0)
+    assert abs(float(again["strut.stops.x"].max()) - res.info["max_stroke"]) < 1e-9
+    return t_load, t_compile, t_first, sims, res
+
+
+def time_study(out):
+    stamps = []
+
+    def progress(msg):
+        stamps.append((time.perf_counter(), msg))
+        print("   ", msg, flush=True)
+
+    t0 = time.perf_counter()
+    run_study(out, progress=progress)
+    total = time.perf_counter() - t0
+    # "[ 17.2 s] Ideal gas: dynamic ..." -> time spent in each (EOS, rig) step
+    steps = {}
+    for (t_a, msg), (t_b, _) in zip(stamps, stamps[1:]):
+        m = re.match(r"\[\s*[\d.]+ s\] (.+): (quasi-static|dynamic|drop) \.\.\.", msg)
+        if m:
+            steps[(m.group(1), m.group(2))] = t_b - t_a
+    return total, steps
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--skip-study", action="store_true", help="only the drop test")
+    ap.add_argument("--out", default=None, help="study output folder (default: a temporary one)")
+    args = ap.parse_args()
+
+    print("drop test, naval_two_stage, Peng-Robinson (floating-piston friction off) ...", flush=True)
+    t_load, t_compile, t_first, sims, res = time_drop("pr")
+    t_sim = statistics.median(sims)
+    print(f"  load_strut            {t_load:8.3f} s")
+    print(f"  System.compile        {t_compile:8.3f} s")
+    print(f"  first drop_test call  {t_first:8.3f} s  (compile + simulate + channels)")
+    print(f"  simulate, median of {REPEAT} {t_sim:8.3f} s  (min {min(sims):.3f}, max {max(sims):.3f})")
+    print(f"  max stroke {res.info['max_stroke']:.4f} m, max force {res.info['max_force'] / 1e3:.1f} kN, "
+          f"{len(res.t)} output points, {len(res.events)} events")
+    one_drop = t_compile + t_sim
+    print(f"  ratio compile / simulate            {t_compile / t_sim:8.2f}")
+    if args.skip_study:
+        return 0
+
+    print("\nfull EOS study (run_study, 5 EOS x 3 rigs) ...", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        total, steps = time_study(args.out or tmp)
+    print(f"\n  full study            {total:8.1f} s")
+    rigs = ("quasi-static", "dynamic", "drop")
+    print(f"  {'EOS':28s}" + "".join(f"{r:>14s}" for r in rigs) + f"{'sum':>10s}")
+    for label in dict.fromkeys(label for label, _ in steps):
+        row = [steps.get((label, r), float("nan")) for r in rigs]
+        print(f"  {label:28s}" + "".join(f"{v:12.1f} s" for v in row) + f"{sum(row):8.1f} s")
+    print("  (each step includes its compile; the last one also writing the table and the figures)")
+    per_rig = {r: sum(v for (_, rr), v in steps.items() if rr == r) for r in rigs}
+    print("  share of study: " + ", ".join(f"{r} {100 * v / total:.0f} %" for r, v in per_rig.items()))
+    print(f"  ratio study / one PR drop test (compile + simulate) {total / one_drop:8.1f}")
+    print(f"  ratio study / one PR drop simulate                 {total / t_sim:8.1f}")
+    print(f"  ratio study / 15 PR drop tests (compile + simulate) {total / (15 * one_drop):8.2f}"
+          "  (study has 15 rig runs)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,246 @@
+"""The ``bondsim`` command end to end: each subcommand runs as a subprocess in a
+temporary folder (``python -m bondsim.cli ...``) and is checked against the
+in-process API.  Bad input must give a one-line message and a non-zero exit
+code, never a traceback.
+
+Runtime: one drop test (two-stage strut, ideal gas) in a subprocess and one in
+process, two LaTeX exports; the quasi-static rig and the full EOS study are not
+run here (minutes) — the study is covered by ``--help`` and a check of its
+table/figure writer on stub results.
+"""
+from __future__ import annotations
+
+import csv
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bondsim.models import SCHEMA, drop_test, load_strut
+
+NO_FP_FRICTION = ["--set", "friction.floating_piston.stiction=0", "--set", "friction.floating_piston.coulomb=0"]
+CHANNELS = ["stroke", "stroke_rate", "force", "p_primary", "p_secondary", "T_primary", "T_secondary"]
+
+
+def bondsim(*args, cwd, timeout=300):
+    """Run ``python -m bondsim.cli ARGS`` in ``cwd``; returns the CompletedProcess."""
+    return subprocess.run([sys.executable, "-m", "bondsim.cli", *map(str, args)], cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def read_csv(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    return header, {name: data[:, i] for i, name in enumerate(header)}
+
+
+# --------------------------------------------------------------------------- info
+
+
+def test_info_lists_every_parameter_with_its_unit_and_the_equation_count(tmp_path):
+    run = bondsim("info", "naval_two_stage", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    out = run.stdout
+    assert "naval_two_stage" in out and "TwoStageStrut" in out
+    lines = {line.split()[0]: line for line in out.splitlines()[1:] if line.strip()}
+    for key, (unit, rule, _) in SCHEMA.items():
+        assert key in lines, f"{key} missing from bondsim info"
+        if rule != "str":
+            assert f"[{unit}]" in lines[key], lines[key]
+    assert "2.5e+06" in lines["primary.pressure"] or "2500000" in lines["primary.pressure"]
+    count = [line for line in out.splitlines() if "flat equations" in line]
+    assert len(count) == 1
+    n_eq, n_var = (int(w) for w in count[0].replace(",", " ").split() if w.isdigit())
+    assert n_eq == n_var > 50
+
+
+# ------------------------------------------------------------------------ simulate
+
+
+@pytest.fixture(scope="module")
+def drop_run(tmp_path_factory):
+    """``bondsim simulate --rig drop`` (ideal gas, floating-piston friction off) once for the module."""
+    cwd = tmp_path_factory.mktemp("simulate")
+    run = bondsim("simulate", "naval_two_stage", "--rig", "drop", "--eos", "ideal", *NO_FP_FRICTION,
+                  "--out", "out", cwd=cwd)
+    return cwd, run
+
+
+def test_simulate_drop_writes_csv_with_channels_and_png(drop_run):
+    cwd, run = drop_run
+    assert run.returncode == 0, run.stderr
+    assert "Traceback" not in run.stderr
+    csv_path, png_path = cwd / "out" / "drop.csv", cwd / "out" / "drop.png"
+    assert csv_path.is_file() and png_path.is_file()
+    assert png_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png_path.stat().st_size > 10_000
+    header, cols = read_csv(csv_path)
+    assert header[0] == "t"
+    names = [h.split(" [")[0] for h in header[1:]]  # a column may carry its unit: "force [N]"
+    assert names == CHANNELS
+    t = cols["t"]
+    assert len(t) > 100 and np.all(np.diff(t) >= 0) and t[-1] == pytest.approx(0.6)
+    for name in header:
+        assert np.all(np.isfinite(cols[name])), name
+    assert "max_stroke" in run.stdout
+
+
+def test_simulate_drop_max_stroke_equals_in_process_drop_test(drop_run):
+    cwd, run = drop_run
+    assert run.returncode == 0, run.stderr
+    header, cols = read_csv(cwd / "out" / "drop.csv")
+    ov = {"friction.floating_piston.stiction": 0.0, "friction.floating_piston.coulomb": 0.0}
+    res = drop_test(load_strut("naval_two_stage", eos="ideal", overrides=ov))
+    assert np.max(cols["stroke"]) == pytest.approx(res.info["max_stroke"], rel=1e-6)
+    assert 0.3 < res.info["max_stroke"] < 0.45  # within the 0.45 m stroke
+    force = cols[next(h for h in header if h.startswith("force"))]
+    assert np.max(force) == pytest.approx(res.info["max_force"], rel=1e-6)
+
+
+# --------------------------------------------------------------------------- latex
+
+
+@pytest.mark.parametrize("flat", [False, True], ids=["reduced", "flat"])
+def test_latex_writes_a_document_that_compiles(tmp_path, flat):
+    args = ["latex", "naval_two_stage", "--eos", "pr", "-o", "strut.tex"] + (["--flat"] if flat else [])
+    run = bondsim(*args, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    tex = (tmp_path / "strut.tex").read_text()
+    assert tex.lstrip().startswith("\\documentclass") and "\\begin{document}" in tex and "\\end{document}" in tex
+    assert "primary" in tex and "secondary" in tex
+    if flat:  # the flattened equations, component by component
+        assert "flattened equations" in tex and "Component \\texttt{strut.primary}" in tex
+    else:  # the reduced system: states, sorted evaluation sequence
+        assert "reduced system" in tex and "States" in tex
+    if shutil.which("pdflatex") is None:
+        pytest.skip("pdflatex not installed")
+    pdf = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "strut.tex"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert pdf.returncode == 0, pdf.stdout[-3000:]
+    assert (tmp_path / "strut.pdf").stat().st_size > 1000
+
+
+# -------------------------------------------------------------------- bad arguments
+
+
+@pytest.mark.parametrize("args,message", [
+    (["info", "no_such_strut"], "no strut parameter file 'no_such_strut'"),
+    (["simulate", "no_such_strut"], "no strut parameter file"),
+    (["simulate", "naval_two_stage", "--set", "geometry.strok=0.4"], "unknown key 'geometry.strok'"),
+    (["simulate", "naval_two_stage", "--set", "geometry.stroke"], "--set expects KEY=VALUE"),
+    (["simulate", "naval_two_stage", "--set", "=0.4"], "--set expects KEY=VALUE"),
+    (["simulate", "naval_two_stage", "--set", "geometry.stroke=long"], "geometry.stroke must be a number"),
+    (["simulate", "naval_two_stage", "--set", "geometry.stroke=-1"], "unphysical"),
+    (["simulate", "naval_two_stage", "--rig", "wind-tunnel"], "invalid choice: 'wind-tunnel'"),
+    (["simulate", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
+    (["latex", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
+    (["study", "nonsense"], "invalid choice: 'nonsense'"),
+    (["frobnicate"], "invalid choice: 'frobnicate'"),
+    ([], "required"),
+], ids=lambda v: "_".join(v) if isinstance(v, list) else None)
+def test_bad_arguments_give_a_clear_message_and_nonzero_exit(tmp_path, args, message):
+    run = bondsim(*args, cwd=tmp_path)
+    assert run.returncode != 0
+    assert "Traceback" not in run.stderr, run.stderr
+    assert message in run.stderr, run.stderr
+    assert not (tmp_path / "bondsim-out").exists()  # nothing written on failure
+
+
+def test_bad_files_give_a_clear_message_and_nonzero_exit(tmp_path):
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[geometry]\nstroke = = 0.45\n")
+    run = bondsim("info", broken, cwd=tmp_path)
+    assert run.returncode != 0 and "Traceback" not in run.stderr
+    assert "invalid TOML" in run.stderr
+    missing = tmp_path / "missing.toml"
+    from bondsim.models.params import DATA
+    missing.write_text((DATA / "naval_two_stage.toml").read_text().replace("travel = 0.20", ""))
+    run = bondsim("info", missing, cwd=tmp_path)
+    assert run.returncode != 0 and "Traceback" not in run.stderr
+    assert "missing key 'floating_piston.travel'" in run.stderr
+    run = bondsim("info", tmp_path / "does_not_exist.toml", cwd=tmp_path)
+    assert run.returncode != 0 and "Traceback" not in run.stderr
+    assert "no strut parameter file" in run.stderr
+
+
+def test_unwritable_output_gives_a_message_not_a_traceback(tmp_path):
+    (tmp_path / "a_file").write_text("")
+    run = bondsim("latex", "naval_two_stage", "--eos", "ideal", "-o", "a_file/strut.tex", cwd=tmp_path)
+    assert run.returncode != 0
+    assert "Traceback" not in run.stderr, run.stderr
+    assert "bondsim: error:" in run.stderr and "a_file" in run.stderr
+
+
+# ---------------------------------------------------------------------------- help
+
+
+@pytest.mark.parametrize("sub", [[], ["study"], ["simulate"], ["latex"], ["info"]], ids=lambda s: s[0] if s else "top")
+def test_help(tmp_path, sub):
+    run = bondsim(*sub, "--help", cwd=tmp_path, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("usage: bondsim")
+    expected = {"": ["study", "simulate", "latex", "info"], "study": ["eos", "--out"],
+                "simulate": ["--rig", "--eos", "--set", "--out", "quasi-static", "drop"],
+                "latex": ["--flat", "--output", "--eos"], "info": ["--eos"]}[sub[0] if sub else ""]
+    for word in expected:
+        assert word in run.stdout
+
+
+# --------------------------------------------------------------------------- study
+
+
+def test_study_writes_table_and_figures_from_stub_results(tmp_path, monkeypatch):
+    """run_study's table and figures on a reduced EOS list, with the three rigs
+    replaced by cheap stubs (the real study takes minutes; see benchmarks/eos_study.py)."""
+    from bondsim.models import study
+    from bondsim.result import Result
+
+    def fake(kind):
+        def rig(strut, **kwargs):
+            stiff = 1.0 if "ideal" in type(strut.primary.eos).__name__.lower() else 1.1
+            t = np.linspace(0.0, 0.6, 61)
+            x = 0.44 * np.sin(np.pi * t / 1.2)
+            series = {"stroke": x, "stroke_rate": np.gradient(x, t), "force": stiff * 1e6 * x,
+                      "p_primary": stiff * 1e7 * x + 2.5e6, "p_secondary": stiff * 1e7 * x + 15e6,
+                      "T_primary": 293.15 + 100 * x, "T_secondary": 293.15 + 50 * x}
+            res = Result(t, series)
+            res.info.update(max_stroke=float(x.max()), max_force=float(stiff * 1e6 * x.max()), efficiency=0.8)
+            return res
+        return rig
+
+    for kind in ("quasi_static_test", "dynamic_test", "drop_test"):
+        monkeypatch.setattr(study, kind, fake(kind))
+    eos_list = (("ideal", "Ideal gas"), ("span", "Span et al. (reference)"))
+    rows = study.run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=1.0)
+    assert [r["eos"] for r in rows] == ["Ideal gas", "Span et al. (reference)"]
+    assert rows[1]["drop stroke vs Span [%]"] == pytest.approx(0.0)
+    for name in ("fig4_force_stroke.png", "fig6_stroke.png", "fig7_stroke_rate.png", "drop_test.png",
+                 "eos_table.csv", "eos_table.md"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert "Floating-piston friction off" in (tmp_path / "eos_table.md").read_text()
+    assert study.STUDY_OVERRIDES == {"friction.floating_piston.stiction": 0.0,
+                                     "friction.floating_piston.coulomb": 0.0}
+
+
+def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
+    """The real study pipeline on a reduced list (ideal gas, Peng-Robinson; 10 s
+    quasi-static ramp): measured 17 s alone, 33 s under load, on 2 cores (full study: 5-7 min)."""
+    from bondsim.models.study import run_study
+
+    eos_list = (("ideal", "Ideal gas"), ("pr", "Peng-Robinson"))
+    rows = run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=10.0)
+    ideal, pr = rows
+    for name in ("fig4_force_stroke.png", "fig6_stroke.png", "fig7_stroke_rate.png", "drop_test.png",
+                 "eos_table.csv", "eos_table.md"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    # the ideal gas is the softer spring in the second stage: more stroke, less force and pressure
+    assert ideal["drop max stroke [m]"] > pr["drop max stroke [m]"]
+    assert ideal["F_qs@0.44m [kN]"] < pr["F_qs@0.44m [kN]"]
+    assert ideal["drop max force [kN]"] < pr["drop max force [kN]"]
+    assert ideal["dyn max stroke [m]"] > pr["dyn max stroke [m]"]
+    for row in rows:  # inside the 0.45 m stroke; the 10 s ramp reaches 0.44 m
+        assert 0.3 < row["drop max stroke [m]"] < 0.45
+        assert row["F_qs@0.30m [kN]"] < row["F_qs@0.40m [kN]"] < row["F_qs@0.44m [kN]"]
+    assert "drop stroke vs Span [%]" not in pr  # no Span reference in the list
