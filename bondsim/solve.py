@@ -99,6 +99,43 @@ def _consistent_tears(model, t, y, z):
     return y
 
 
+def _equilibrium(model, t, y, z, which):
+    """States with zero derivatives: solve f(x) = 0 for the chosen states."""
+    ns = len(model.layout.states)
+    names = [s.name for s in model.layout.states]
+    if which is True:
+        chosen = [k for k, n in enumerate(names) if model.flat.variables.get(n) is None
+                  or model.flat.variables[n].unit != "K"]
+    else:
+        unknown = [n for n in which if n not in names]
+        if unknown:
+            raise ValueError(f"equilibrium: {unknown} are not states; states are {names}")
+        chosen = [names.index(n) for n in which]
+    y = np.array(y, dtype=float)
+    out = np.zeros(ns)
+    jac = np.zeros((ns, ns))
+    if model.layout.tears:
+        raise ValueError("equilibrium initialisation is implemented for ODE models (no torn blocks)")
+
+    def fun(x):
+        y[chosen] = x
+        model.code.rhs(t, y, model._p, z, out)
+        return out[chosen].copy()
+
+    def fjac(x):
+        y[chosen] = x
+        jac[:] = 0.0
+        model.code.jacobian(t, y, model._p, z, jac)
+        return jac[np.ix_(chosen, chosen)].copy()
+
+    sol = scipy.optimize.root(fun, y[chosen].copy(), jac=fjac, method="hybr", options={"xtol": 1e-12})
+    if not sol.success or not np.all(np.isfinite(sol.x)):
+        raise SimulationError(f"t = {t:.6g} s: no static equilibrium found for {[names[k] for k in chosen]}: "
+                              f"{sol.message}", t, [names[k] for k in chosen])
+    y[chosen] = sol.x
+    return y
+
+
 def _initial_modes(model, t, y, overrides=None):
     """Relation modes from the indicator signs at the start (iterated to a fixed point);
     component modes from their declared initial values or ``overrides`` {name: value}."""
@@ -122,12 +159,16 @@ def _initial_modes(model, t, y, overrides=None):
 
 
 def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, solver="auto",
-             output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000, max_order=None):
+             output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000, max_order=None,
+             equilibrium=False):
     """Simulate ``model`` from ``t_start`` to ``t_end`` [s]; returns a Result.
 
     initial: {state name: value} (other states take their declared start);
     params: {parameter name: value}; output: number of output points (default
-    501) or an array of times; solver: one of SOLVERS.
+    501) or an array of times; solver: one of SOLVERS; equilibrium: True to
+    start from static equilibrium — every state except temperatures (unit K)
+    is solved so that its derivative vanishes (a strut settling under a static
+    load), or a list of the state names to solve for.
     """
     if solver not in SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
@@ -148,6 +189,10 @@ def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, s
         chosen = {name: ctx.z[k] for k, name in enumerate(model.mode_names) if name in model.flat.modes}
         chosen.update(mode_overrides)  # what the user asked for wins
         z, y = _initial_modes(model, t, ctx.y, chosen)
+    if equilibrium:
+        y = _equilibrium(model, t, y, z, equilibrium)
+        z, y = _initial_modes(model, t, y, {n: z[k] for k, n in enumerate(model.mode_names)
+                                            if n in model.flat.modes})
     if solver == "auto":
         solver = "cvode" if not model.layout.tears else "ida"
     if solver == "cvode" and model.layout.tears:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,32 +19,60 @@ from .rigs import drop_test, dynamic_test, quasi_static_test
 
 EOS_LIST = (("ideal", "Ideal gas"), ("vdw", "van der Waals"), ("rks", "Redlich-Kwong-Soave"),
             ("pr", "Peng-Robinson"), ("span", "Span et al. (reference)"))
-# The floating piston's stick-slip against its elastic stop chatters (thousands of
-# located stick/slip events per second of quasi-static loading); the study runs it
-# frictionless and says so in its table.  Seal friction stays on.
-STUDY_OVERRIDES = {"friction.floating_piston.stiction": 0.0, "friction.floating_piston.coulomb": 0.0}
+# Every test runs the shipped parameter set as it is, friction included.
+STUDY_OVERRIDES: dict = {}
+CHANNELS = ("stroke", "stroke_rate", "force", "p_primary", "p_secondary", "T_primary", "T_secondary")
+RIGS = ("quasi-static", "dynamic", "drop")
 
 
-def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=60.0):
+def _run_case(strut, eos, rig, quasi_duration):
+    """One rig with one EOS, in a worker process; returns plain arrays (picklable)."""
+    t0 = time.perf_counter()
+    component = load_strut(strut, eos=eos, overrides=STUDY_OVERRIDES)
+    if rig == "quasi-static":
+        res = quasi_static_test(component, duration=quasi_duration)
+    elif rig == "dynamic":
+        res = dynamic_test(component)
+    else:
+        res = drop_test(component)
+    data = {name: np.asarray(res[name]) for name in CHANNELS}
+    data["t"] = res.t
+    info = {k: v for k, v in res.info.items() if isinstance(v, float)}
+    return eos, rig, data, info, len(res.events), time.perf_counter() - t0
+
+
+def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=60.0,
+              workers=None):
+    """Run every rig with every EOS (in parallel worker processes), write figures
+    and the table into ``out``; returns the table rows."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, curves = [], {}
+    labels = dict(eos_list)
+    results = {}
     t_start = time.perf_counter()
+    workers = workers or max(1, min(os.cpu_count() or 1, 4))
+    cases = [(key, rig) for rig in RIGS for key, _ in eos_list]  # slow quasi-static cases first
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(_run_case, strut, key, rig, quasi_duration) for key, rig in cases]
+        for done, fut in enumerate(as_completed(futures), 1):
+            key, rig, data, info, n_events, seconds = fut.result()
+            results[key, rig] = (data, info)
+            progress(f"[{time.perf_counter() - t_start:5.1f} s] {done:2d}/{len(cases)} {labels[key]}, {rig}: "
+                     f"{seconds:.1f} s, {n_events} events")
+    rows = []
     for key, label in eos_list:
-        progress(f"[{time.perf_counter() - t_start:5.1f} s] {label}: quasi-static ...")
-        qs = quasi_static_test(load_strut(strut, eos=key, overrides=STUDY_OVERRIDES), duration=quasi_duration)
-        progress(f"[{time.perf_counter() - t_start:5.1f} s] {label}: dynamic ...")
-        dyn = dynamic_test(load_strut(strut, eos=key, overrides=STUDY_OVERRIDES))
-        progress(f"[{time.perf_counter() - t_start:5.1f} s] {label}: drop ...")
-        drop = drop_test(load_strut(strut, eos=key, overrides=STUDY_OVERRIDES))
-        curves[key] = (label, qs, dyn, drop)
+        qs, _ = results[key, "quasi-static"]
+        dyn, _ = results[key, "dynamic"]
+        drop, drop_info = results[key, "drop"]
         row = {"eos": label}
         for x in (0.30, 0.40, 0.44):
             row[f"F_qs@{x:.2f}m [kN]"] = float(np.interp(x, qs["stroke"], qs["force"])) / 1e3
         row["dyn max stroke [m]"] = float(np.max(dyn["stroke"]))
-        row["drop max stroke [m]"] = drop.info["max_stroke"]
-        row["drop max force [kN]"] = drop.info["max_force"] / 1e3
-        row["efficiency [-]"] = drop.info["efficiency"]
+        row["drop max stroke [m]"] = drop_info["max_stroke"]
+        row["drop max force [kN]"] = drop_info["max_force"] / 1e3
+        row["efficiency [-]"] = drop_info["efficiency"]
         row["peak p [MPa]"] = float(np.nanmax([np.nanmax(dyn["p_secondary"]), np.nanmax(drop["p_secondary"]),
                                                np.nanmax(drop["p_primary"])])) / 1e6
         row["peak T [K]"] = float(np.nanmax([np.nanmax(drop["T_primary"]), np.nanmax(drop["T_secondary"])]))
@@ -54,7 +83,8 @@ def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progr
             row["F_qs@0.44 vs Span [%]"] = 100 * (row["F_qs@0.44m [kN]"] / ref["F_qs@0.44m [kN]"] - 1)
             row["drop stroke vs Span [%]"] = 100 * (row["drop max stroke [m]"] / ref["drop max stroke [m]"] - 1)
     _write_table(rows, out)
-    _plot(curves, out)
+    _plot({key: (label, results[key, "quasi-static"][0], results[key, "dynamic"][0], results[key, "drop"])
+           for key, label in eos_list}, out)
     progress(f"[{time.perf_counter() - t_start:5.1f} s] done: {out}/")
     return rows
 
@@ -69,7 +99,6 @@ def _write_table(rows, out):
     for r in rows:
         lines.append("| " + " | ".join(v if isinstance(v, str) else f"{v:.4g}" for v in r.values()) + " |")
     lines.append("")
-    lines.append("Floating-piston friction off in this study (see models/study.py); seal friction on.")
     text = "\n".join(lines) + "\n"
     (out / "eos_table.md").write_text(text)
     print(text)
@@ -90,15 +119,17 @@ def _plot(curves, out):
         ax.set_ylabel(yl)
         ax.grid(True, alpha=0.3)
         axes[name] = (fig, ax)
-    for key, (label, qs, dyn, drop) in curves.items():
+    for key, (label, qs, dyn, (drop, drop_info)) in curves.items():
         axes["fig4_force_stroke.png"][1].plot(qs["stroke"], qs["force"] / 1e3, label=label)
-        axes["fig6_stroke.png"][1].plot(dyn.t, dyn["stroke"], label=label)
-        axes["fig7_stroke_rate.png"][1].plot(dyn.t, dyn["stroke_rate"], label=label)
-        axes["drop_test.png"][1].plot(drop["stroke"], drop["force"] / 1e3, label=label)
+        axes["fig6_stroke.png"][1].plot(dyn["t"], dyn["stroke"], label=label)
+        axes["fig7_stroke_rate.png"][1].plot(dyn["t"], dyn["stroke_rate"], label=label)
+        # the compression stroke (touchdown to maximum stroke): the load-stroke curve of a drop test
+        upto = drop["t"] <= drop_info["t_max_stroke"]
+        axes["drop_test.png"][1].plot(drop["stroke"][upto], drop["force"][upto] / 1e3, label=label)
     titles = {"fig4_force_stroke.png": "Quasi-static compression (cf. paper Fig. 4)",
               "fig6_stroke.png": "Dynamic compression: stroke (cf. Fig. 6)",
               "fig7_stroke_rate.png": "Dynamic compression: stroke rate (cf. Fig. 7)",
-              "drop_test.png": "Drop test 6000 kg at 6 m/s: force vs stroke"}
+              "drop_test.png": "Drop test 6000 kg at 6 m/s: force vs stroke (compression)"}
     for name, (fig, ax) in axes.items():
         ax.set_title(titles[name])
         ax.legend()
