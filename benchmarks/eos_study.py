@@ -5,7 +5,7 @@ Prints
     dynamic and drop test, figures and table) with a per-EOS, per-rig breakdown
     taken from its progress messages;
   * one drop test of ``naval_two_stage`` with Peng–Robinson (the study's
-    overrides: floating-piston friction off): load_strut, System.compile and
+    overrides, if any): load_strut, System.compile and
     Model.simulate separately, simulate as the median of 5 runs;
   * ratios: study / drop test (compile + simulate), study / simulate,
     compile / simulate.
@@ -86,7 +86,7 @@ def main():
     ap.add_argument("--out", default=None, help="study output folder (default: a temporary one)")
     args = ap.parse_args()
 
-    print("drop test, naval_two_stage, Peng-Robinson (floating-piston friction off) ...", flush=True)
+    print("drop test, naval_two_stage, Peng-Robinson (study overrides) ...", flush=True)
     t_load, t_compile, t_first, sims, res = time_drop("pr")
     t_sim = statistics.median(sims)
     print(f"  load_strut            {t_load:8.3f} s")

@@ -47,15 +47,21 @@ class _ScalarPrinter(PythonCodePrinter):
             parts.append("math.nan")
         return "(" + " ".join(parts) + ")"
 
+    registry: dict = {}
+
     def _print_Function(self, expr):
-        if hasattr(expr, "_imp_"):
+        if hasattr(expr, "_imp_"):  # user/medium function: called through the registry
+            self.registry[expr.func.__name__] = expr._imp_
             return f"_f['{expr.func.__name__}']({', '.join(self._print(a) for a in expr.args)})"
         return super()._print_Function(expr)
 
 
 class _VectorPrinter(NumPyPrinter):
+    registry: dict = {}
+
     def _print_Function(self, expr):
         if hasattr(expr, "_imp_"):
+            self.registry[expr.func.__name__] = expr._imp_
             return f"_vec(_f['{expr.func.__name__}'], {', '.join(self._print(a) for a in expr.args)})"
         return super()._print_Function(expr)
 
@@ -189,8 +195,9 @@ class GeneratedCode:
 
     def __init__(self, reduced: ReducedModel, layout: Layout, functions: dict):
         self.layout = layout
+        self.functions = dict(functions)
         self.source = self._generate(reduced, layout)
-        namespace = {"math": math, "numpy": np, "_f": functions, "_vec": _vectorised, "_exp": _safe_exp}
+        namespace = {"math": math, "numpy": np, "_f": self.functions, "_vec": _vectorised, "_exp": _safe_exp}
         code = compile(self.source, f"<bondsim {reduced.flat.name}>", "exec")
         exec(code, namespace)  # generated from our own sympy expressions, never from user files
         self.residual = namespace.get("residual")
@@ -204,6 +211,7 @@ class GeneratedCode:
     def _generate(self, reduced, layout):
         names = _names(layout, reduced.sequence)
         scalar, vector = _ScalarPrinter({"fully_qualified_modules": True}), _VectorPrinter()
+        scalar.registry = vector.registry = self.functions  # every function the code calls
         n_states = len(layout.states)
         residuals = [r for item in reduced.sequence if isinstance(item, TornBlock) for r in item.residuals]
         derivs = [reduced.derivatives[s] for s in layout.states]

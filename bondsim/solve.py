@@ -158,7 +158,18 @@ def _initial_modes(model, t, y, overrides=None):
     return z, y
 
 
-def simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, solver="auto",
+def simulate(model, t_end, **kwargs):
+    """Simulate ``model`` to ``t_end`` [s]; returns a Result (options: see _simulate).
+
+    Trial points of the implicit solvers may leave the model's domain (NaN, inf):
+    the solver rejects such steps, so floating-point warnings are silenced here;
+    the result is checked for non-finite values and declared bounds instead.
+    """
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        return _simulate(model, t_end, **kwargs)
+
+
+def _simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, solver="auto",
              output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000, max_order=None,
              equilibrium=False):
     """Simulate ``model`` from ``t_start`` to ``t_end`` [s]; returns a Result.

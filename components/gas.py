@@ -29,7 +29,9 @@ class GasChamber(Component):
     s0)}`` adds further walls, each its own port; p0 [Pa], T0 [K] precharge state (at the initial wall
     position wall_s0 [m]) which fixes the gas mass m [kg]; liquid_density
     [kg/m³] of liquid entering through ``liquid`` (it displaces gas).
-    eos: an EOS object or short name ("ideal", "vdw", "rks", "pr", "span").
+    eos: an EOS object or short name ("ideal", "vdw", "rks", "pr", "span");
+    inline_eos: True to write the EOS expressions into the equations, False
+    to call them as compiled functions (default: inline when they are small).
     States: T [K] (and V_liquid [m³] with a liquid port).
     Variables: V [m³], v [m³/kg], p [Pa], s_gas [J/(kg·K)] specific entropy, u [J/kg].
     Ports: wall and housing (translational, if area is given; V = V0 − A·(wall.s − housing.s)),
@@ -38,8 +40,9 @@ class GasChamber(Component):
     """
 
     def __init__(self, name, eos="ideal", V0=1e-3, p0=1e6, T0=293.15, area=None, direction=1,
-                 wall_s0=0.0, liquid=False, liquid_density=850.0, walls=None):
+                 wall_s0=0.0, liquid=False, liquid_density=850.0, walls=None, inline_eos=None):
         super().__init__(name)
+        self.inline_eos = inline_eos
         self.eos: HelmholtzEOS = make_eos(eos)
         self.V0 = self.parameter("V0", V0, "m^3", "gas volume with the walls at 0 and no liquid in", positive=True)
         self.p0 = self.parameter("p0", p0, "Pa", "precharge pressure", positive=True)
@@ -96,7 +99,9 @@ class GasChamber(Component):
         return rate
 
     def equations(self):
-        props = self.eos.symbolic(self.T, self.v)
+        # small EOS inline (readable LaTeX); large ones (Span) as opaque compiled functions
+        inline = self.inline_eos if self.inline_eos is not None else self.eos.is_compact
+        props = (self.eos.symbolic if inline else self.eos.property_functions)(self.T, self.v)
         volume = self.V0
         eqs = []
         housing_force = sympy.Integer(0)

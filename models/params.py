@@ -138,7 +138,10 @@ def load_strut(name_or_path, eos="pr", overrides=None, name="strut"):
     """A TwoStageStrut or SingleStageStrut component from a parameter file."""
     from .strut import SingleStageStrut, TwoStageStrut
 
+    from bondsim.components.media import make_eos
+
     params = load_parameters(name_or_path, overrides)
+    eos = make_eos(eos)  # one EOS object for both gas chambers: its expressions are built once
     cls = TwoStageStrut if params.get("kind", "two_stage") == "two_stage" else SingleStageStrut
     strut = cls(name, params, eos=eos)
     strut.params = params

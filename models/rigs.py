@@ -16,10 +16,11 @@ from bondsim.components import Fixed, Force, Mass, Position, Spring, Damper
 
 def _channels(res, strut, prefix="strut"):
     for channel, name in strut.channels(prefix).items():
-        res.add_channel(channel, res[name])
-    if "p_secondary" not in res:
-        res.add_channel("p_secondary", np.full_like(res.t, np.nan))
-        res.add_channel("T_secondary", np.full_like(res.t, np.nan))
+        res.add_channel(channel, res[name], res.units.get(name, ""))
+    res.units["stroke_rate"] = "m/s"
+    if "p_secondary" not in res:  # single-stage strut
+        res.add_channel("p_secondary", np.full_like(res.t, np.nan), "Pa")
+        res.add_channel("T_secondary", np.full_like(res.t, np.nan), "K")
     return res
 
 

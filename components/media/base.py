@@ -153,6 +153,23 @@ class HelmholtzEOS(abc.ABC):
         mapping = {T_SYM: sp.sympify(T), V_SYM: sp.sympify(v)}
         return {key: expr.xreplace(mapping) for key, expr in self._expressions.items()}
 
+    #: Above this many operations in p(T, v), gas chambers use opaque property functions.
+    INLINE_LIMIT = 150
+
+    @property
+    def is_compact(self) -> bool:
+        """True when the property expressions are small enough to inline in model equations."""
+        return sp.count_ops(self._expressions["p"]) <= self.INLINE_LIMIT
+
+    def property_functions(self, T, v) -> dict[str, sp.Expr]:
+        """Like :meth:`symbolic`, but each property is an opaque function call
+        ``p(T, v)`` with a compiled body and exact derivatives (see .opaque)."""
+        from .opaque import OpaqueProperties
+
+        if "_opaque" not in self.__dict__:
+            self.__dict__["_opaque"] = OpaqueProperties(self._expressions, T_SYM, V_SYM, type(self).__name__)
+        return {key: self.__dict__["_opaque"](key, T, v) for key in SYMBOLIC_KEYS}
+
     # -- numeric layer -----------------------------------------------------------------
 
     def _check_temperature(self, T: np.ndarray) -> None:

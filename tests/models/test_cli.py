@@ -34,7 +34,8 @@ def read_csv(path):
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
     header, data = rows[0], np.array(rows[1:], dtype=float)
-    return header, {name: data[:, i] for i, name in enumerate(header)}
+    # columns by channel name; a header may carry the unit: "stroke [m]"
+    return header, {name.split(" [")[0]: data[:, i] for i, name in enumerate(header)}
 
 
 # --------------------------------------------------------------------------- info
@@ -82,8 +83,10 @@ def test_simulate_drop_writes_csv_with_channels_and_png(drop_run):
     assert names == CHANNELS
     t = cols["t"]
     assert len(t) > 100 and np.all(np.diff(t) >= 0) and t[-1] == pytest.approx(0.6)
-    for name in header:
+    for name in cols:
         assert np.all(np.isfinite(cols[name])), name
+    assert header[1:] == ["stroke [m]", "stroke_rate [m/s]", "force [N]", "p_primary [Pa]", "p_secondary [Pa]",
+                          "T_primary [K]", "T_secondary [K]"]
     assert "max_stroke" in run.stdout
 
 
@@ -206,22 +209,22 @@ def test_study_writes_table_and_figures_from_stub_results(tmp_path, monkeypatch)
                       "p_primary": stiff * 1e7 * x + 2.5e6, "p_secondary": stiff * 1e7 * x + 15e6,
                       "T_primary": 293.15 + 100 * x, "T_secondary": 293.15 + 50 * x}
             res = Result(t, series)
-            res.info.update(max_stroke=float(x.max()), max_force=float(stiff * 1e6 * x.max()), efficiency=0.8)
+            res.info.update(max_stroke=float(x.max()), max_force=float(stiff * 1e6 * x.max()), efficiency=0.8,
+                            t_max_stroke=0.6)
             return res
         return rig
 
     for kind in ("quasi_static_test", "dynamic_test", "drop_test"):
         monkeypatch.setattr(study, kind, fake(kind))
     eos_list = (("ideal", "Ideal gas"), ("span", "Span et al. (reference)"))
-    rows = study.run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=1.0)
+    # workers=1: the pool's forked worker inherits the monkeypatched rigs
+    rows = study.run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=1.0, workers=1)
     assert [r["eos"] for r in rows] == ["Ideal gas", "Span et al. (reference)"]
     assert rows[1]["drop stroke vs Span [%]"] == pytest.approx(0.0)
     for name in ("fig4_force_stroke.png", "fig6_stroke.png", "fig7_stroke_rate.png", "drop_test.png",
                  "eos_table.csv", "eos_table.md"):
         assert (tmp_path / name).stat().st_size > 0, name
-    assert "Floating-piston friction off" in (tmp_path / "eos_table.md").read_text()
-    assert study.STUDY_OVERRIDES == {"friction.floating_piston.stiction": 0.0,
-                                     "friction.floating_piston.coulomb": 0.0}
+    assert study.STUDY_OVERRIDES == {}  # the study runs the shipped parameters, friction included
 
 
 def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
