@@ -98,7 +98,7 @@ def test_simulate_drop_max_stroke_equals_in_process_drop_test(drop_run):
     res = drop_test(load_strut("naval_two_stage", eos="ideal", overrides=ov))
     assert np.max(cols["stroke"]) == pytest.approx(res.info["max_stroke"], rel=1e-6)
     assert 0.3 < res.info["max_stroke"] < 0.45  # within the 0.45 m stroke
-    force = cols[next(h for h in header if h.startswith("force"))]
+    force = cols["force"]
     assert np.max(force) == pytest.approx(res.info["max_force"], rel=1e-6)
 
 
