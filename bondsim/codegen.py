@@ -190,13 +190,38 @@ def _vectorised(f, *args):
     return np.vectorize(f, otypes=[float])(*args)
 
 
+def _register_derivatives(functions, atoms):
+    """With cached source, the Jacobian's calls of first partial derivatives of
+    implemented functions (e.g. (∂p/∂T)_v of an opaque EOS) need registering."""
+    for atom in atoms:
+        for i in range(1, len(atom.args) + 1):
+            try:
+                d = atom.fdiff(i)
+            except (TypeError, ValueError, IndexError, AttributeError, sympy.ArgumentIndexError):
+                continue
+            for g in d.atoms(sympy.Function):
+                if hasattr(g, "_imp_"):
+                    functions.setdefault(g.func.__name__, g._imp_)
+
+
 class GeneratedCode:
     """Compiled Python callables of one reduced model."""
 
-    def __init__(self, reduced: ReducedModel, layout: Layout, functions: dict):
+    def __init__(self, reduced: ReducedModel, layout: Layout, functions: dict, atoms=()):
+        from . import cache
+
         self.layout = layout
         self.functions = dict(functions)
-        self.source = self._generate(reduced, layout)
+        key = cache.model_key(reduced, layout)
+        entry = cache.load(key)
+        self.from_cache = entry is not None
+        if entry is not None:
+            self.source = entry["source"]
+            self.sparsity = np.array(entry["sparsity"], dtype=bool).reshape(len(layout.y), len(layout.y))
+            _register_derivatives(self.functions, atoms)
+        else:
+            self.source = self._generate(reduced, layout)
+            cache.store(key, self.source, self.sparsity)
         namespace = {"math": math, "numpy": np, "_f": self.functions, "_vec": _vectorised, "_exp": _safe_exp}
         code = compile(self.source, f"<bondsim {reduced.flat.name}>", "exec")
         exec(code, namespace)  # generated from our own sympy expressions, never from user files

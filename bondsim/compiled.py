@@ -21,7 +21,9 @@ class CompiledModel:
         modes = [r.mode for r in reduced.relations] + [m.symbol for m in flat.modes.values()]
         self.layout = Layout(list(reduced.states), list(reduced.tears),
                              [p.symbol for p in flat.parameters.values()], modes)
-        self.code = GeneratedCode(reduced, self.layout, functions or _implemented_functions(reduced))
+        atoms = _function_atoms(reduced)
+        self.code = GeneratedCode(reduced, self.layout,
+                                  functions or {a.func.__name__: a._imp_ for a in atoms}, atoms)
         self.param_index = {s: k for k, s in enumerate(self.layout.params)}
         self.mode_index = {s: k for k, s in enumerate(self.layout.modes)}
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}
@@ -141,9 +143,10 @@ class CompiledModel:
                 f"{self.n_indicators} event indicators>")
 
 
-def _implemented_functions(reduced):
-    """Numeric implementations of user functions (tables, callables) used in the equations."""
-    funcs = {}
+def _function_atoms(reduced):
+    """Applied user functions (tables, callables, opaque media) in the equations."""
+    import sympy
+
     exprs = []
     for item in reduced.sequence:
         if isinstance(item, TornBlock):
@@ -152,8 +155,4 @@ def _implemented_functions(reduced):
             exprs.append(item.expr)
     exprs += list(reduced.observables.values())
     exprs += [r.indicator for r in reduced.relations] + [e.indicator for e in reduced.events]
-    for e in exprs:
-        for f in e.atoms(__import__("sympy").Function):
-            if hasattr(f, "_imp_"):
-                funcs[f.func.__name__] = f._imp_
-    return funcs
+    return {f for e in exprs for f in e.atoms(sympy.Function) if hasattr(f, "_imp_")}

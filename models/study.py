@@ -53,7 +53,9 @@ def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progr
     results = {}
     t_start = time.perf_counter()
     workers = workers or max(1, min(os.cpu_count() or 1, 4))
-    cases = [(key, rig) for rig in RIGS for key, _ in eos_list]  # slow quasi-static cases first
+    # longest first (the reference EOS's quasi-static run), so the workers finish together
+    cases = sorted(((key, rig) for rig in RIGS for key, _ in eos_list),
+                   key=lambda c: (c[1] != "quasi-static", c[0] != "span", RIGS.index(c[1])))
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run_case, strut, key, rig, quasi_duration) for key, rig in cases]
         for done, fut in enumerate(as_completed(futures), 1):

@@ -1,11 +1,17 @@
 """Shared fixtures and small model builders for the bondsim tests."""
 from __future__ import annotations
 
+import os
+import tempfile
+
 import numpy as np
 import pytest
 
 import bondsim as bs
 from bondsim.components.mechanical import Damper, Fixed, Mass, Spring
+
+# the code cache of the test session lives in a private folder, not in ~/.cache
+os.environ.setdefault("BONDSIM_CACHE", tempfile.mkdtemp(prefix="bondsim-cache-"))
 
 
 def _build_msd(k=4e4, d=200.0, m=10.0, g=0.0, s0=0.0, s_rel0=0.0, name="msd"):

@@ -60,15 +60,20 @@ def blt(exprs, origins, unknowns, e2v, mode_values=None):
     dg = nx.DiGraph()
     dg.add_nodes_from(range(len(exprs)))
     for i, vs in enumerate(inc):
-        for j in vs:
+        for j in sorted(vs):  # sorted: the order must not depend on hash seeds (code cache keys)
             if v2e[j] != i:
                 dg.add_edge(v2e[j], i)
     sequence = []
     cond = nx.condensation(dg)
-    for c in nx.topological_sort(cond):
+    for c in _ordered(cond):
         block = sorted(cond.nodes[c]["members"])
         sequence.extend(_solve_block(block, exprs, origins, unknowns, e2v, inc))
     return sequence
+
+
+def _ordered(cond):
+    """Topological order of the condensed graph, ties broken by equation index."""
+    return nx.lexicographical_topological_sort(cond, key=lambda c: min(cond.nodes[c]["members"]))
 
 
 def _solve_block(block, exprs, origins, unknowns, e2v, inc):
@@ -157,11 +162,11 @@ def _tear(block, exprs, origins, unknowns, e2v, inc):
     dg = nx.DiGraph()
     dg.add_nodes_from(rest)
     for i in rest:
-        for j in inc[i]:
+        for j in sorted(inc[i]):
             if j in block_vars and j != tear_var and v2e[j] != i:
                 dg.add_edge(v2e[j], i)
     cond = nx.condensation(dg)
-    for c in nx.topological_sort(cond):
+    for c in _ordered(cond):
         sub = sorted(cond.nodes[c]["members"])
         for item in _solve_block(sub, exprs, origins, unknowns, e2v, inc):
             if isinstance(item, Assign):

@@ -2,25 +2,51 @@
 style diagnosis of over- and under-determined parts."""
 from __future__ import annotations
 
-import networkx as nx
-from networkx.algorithms import bipartite
 
 
 def maximum_matching(eq_vars: list[set[int]], n_vars: int, candidates=None):
     """Maximum matching; returns (eq -> var dict, var -> eq dict).
 
     ``candidates`` restricts the variables each equation may be matched to.
+    A greedy pass, then augmenting paths (iterative DFS) from each unmatched
+    equation; everything iterates in index order, so the result does not
+    depend on hash seeds (the code cache relies on reproducible structure).
     """
-    g = nx.Graph()
-    eqs = [("e", i) for i in range(len(eq_vars))]
-    g.add_nodes_from(eqs, bipartite=0)
-    g.add_nodes_from((("v", j) for j in range(n_vars)), bipartite=1)
-    for i, vs in enumerate(eq_vars):
-        for j in (vs if candidates is None else vs & candidates):
-            g.add_edge(("e", i), ("v", j))
-    m = bipartite.hopcroft_karp_matching(g, top_nodes=eqs)
-    e2v = {k[1]: v[1] for k, v in m.items() if k[0] == "e"}
-    v2e = {v: k for k, v in e2v.items()}
+    adj = [sorted(vs if candidates is None else vs & candidates) for vs in eq_vars]
+    e2v, v2e = {}, {}
+    for i, vs in enumerate(adj):  # greedy start: most equations match at once
+        for j in vs:
+            if j not in v2e:
+                e2v[i], v2e[j] = j, i
+                break
+    for i in range(len(adj)):
+        if i in e2v:
+            continue
+        seen = set()
+        stack = [(i, iter(adj[i]))]
+        path = []  # (equation, variable) pairs along the alternating path
+        while stack:
+            eq, it = stack[-1]
+            advanced = False
+            for j in it:
+                if j in seen:
+                    continue
+                seen.add(j)
+                path.append((eq, j))
+                if j not in v2e:  # free variable: flip the path
+                    for e_, v_ in path:
+                        e2v[e_], v2e[v_] = v_, e_
+                    stack = []
+                    advanced = True
+                    break
+                nxt = v2e[j]
+                stack.append((nxt, iter(adj[nxt])))
+                advanced = True
+                break
+            if not advanced:
+                stack.pop()
+                if path:
+                    path.pop()
     return e2v, v2e
 
 
