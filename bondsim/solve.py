@@ -425,20 +425,24 @@ def _diagnose(model, t, y, z):
 
 
 def _assemble(model, seg_t, seg_y, seg_z, events, solver):
+    """All variables over all segments as one table (rows: variables, columns: time)."""
     t_all = np.concatenate(seg_t)
-    series = {}
-    chunks = []
+    names = None
+    blocks = []
     for ts, ys, z in zip(seg_t, seg_y, seg_z):
         if len(ts) == 1:  # event limits: one instant, cheaper in scalar code
-            chunks.append(_scalar_values(model, float(ts[0]), ys[0], z))
-            continue
-        with np.errstate(all="ignore"):
-            chunks.append(model.code.outputs(ts, ys.T, model._p, z))
-    for name in chunks[0]:
-        series[name] = np.concatenate([np.broadcast_to(np.asarray(c[name], dtype=float), ts.shape)
-                                       for c, ts in zip(chunks, seg_t)])
-    for k, name in enumerate(model.mode_names):
-        series[name] = np.concatenate([np.full(ts.shape, z[k]) for ts, z in zip(seg_t, seg_z)])
+            values = _scalar_values(model, float(ts[0]), ys[0], z)
+        else:
+            with np.errstate(all="ignore"):
+                values = model.code.outputs(ts, ys.T, model._p, z)
+        names = names or list(values)
+        block = np.empty((len(names) + len(z), len(ts)))
+        for i, name in enumerate(names):
+            block[i] = values[name]  # broadcasts constants over the segment
+        block[len(names):] = np.asarray(z, dtype=float)[:, None]
+        blocks.append(block)
+    table = np.concatenate(blocks, axis=1)
+    series = dict(zip(names + list(model.mode_names), table))
     violations = model.bound_violations(series)
     if violations:
         name, idx = min(violations, key=lambda v: v[1])
