@@ -22,6 +22,8 @@ class CompiledModel:
         self.layout = Layout(list(reduced.states), list(reduced.tears),
                              [p.symbol for p in flat.parameters.values()], modes)
         atoms = _function_atoms(reduced)
+        self._inputs = {a.func.bondsim_base: a.func.bondsim_default for a in atoms
+                        if getattr(a.func, "bondsim_input", False)}
         self.code = GeneratedCode(reduced, self.layout,
                                   functions or {a.func.__name__: a._imp_ for a in atoms}, atoms)
         self.param_index = {s: k for k, s in enumerate(self.layout.params)}
@@ -62,6 +64,25 @@ class CompiledModel:
             info = self.flat.parameters[name]
             # info.name is already the flat dotted name ("body.m"): no owner prefix
             self._p[self.param_index[info.symbol]] = info.check(value)
+
+    @property
+    def inputs(self):
+        """Names of the model's Input signals (set per simulation with ``inputs=``)."""
+        return sorted(self._inputs)
+
+    def set_inputs(self, inputs):
+        """Install the implementations of Input signals (and their derivatives)."""
+        from .signals import MAX_ORDER, derivative_name, implementations
+
+        known = self.inputs
+        for name, value in inputs.items():
+            if name not in known:
+                raise ParameterError(f"unknown input {name!r}; this model's inputs are {known}")
+        for name in known:
+            impl = implementations(inputs[name], name) if name in inputs else self._inputs[name]
+            for k in range(MAX_ORDER + 1):
+                if derivative_name(name, k) in self.code.functions:
+                    self.code.functions[derivative_name(name, k)] = impl(k)
 
     def initial_mode_vector(self):
         z = np.zeros(len(self.layout.modes))

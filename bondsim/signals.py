@@ -1,9 +1,12 @@
 """Time signals for sources: sympy functions of t with numeric implementations.
 
 A signal is a sympy Function applied to ``t`` whose numeric value comes from a
-Python callable or a table (a cubic spline).  Its time derivative is again a
-signal (the spline's derivative, a user-given derivative, or — for a bare
-callable — a central difference), so a prescribed position can be
+Python callable, a table (a C² cubic spline) or — for an :func:`Input` — from
+``simulate(inputs={name: ...})``.  Its k-th time derivative is the signal
+``name_d…d`` (k times ``_d``): the spline's derivative, a user-given
+derivative, or for a bare callable a central difference (step h·max(1, |t|)
+with h = 1e-5 s for the first and 1e-4 s for higher orders, each order
+differenced once from the order below), so a prescribed position can be
 differentiated by index reduction.
 """
 from __future__ import annotations
@@ -17,47 +20,56 @@ from .errors import ParameterError
 from .symbols import t
 
 _counter = itertools.count()
+MAX_ORDER = 4  # highest derivative an implementation is prepared for
 
 
-def _make(name, impl, unit, derivative_factory):
+def derivative_name(name, order):
+    return name + "_d" * order
+
+
+def _unit(unit, order):
+    return unit if order == 0 else f"({unit})/s^{order}"
+
+
+def _chain(name, unit, implementation, order=0, is_input=False):
+    """Function class ``name_d…d`` (``order`` derivatives) whose value is
+    ``implementation(order)`` and whose fdiff is the next class of the chain."""
     def fdiff(self, argindex=1):
-        return derivative_factory()(self.args[0])
+        return _chain(name, unit, implementation, order + 1, is_input)(self.args[0])
 
-    cls = type(name, (sympy.Function,), {"nargs": 1, "_imp_": staticmethod(impl), "fdiff": fdiff,
-                                         "bondsim_unit": unit, "is_real": True})
-    return cls
-
-
-def signal(f, unit, name=None, derivative=None, _order=0, _h=None):
-    """A signal function of t from a callable ``f(t) -> float``.
-
-    ``derivative`` is an optional callable for df/dt; without it the derivative
-    is a central difference with step ``1e-6`` s (scaled), documented as such.
-    Returns the sympy expression ``signal(t)``.
-    """
-    if not callable(f):
-        raise ParameterError(f"signal {name}: expected a callable of time, got {f!r}")
-    name = name or f"signal{next(_counter)}"
-    h = _h or 1e-6
-
-    def deriv_factory():
-        if derivative is not None:
-            g = derivative
-        else:
-            def g(tt, f=f):
-                return (f(tt + h) - f(tt - h)) / (2 * h)
-        return _make(f"{name}_d", g, f"({unit})/s", lambda: deriv_factory2(g))
-
-    def deriv_factory2(g):
-        def gg(tt):
-            return (g(tt + h) - g(tt - h)) / (2 * h)
-        return _make(f"{name}_dd", gg, f"({unit})/s^2", lambda: deriv_factory2(gg))
-
-    return _make(name, f, unit, deriv_factory)(t)
+    return type(derivative_name(name, order), (sympy.Function,),
+                {"nargs": 1, "_imp_": staticmethod(implementation(order)), "fdiff": fdiff,
+                 "bondsim_unit": _unit(unit, order), "is_real": True, "bondsim_input": is_input,
+                 "bondsim_base": name, "bondsim_default": staticmethod(implementation)})
 
 
-def table(times, values, unit, name=None):
-    """A signal from a measured table: a C² cubic spline (its derivatives are exact)."""
+def implementations(value, name):
+    """order → callable of t for a number, a callable or a (times, values) table."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        c = float(value)
+        return lambda k: (lambda tt: c + 0.0 * tt) if k == 0 else (lambda tt: 0.0 * tt)
+    if callable(value):
+        def of_order(k, f=value):
+            for j in range(k):
+                f = _central_difference(f, 1e-5 if j == 0 else 1e-4)
+            return f
+        return of_order
+    if isinstance(value, (tuple, list)) and len(value) == 2:
+        spline = _spline(value[0], value[1], name)
+        return lambda k: (lambda tt, sp=spline.derivative(k) if k else spline:
+                          float(sp(tt)) if np.isscalar(tt) else sp(tt))
+    raise ParameterError(f"{name}: expected a number, a sympy expression of bondsim.t, a callable "
+                         f"or a (times, values) table, got {type(value).__name__}")
+
+
+def _central_difference(f, h):
+    def df(tt):
+        step = h * max(1.0, abs(float(tt)))
+        return (f(tt + step) - f(tt - step)) / (2 * step)
+    return df
+
+
+def _spline(times, values, name):
     from scipy.interpolate import CubicSpline
 
     times, values = np.asarray(times, dtype=float), np.asarray(values, dtype=float)
@@ -65,21 +77,37 @@ def table(times, values, unit, name=None):
         raise ParameterError(f"table {name}: times and values must be 1-D arrays of equal length >= 2")
     if not np.all(np.diff(times) > 0) or not np.all(np.isfinite(values)):
         raise ParameterError(f"table {name}: times must increase strictly and values be finite")
-    spline = CubicSpline(times, values, bc_type="natural", extrapolate=True)
+    return CubicSpline(times, values, bc_type="natural", extrapolate=True)
+
+
+def signal(f, unit, name=None, derivative=None):
+    """A signal of t from a callable ``f(t)``; ``derivative`` (optional) is df/dt."""
+    if not callable(f):
+        raise ParameterError(f"signal {name}: expected a callable of time, got {f!r}")
+    name = name or f"signal{next(_counter)}"
+    base = implementations(f, name)
+    impl = base if derivative is None else (lambda k: f if k == 0 else implementations(derivative, name)(k - 1))
+    return _chain(name, unit, impl)(t)
+
+
+def table(times, values, unit, name=None):
+    """A signal from a measured table: a C² cubic spline (its derivatives are exact)."""
     name = name or f"table{next(_counter)}"
+    return _chain(name, unit, implementations((times, values), name))(t)
 
-    def build(sp, order):
-        suffix = "_d" * order
-        u = unit if order == 0 else f"({unit})/s^{order}"
-        return _make(f"{name}{suffix}", lambda tt, sp=sp: float(sp(tt)) if np.isscalar(tt) else sp(tt),
-                     u, lambda: build(sp.derivative(), order + 1))
 
-    return build(spline, 0)(t)
+def Input(name, unit, default=0.0):
+    """A named input signal: its values are given per simulation with
+    ``simulate(inputs={name: number | callable | (times, values)})`` without
+    recompiling; ``default`` applies when a simulation gives none."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ParameterError(f"Input name {name!r} must be an identifier")
+    return _chain(name, unit, implementations(default, name), is_input=True)(t)
 
 
 def as_signal(value, unit, name):
-    """Number → constant; sympy expression of t → itself; callable → signal;
-    (times, values) pair → table."""
+    """Number → constant; sympy expression of t (or an Input) → itself;
+    callable → signal; (times, values) pair → table."""
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return sympy.Float(value)
     if isinstance(value, sympy.Expr):

@@ -169,13 +169,14 @@ def simulate(model, t_end, **kwargs):
         return _simulate(model, t_end, **kwargs)
 
 
-def _simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, solver="auto",
+def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6, atol=1e-9, solver="auto",
              output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000, max_order=None,
              equilibrium=False):
     """Simulate ``model`` from ``t_start`` to ``t_end`` [s]; returns a Result.
 
     initial: {state name: value} (other states take their declared start);
-    params: {parameter name: value}; output: number of output points (default
+    params: {parameter name: value}; inputs: {Input name: number | callable of t |
+    (times, values)} for the model's bondsim.signals.Input signals; output: number of output points (default
     501) or an array of times; solver: one of SOLVERS; equilibrium: True to
     start from static equilibrium — every state except temperatures (unit K)
     is solved so that its derivative vanishes (a strut settling under a static
@@ -186,6 +187,7 @@ def _simulate(model, t_end, *, initial=None, params=None, rtol=1e-6, atol=1e-9, 
     if not (np.isfinite(t_end) and t_end > t_start):
         raise ValueError(f"t_end = {t_end} must be finite and greater than t_start = {t_start}")
     model.set_parameters(params or {})
+    model.set_inputs(inputs or {})
     initial = dict(initial or {})
     mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_names}
     y = model.initial_vector(initial)
