@@ -290,6 +290,9 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
                 except (ArithmeticError, ValueError):
                     jj[:, :] = np.nan
 
+            fast = _cvode_solve(sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts), tspan, y0)
+            if fast is not None:
+                return fast
             solver_obj = sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts)
             start = solver_obj.init_step(t0, y0)
         else:
@@ -385,6 +388,25 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         keep = ts < t_hit
         return ts[keep], ys[keep], fired, float(t_hit), np.asarray(y_hit, dtype=float)
     return ts, ys, None, None, None
+
+
+def _cvode_solve(solver_obj, tspan, y0):
+    """Fast path: the whole segment in SUNDIALS' own output loop.  Returns None
+    when it does not succeed; the caller then steps output by output (slower in
+    Python, but it diagnoses failures and copes with restarts next to a root)."""
+    try:
+        sol = solver_obj.solve(tspan, y0)
+    except (RuntimeError, ValueError):
+        return None
+    if not sol.success:
+        return None
+    ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+    if sol.t_events is not None and len(sol.t_events):
+        t_hit, y_hit = float(sol.t_events[-1]), np.asarray(sol.y_events[-1], dtype=float)
+        fired = [(k, int(np.sign(d))) for k, d in enumerate(sol.i_events[-1]) if d != 0]
+        keep = ts[1:] < t_hit  # the terminal point is appended; it becomes the event's left limit
+        return ts[1:][keep], ys[1:][keep], fired, t_hit, y_hit
+    return ts[1:], ys[1:], None, None, None
 
 
 def _apply_events(model, t, y, z, fired):
