@@ -9,7 +9,7 @@ import sympy
 
 from ..errors import StructureError
 from ..symbols import t
-from .matching import maximum_matching
+from .matching import augment, maximum_matching
 
 
 class DAEGraph:
@@ -88,35 +88,10 @@ def pantelides(g: DAEGraph, max_rounds=50):
     e2v, v2e = maximum_matching(g.eq_vars, len(g.syms), cand)
     assign = dict(v2e)  # var -> eq
 
-    def augment(i, colour_e, colour_v):
-        colour_e.add(i)
-        stack = [(i, iter(sorted(g.eq_vars[i])))]
-        path = []
-        # iterative DFS for an augmenting path (chains can be long)
-        while stack:
-            eq, it = stack[-1]
-            advanced = False
-            for j in it:
-                if not highest(j):
-                    continue
-                if j not in assign:
-                    path.append((eq, j))
-                    for e_, v_ in path:
-                        assign[v_] = e_
-                    return True
-                if j not in colour_v:
-                    colour_v.add(j)
-                    nxt = assign[j]
-                    path.append((eq, j))
-                    colour_e.add(nxt)
-                    stack.append((nxt, iter(sorted(g.eq_vars[nxt]))))
-                    advanced = True
-                    break
-            if not advanced:
-                stack.pop()
-                if path:
-                    path.pop()
-        return False
+    def augment_from(i, colour_e, colour_v):
+        # alternating paths through highest derivatives only (Pantelides 1988)
+        return augment(i, lambda eq: [j for j in sorted(g.eq_vars[eq]) if highest(j)], assign,
+                       seen=colour_v, visited_eqs=colour_e)
 
     n_original = len(g.exprs)
     matched_eqs = set(assign.values())
@@ -126,7 +101,7 @@ def pantelides(g: DAEGraph, max_rounds=50):
         i = k
         for _round in range(max_rounds):
             ce, cv = set(), set()
-            if augment(i, ce, cv):
+            if augment_from(i, ce, cv):
                 break
             if not g.eq_vars[i]:
                 raise StructureError(

@@ -4,13 +4,51 @@ from __future__ import annotations
 
 
 
+def augment(start, neighbours, v2e, e2v=None, seen=None, visited_eqs=None):
+    """Search an alternating path from the unmatched equation ``start``; if one
+    ends at a free variable, flip it (update ``v2e`` and ``e2v``) and return True.
+
+    ``neighbours(eq)`` gives the candidate variables in a fixed order; ``seen``
+    collects the variables visited and ``visited_eqs`` the equations (Pantelides
+    differentiates those when no path exists).  Iterative, so long chains of
+    components do not hit the recursion limit.
+    """
+    seen = set() if seen is None else seen
+    if visited_eqs is not None:
+        visited_eqs.add(start)
+    stack, path = [(start, iter(neighbours(start)))], []
+    while stack:
+        eq, it = stack[-1]
+        for j in it:
+            if j in seen:
+                continue
+            seen.add(j)
+            path.append((eq, j))
+            if j not in v2e:  # free variable: flip the path
+                for e_, v_ in path:
+                    v2e[v_] = e_
+                    if e2v is not None:
+                        e2v[e_] = v_
+                return True
+            nxt = v2e[j]
+            if visited_eqs is not None:
+                visited_eqs.add(nxt)
+            stack.append((nxt, iter(neighbours(nxt))))
+            break
+        else:
+            stack.pop()
+            if path:
+                path.pop()
+    return False
+
+
 def maximum_matching(eq_vars: list[set[int]], n_vars: int, candidates=None):
     """Maximum matching; returns (eq -> var dict, var -> eq dict).
 
     ``candidates`` restricts the variables each equation may be matched to.
-    A greedy pass, then augmenting paths (iterative DFS) from each unmatched
-    equation; everything iterates in index order, so the result does not
-    depend on hash seeds (the code cache relies on reproducible structure).
+    A greedy pass, then augmenting paths from each unmatched equation;
+    everything iterates in index order, so the result does not depend on hash
+    seeds (the code cache relies on reproducible structure).
     """
     adj = [sorted(vs if candidates is None else vs & candidates) for vs in eq_vars]
     e2v, v2e = {}, {}
@@ -20,33 +58,8 @@ def maximum_matching(eq_vars: list[set[int]], n_vars: int, candidates=None):
                 e2v[i], v2e[j] = j, i
                 break
     for i in range(len(adj)):
-        if i in e2v:
-            continue
-        seen = set()
-        stack = [(i, iter(adj[i]))]
-        path = []  # (equation, variable) pairs along the alternating path
-        while stack:
-            eq, it = stack[-1]
-            advanced = False
-            for j in it:
-                if j in seen:
-                    continue
-                seen.add(j)
-                path.append((eq, j))
-                if j not in v2e:  # free variable: flip the path
-                    for e_, v_ in path:
-                        e2v[e_], v2e[v_] = v_, e_
-                    stack = []
-                    advanced = True
-                    break
-                nxt = v2e[j]
-                stack.append((nxt, iter(adj[nxt])))
-                advanced = True
-                break
-            if not advanced:
-                stack.pop()
-                if path:
-                    path.pop()
+        if i not in e2v:
+            augment(i, adj.__getitem__, v2e, e2v)
     return e2v, v2e
 
 
