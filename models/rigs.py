@@ -24,7 +24,7 @@ def _channels(res, strut, prefix="strut"):
     return res
 
 
-def ramp_stroke(stroke=0.44, duration=3000.0):
+def ramp_stroke(stroke=0.44, duration=600.0):
     """Default slow stroke history: smooth (C²) ramp 0 → stroke over duration [s]."""
     tau = bs.t / duration
     # (for t >= 0; a relation that starts exactly at its zero would never fire)
@@ -32,16 +32,17 @@ def ramp_stroke(stroke=0.44, duration=3000.0):
     return stroke * shape
 
 
-def quasi_static_test(strut, stroke=None, duration=3000.0, output=400, rtol=1e-6, atol=1e-9):
+def quasi_static_test(strut, stroke=None, duration=600.0, output=400, rtol=1e-6, atol=1e-9):
     """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s).
 
     Slow enough means the gas stays near wall temperature, i.e. the duration is
     long against the thermal time constants m·c_v/G of the chambers — with the
     shipped G = 5 W/K about 15 s (primary, 0.10 kg) and 51 s (secondary, 0.35 kg).
     Measured with the ideal gas, the hottest gas temperature is 442 K for a 60 s
-    ramp, 324 K for 600 s and 300 K for 3000 s (wall 293 K); hence the 3000 s
-    default.  The cost hardly depends on the duration (the solver's steps follow
-    the events and the stiffness, not the clock).
+    ramp, 324 K for 600 s and 300 K for 3000 s (wall 293 K).  The default is
+    600 s: slower ramps cost more, because the floating piston then creeps
+    through many more stick–slip cycles near the second-stage knee (Peng–Robinson:
+    4670 located events at 600 s, more than 20000 at 3000 s).
     ``stroke``: a number (ramp target), a sympy expression of bondsim.t, a
     callable, or a (times, strokes) table.
     """

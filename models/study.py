@@ -41,7 +41,7 @@ def _run_case(strut, eos, rig, quasi_duration):
     return eos, rig, data, info, len(res.events), time.perf_counter() - t0
 
 
-def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=3000.0,
+def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=600.0,
               workers=None):
     """Run every rig with every EOS (in parallel worker processes), write figures
     and the table into ``out``; returns the table rows."""
