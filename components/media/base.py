@@ -38,6 +38,14 @@ def _first_bad(values: np.ndarray, bad: np.ndarray) -> float:
     return float(np.asarray(values)[bad].flat[0])
 
 
+def require_positive_state(owner: str, quantity: str, symbol: str, unit: str, values: np.ndarray) -> None:
+    """MediumRangeError naming ``owner`` unless every value is positive and finite."""
+    bad = ~(np.isfinite(values) & (values > 0.0))
+    if bad.any():
+        raise MediumRangeError(
+            f"{owner}: {quantity} must be positive and finite, got {symbol} = {_first_bad(values, bad)!r} {unit}")
+
+
 class _LazyFunctions(dict):
     """numpy functions f(T, v) of the cached expressions, lambdified on first use."""
 
@@ -173,20 +181,12 @@ class HelmholtzEOS(abc.ABC):
     # -- numeric layer -----------------------------------------------------------------
 
     def _check_temperature(self, T: np.ndarray) -> None:
-        bad = ~(np.isfinite(T) & (T > 0.0))
-        if bad.any():
-            raise MediumRangeError(
-                f"{self.name}: temperature must be positive and finite, got T = {_first_bad(T, bad)!r} K"
-            )
+        require_positive_state(self.name, "temperature", "T", "K", T)
 
     def _check_state(self, T: np.ndarray, rho: np.ndarray) -> None:
         """Raise MediumRangeError outside the EOS's domain; subclasses may narrow it."""
         self._check_temperature(T)
-        bad = ~(np.isfinite(rho) & (rho > 0.0))
-        if bad.any():
-            raise MediumRangeError(
-                f"{self.name}: density must be positive and finite, got rho = {_first_bad(rho, bad)!r} kg/m^3"
-            )
+        require_positive_state(self.name, "density", "rho", "kg/m^3", rho)
         bad = 1.0 / rho <= self.v_min
         if bad.any():
             raise MediumRangeError(
@@ -254,11 +254,7 @@ class HelmholtzEOS(abc.ABC):
 
     def _check_pressure_state(self, p: np.ndarray, T: np.ndarray) -> None:
         self._check_temperature(T)
-        bad = ~(np.isfinite(p) & (p > 0.0))
-        if bad.any():
-            raise MediumRangeError(
-                f"{self.name}: pressure must be positive and finite, got p = {_first_bad(p, bad)!r} Pa"
-            )
+        require_positive_state(self.name, "pressure", "p", "Pa", p)
 
     def density(self, p, T):
         """Density [kg/m^3] of the gas (or supercritical) root of p(T, rho) = p.

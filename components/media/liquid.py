@@ -10,7 +10,7 @@ from sympy.codegen.cfunctions import log1p
 
 from bondsim.errors import MediumRangeError, ParameterError
 
-from .base import _first_bad
+from .base import _first_bad, require_positive_state
 from .fluid import _require_positive
 
 P_SYM, T_SYM = sp.symbols("p T", real=True)
@@ -97,9 +97,7 @@ class HydraulicOil:
 
     def _evaluate(self, key: str, p, T):
         p, T = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(T, dtype=float))
-        bad = ~(np.isfinite(T) & (T > 0.0))
-        if bad.any():
-            raise MediumRangeError(f"{self.name}: temperature must be positive and finite, got T = {_first_bad(T, bad)!r} K")
+        require_positive_state(self.name, "temperature", "T", "K", T)
         bad = ~np.isfinite(p)
         if bad.any():
             raise MediumRangeError(f"{self.name}: pressure must be finite, got p = {_first_bad(p, bad)!r} Pa")
