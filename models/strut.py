@@ -57,8 +57,10 @@ class _Strut(Component):
                                               seals["stribeck_velocity"], stuck=seals["stiction"] > 0))
         self.stops = self.add(EndStop("stops", 0.0, stroke, st["stiffness"], st["damping"], st["penetration"]))
         a, b = self.flange_a, self.flange_b
-        self.connect(a, self.lower.housing, self.orifice.stroke_a, self.primary.housing, self.seals.flange_a,
-                     self.stops.flange_a)
+        # the primary chamber has a housing port only when it has moving walls
+        # (the floating piston, or an annulus when the pneumatic area exceeds the hydraulic one)
+        self.connect(a, self.lower.housing, self.orifice.stroke_a, self.seals.flange_a, self.stops.flange_a,
+                     *([self.primary.housing] if walls else []))
         self.connect(b, self.lower.wall, self.orifice.stroke_b, self.seals.flange_b, self.stops.flange_b,
                      *([self.primary.walls["annulus"][2]] if "annulus" in walls else []))
         self.connect(self.lower.port_a, self.orifice.port_a)

@@ -85,3 +85,22 @@ def test_drop_test_ideal_gas_strokes_further_than_peng_robinson_and_energy_close
         # energy in (kinetic + potential − lift work) = strut work up to max stroke;
         # evaluated by trapezoids on the 1 ms output grid, hence the 0.5 % bound
         assert res.info["energy_balance_error"] < 5e-3
+
+
+def test_single_stage_strut_from_a_parameter_file(tmp_path):
+    """kind = "single_stage" needs no secondary keys; a drop closes its energy balance."""
+    text = (DATA / "naval_two_stage.toml").read_text().replace('kind = "two_stage"', 'kind = "single_stage"')
+    cut = text.index("[secondary]"), text.index("[orifice]")
+    text = text[:cut[0]] + text[cut[1]:]
+    cut = text.index("[friction.floating_piston]"), text.index("[end_stops]")
+    text = text[:cut[0]] + text[cut[1]:]
+    path = tmp_path / "single.toml"
+    path.write_text(text)
+    from bondsim.models import SingleStageStrut
+
+    strut = load_strut(path, eos="pr")
+    assert isinstance(strut, SingleStageStrut) and not hasattr(strut, "secondary")
+    res = drop_test(strut, mass=3000.0, sink_speed=3.0)
+    assert 0.05 < res.info["max_stroke"] < 0.45
+    assert res.info["energy_balance_error"] < 5e-3
+    assert np.all(np.isnan(res["p_secondary"]))
