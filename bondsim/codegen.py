@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +17,7 @@ import sympy
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
-from .structure import Assign, ReducedModel, TornBlock
+from .structure import ReducedModel, TornBlock
 from .symbols import t
 
 
@@ -142,7 +141,6 @@ def _forward_gradients(sequence, layout, names, keep=None):
     """Symbols and expressions of d(var)/d(y_k) along the sequence (sparse),
     for the assigned variables in ``keep`` (all if None)."""
     grad = {s: {k: sympy.Integer(1)} for k, s in enumerate(layout.y)}
-    gsym = {}
     steps = []  # (target name, expr)
     for a in _flat_assigns(sequence):
         if keep is not None and a.var not in keep:
@@ -161,7 +159,6 @@ def _forward_gradients(sequence, layout, names, keep=None):
             if e == 0:
                 continue
             sym = sympy.Symbol(f"g_{names[a.var]}_{k}")
-            gsym[(a.var, k)] = sym
             steps.append((sym, e))
             grad[a.var][k] = sym
     return grad, steps

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .codegen import GeneratedCode, Layout
-from .errors import ParameterError, SimulationError
+from .errors import ParameterError
 from .structure import ReducedModel, TornBlock
 
 

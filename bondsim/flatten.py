@@ -14,7 +14,6 @@ import networkx as nx
 import sympy
 
 from .component import Component, Equation, Event, Mode, as_equation
-from .errors import ConnectionError
 from .symbols import ParamInfo, VarInfo, der
 from .units import UnitError
 

@@ -69,39 +69,48 @@ def _scalar_values(model, t, y, z):
             return model.code.outputs(t, np.asarray(y, dtype=float), model._p, z)
 
 
+def _solve_for(model, t, y, z, unknown, residual, xtol):
+    """Newton (scipy hybr) for the entries ``unknown`` of y so that the same rows
+    of ``residual(y, out)`` vanish; the Jacobian rows d(f or g)/dy come from the
+    generated code.  Returns (y, scipy result)."""
+    y = np.array(y, dtype=float)
+    n = len(y)
+    out, jac = np.zeros(n), np.zeros((n, n))
+
+    def fun(x):
+        y[unknown] = x
+        residual(y, out)
+        return out[unknown].copy()
+
+    def fjac(x):
+        y[unknown] = x
+        jac[:] = 0.0
+        model.code.jacobian(t, y, model._p, z, jac)
+        return jac[np.ix_(unknown, unknown)].copy()
+
+    sol = scipy.optimize.root(fun, y[unknown].copy(), jac=fjac, method="hybr", options={"xtol": xtol})
+    if sol.success and np.all(np.isfinite(sol.x)):
+        y[unknown] = sol.x
+    return y, sol
+
+
 def _consistent_tears(model, t, y, z):
     """Solve the torn residuals for the algebraic unknowns at fixed states."""
     ns, nt = len(model.layout.states), len(model.layout.tears)
     if nt == 0:
         return y
-    y = np.array(y, dtype=float)
-    out = np.zeros(ns + nt)
-    yp = np.zeros(ns)
-    jac = np.zeros((ns + nt, ns + nt))
-
-    def fun(x):
-        y[ns:] = x
-        model.code.residual(t, y, np.concatenate([yp, np.zeros(nt)]), model._p, z, out)
-        return out[ns:].copy()
-
-    def fjac(x):
-        y[ns:] = x
-        jac[:] = 0.0
-        model.code.jacobian(t, y, model._p, z, jac)
-        return jac[ns:, ns:].copy()
-
-    sol = scipy.optimize.root(fun, y[ns:].copy(), jac=fjac, method="hybr", options={"xtol": 1e-13})
+    yp = np.zeros(ns + nt)
+    y, sol = _solve_for(model, t, y, z, list(range(ns, ns + nt)),
+                        lambda yy, out: model.code.residual(t, yy, yp, model._p, z, out), 1e-13)
     if not sol.success or not np.all(np.isfinite(sol.x)):
         names = [s.name for s in model.layout.tears]
         raise SimulationError(f"t = {t:.6g} s: cannot make the algebraic unknowns {names} consistent: "
                               f"{sol.message}", t, names)
-    y[ns:] = sol.x
     return y
 
 
 def _equilibrium(model, t, y, z, which):
     """States with zero derivatives: solve f(x) = 0 for the chosen states."""
-    ns = len(model.layout.states)
     names = [s.name for s in model.layout.states]
     if which is True:
         chosen = [k for k, n in enumerate(names) if model.flat.variables.get(n) is None
@@ -111,28 +120,12 @@ def _equilibrium(model, t, y, z, which):
         if unknown:
             raise ValueError(f"equilibrium: {unknown} are not states; states are {names}")
         chosen = [names.index(n) for n in which]
-    y = np.array(y, dtype=float)
-    out = np.zeros(ns)
-    jac = np.zeros((ns, ns))
     if model.layout.tears:
         raise ValueError("equilibrium initialisation is implemented for ODE models (no torn blocks)")
-
-    def fun(x):
-        y[chosen] = x
-        model.code.rhs(t, y, model._p, z, out)
-        return out[chosen].copy()
-
-    def fjac(x):
-        y[chosen] = x
-        jac[:] = 0.0
-        model.code.jacobian(t, y, model._p, z, jac)
-        return jac[np.ix_(chosen, chosen)].copy()
-
-    sol = scipy.optimize.root(fun, y[chosen].copy(), jac=fjac, method="hybr", options={"xtol": 1e-12})
+    y, sol = _solve_for(model, t, y, z, chosen, lambda yy, out: model.code.rhs(t, yy, model._p, z, out), 1e-12)
     if not sol.success or not np.all(np.isfinite(sol.x)):
         raise SimulationError(f"t = {t:.6g} s: no static equilibrium found for {[names[k] for k in chosen]}: "
                               f"{sol.message}", t, [names[k] for k in chosen])
-    y[chosen] = sol.x
     return y
 
 
@@ -380,7 +373,6 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         hits = [(k, te[0]) for k, te in enumerate(sol.t_events) if len(te)]
         k0, t_hit = min(hits, key=lambda kv: kv[1])
         y_hit = sol.y_events[k0][0]
-        code.indicators(t_hit, sol.y[:, -1] if len(ts) else y0, p, z, g)
         before = np.zeros(n_ind)
         prev = ys[-1] if len(ts) and ts[-1] < t_hit else y0
         code.indicators(ts[-1] if len(ts) and ts[-1] < t_hit else t0, prev, p, z, before)
