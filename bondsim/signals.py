@@ -27,20 +27,21 @@ def derivative_name(name, order):
     return name + "_d" * order
 
 
-def _unit(unit, order):
-    return unit if order == 0 else f"({unit})/s^{order}"
+def _unit(unit, order, arg_unit="s"):
+    return unit if order == 0 else f"({unit})/({arg_unit})^{order}"
 
 
-def _chain(name, unit, implementation, order=0, is_input=False):
+def _chain(name, unit, implementation, order=0, is_input=False, arg_unit="s"):
     """Function class ``name_d…d`` (``order`` derivatives) whose value is
-    ``implementation(order)`` and whose fdiff is the next class of the chain."""
+    ``implementation(order)`` and whose fdiff is the next class of the chain.
+    The argument is time by default; ``arg_unit`` declares another (a stroke)."""
     def fdiff(self, argindex=1):
-        return _chain(name, unit, implementation, order + 1, is_input)(self.args[0])
+        return _chain(name, unit, implementation, order + 1, is_input, arg_unit)(self.args[0])
 
     return type(derivative_name(name, order), (sympy.Function,),
                 {"nargs": 1, "_imp_": staticmethod(implementation(order)), "fdiff": fdiff,
-                 "bondsim_unit": _unit(unit, order), "is_real": True, "bondsim_input": is_input,
-                 "bondsim_base": name, "bondsim_default": staticmethod(implementation)})
+                 "bondsim_unit": _unit(unit, order, arg_unit), "bondsim_arg_unit": arg_unit, "is_real": True,
+                 "bondsim_input": is_input, "bondsim_base": name, "bondsim_default": staticmethod(implementation)})
 
 
 def implementations(value, name):
@@ -90,10 +91,11 @@ def signal(f, unit, name=None, derivative=None):
     return _chain(name, unit, impl)(t)
 
 
-def table(times, values, unit, name=None):
-    """A signal from a measured table: a C² cubic spline (its derivatives are exact)."""
+def table(times, values, unit, name=None, arg=t, arg_unit="s"):
+    """A signal from a measured table: a C² cubic spline (its derivatives are exact).
+    A table of another quantity than time takes ``arg`` (a sympy expression) and its ``arg_unit``."""
     name = name or f"table{next(_counter)}"
-    return _chain(name, unit, implementations((times, values), name))(t)
+    return _chain(name, unit, implementations((times, values), name), arg_unit=arg_unit)(arg)
 
 
 def Input(name, unit, default=0.0):

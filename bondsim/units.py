@@ -169,10 +169,11 @@ def dimension_of(expr, dims: dict) -> Dimension | _Wild:
         for a in expr.args:
             dimension_of(a, dims)
         return ONE
-    if hasattr(expr.func, "bondsim_unit"):  # signals: functions of time with a declared unit
+    if hasattr(expr.func, "bondsim_unit"):  # signals and tables: declared result and argument units
+        want = parse_unit(getattr(expr.func, "bondsim_arg_unit", "s"))
         got = dimension_of(expr.args[0], dims)
-        if got is not WILD and got != UNITS["s"]:
-            raise DimensionMismatch(got, UNITS["s"], f"argument of signal {expr.func.__name__}")
+        if got is not WILD and got != want:
+            raise DimensionMismatch(got, want, f"argument of signal {expr.func.__name__}")
         return parse_unit(expr.func.bondsim_unit)
     if isinstance(expr, sympy.Function):
         for a in expr.args:

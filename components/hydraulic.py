@@ -151,24 +151,16 @@ class Orifice(Component):
         if kind == "linear":
             xi = sympy.Min(sympy.Max(self.x / self.L, 0), 1)
             return self.A_ext + (self.A_comp - self.A_ext) * xi
-        from scipy.interpolate import CubicSpline
-
-        sp = CubicSpline(data[0], data[1], bc_type="natural")
-        fn = type(f"{self.name}_pin_area", (sympy.Function,),
-                  {"nargs": 1, "_imp_": staticmethod(lambda x: float(sp(x))),
-                   "fdiff": lambda s, i=1: type(f"{self.name}_pin_darea", (sympy.Function,),
-                                               {"nargs": 1, "_imp_": staticmethod(lambda x: float(sp(x, 1)))})(s.args[0])})
-        return fn(self.x)
+        return _table(data[0], data[1], "m^2", f"{self.name}_pin_area", arg=self.x, arg_unit="m")
 
     def equations(self):
         eqs = []
         area = self.area_law()
-        check = self.pin.kind != "table"
         if self.pin.depends_on_stroke:
             eqs += [sympy.Eq(self.x, self.stroke_b.s - self.stroke_a.s),
                     sympy.Eq(self.stroke_a.f, 0), sympy.Eq(self.stroke_b.f, 0)]
         eqs += [
-            Equation(self.A, area, "metering-pin area law", check_units=check),
+            Equation(self.A, area, "metering-pin area law"),
             sympy.Eq(self.dp, self.port_a.p - self.port_b.p),
             Equation(self.m_flow, self.Cd * self.A * sympy.sqrt(2 * self.rho) * self.dp
                      / (self.dp**2 + self.dp_t**2) ** sympy.Rational(1, 4), "orifice flow (eq. 44, regularised)"),

@@ -89,3 +89,23 @@ def test_closed_oil_chamber_adiabatic_bulk_modulus():
     beta_s = beta / (1 - beta * alpha**2 * T[0] / (rho[0] * cp))
     assert p[-1] - p[0] == pytest.approx(beta_s * np.log(V[0] / V[-1]), rel=2e-3)
     assert T[-1] - T[0] == pytest.approx(alpha * T[0] * (p[-1] - p[0]) / (rho[0] * cp), rel=2e-3)
+
+
+def test_metering_pin_table_area_follows_its_natural_spline_and_is_unit_checked():
+    """A tabulated pin: the orifice area along a prescribed stroke equals scipy's natural
+    cubic spline of the table (an independent evaluation), and the law passes the unit check."""
+    from scipy.interpolate import CubicSpline
+
+    strokes, areas = [0.0, 0.1, 0.2], [4e-5, 3.2e-5, 2e-5]
+    sys_ = bs.System("pin")
+    g, d = sys_.add(Fixed("g")), sys_.add(Position("d", s=0.01 * bs.t))
+    chamber = sys_.add(OilChamber("c", V0=1e-3, area=1e-3, p_start=1e5))
+    orifice = sys_.add(Orifice("o", MeteringPin.table(strokes, areas)))
+    sink = sys_.add(OilChamber("sink", V0=1.0, p_start=1e5))
+    sys_.connect(g.flange, chamber.housing, orifice.stroke_a)
+    sys_.connect(d.flange, chamber.wall, orifice.stroke_b)
+    sys_.connect(chamber.port_a, orifice.port_a)
+    sys_.connect(orifice.port_b, sink.port_a)
+    res = sys_.compile(check_units=True).simulate(15.0)
+    expected = CubicSpline(strokes, areas, bc_type="natural")(res["o.x"])
+    assert np.allclose(res["o.A"], expected, rtol=1e-12, atol=0.0)
