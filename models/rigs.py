@@ -14,8 +14,8 @@ import bondsim as bs
 from bondsim.components import Fixed, Force, Mass, Position, Spring, Damper
 
 
-def _channels(res, strut, prefix="strut"):
-    for channel, name in strut.channels(prefix).items():
+def _channels(res, strut):
+    for channel, name in strut.channels(strut.name).items():
         res.add_channel(channel, res[name], res.units.get(name, ""))
     res.units["stroke_rate"] = "m/s"
     if "p_secondary" not in res:  # single-stage strut
@@ -56,8 +56,8 @@ def quasi_static_test(strut, stroke=None, duration=600.0, output=400, rtol=1e-6,
     system.connect(ground.flange, strut.flange_a)
     system.connect(drive.flange, strut.flange_b)
     model = system.compile()
-    # a kinematically driven strut cannot stick: the seals start slipping
-    res = model.simulate(duration, initial={"strut.seals.stuck": 0.0}, output=output, rtol=rtol, atol=atol)
+    # (the seals' initial-mode rule starts them slipping: a kinematically driven strut cannot stick)
+    res = model.simulate(duration, output=output, rtol=rtol, atol=atol)
     res = _channels(res, strut)
     res.add_channel("force", res["drive.F"], "N")
     res.model = model
@@ -119,7 +119,7 @@ def drop_test(strut, mass=6000.0, sink_speed=6.0, lift_factor=1.0, tyre=None, du
     initial = {piston_v: -float(sink_speed)} if piston_v in model.states else {}
     res = model.simulate(duration, initial=initial, output=output, rtol=rtol, atol=atol)
     res = _channels(res, strut)
-    force = res["strut.flange_b.f"]
+    force = res[f"{strut.name}.flange_b.f"]
     res.add_channel("force", force, "N")
     x, v = res["stroke"], res["stroke_rate"]
     i_max = int(np.argmax(x))
