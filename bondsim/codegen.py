@@ -112,18 +112,97 @@ def _print(expr, names, printer):
 
 
 class _Emitter:
-    def __init__(self, names, printer):
-        self.names, self.printer, self.lines, self.tmp = names, printer, [], 0
+    """Statements ``target = expr`` with a cse per expression; ``stmt`` formats
+    one statement for the target language (Python here, C in bondsim.native)."""
+
+    def __init__(self, names, printer, stmt="    {target} = {code}", memo=None):
+        self.names, self.printer, self.stmt, self.lines, self.tmp = names, printer, stmt, [], 0
+        self.memo = {} if memo is None else memo  # cse results, shared by the printers of one Plan
 
     def emit(self, target, expr):
-        repl, (red,) = sympy.cse([expr], symbols=sympy.numbered_symbols(f"c{self.tmp}_"))
+        key = (self.tmp, expr)
+        if key not in self.memo:
+            self.memo[key] = sympy.cse([expr], symbols=sympy.numbered_symbols(f"c{self.tmp}_"))
+        repl, (red,) = self.memo[key]
         local = dict(self.names)
         for sym, sub in repl:
             self.tmp += 1
             local[sym] = sym.name
-            self.lines.append(f"    {sym.name} = {_print(sub, local, self.printer)}")
-        self.lines.append(f"    {target} = {_print(red, local, self.printer)}")
+            self.lines.append(self.stmt.format(target=sym.name, code=_print(sub, local, self.printer)))
+        self.lines.append(self.stmt.format(target=target, code=_print(red, local, self.printer)))
         self.tmp += 1
+
+
+class Plan:
+    """What the generated functions compute, independent of the target language:
+    names of the solver-vector entries and assigned variables, the evaluation
+    sequence, the state derivatives and torn residuals, the forward-mode
+    Jacobian rows and the event indicators."""
+
+    def __init__(self, reduced: ReducedModel, layout: Layout):
+        self.layout = layout
+        self.names = _names(layout, reduced.sequence)
+        self.assigns = list(_flat_assigns(reduced.sequence))
+        self._depends = {a.var: a.expr.free_symbols for a in self.assigns}
+        self.n_states = len(layout.states)
+        self.residuals = [r for item in reduced.sequence if isinstance(item, TornBlock) for r in item.residuals]
+        self.derivs = [reduced.derivatives[s] for s in layout.states]
+        keep = self.needed(self.derivs + self.residuals)
+        self.grad, self.grad_steps = _forward_gradients(reduced.sequence, layout, self.names, keep)
+        self.grad_names = dict(self.names)
+        for sym, _ in self.grad_steps:
+            self.grad_names[sym] = sym.name
+        # Jacobian rows: {column: expression} of d(f or residual)/dy
+        self.rows = [self.grad.get(d, {}) if d in self.grad else _gradient_of(d, self.grad) for d in self.derivs]
+        self.rows += [_gradient_of(r, self.grad) for r in self.residuals]
+        # indicators: relations, then component events with their activity guards
+        self.indicators = ([(r.indicator, None) for r in reduced.relations]
+                           + [(e.indicator, e.active) for e in reduced.events])
+        self._printed = {}  # per (printer, stmt): each assignment's lines, printed once
+        self._cse = {}  # and the cse of each expression, shared by all printers (it is costly)
+
+    def sparsity(self):
+        out = np.zeros((len(self.rows), len(self.layout.y)), dtype=bool)
+        for i, row in enumerate(self.rows):
+            for k in row:
+                out[i, k] = True
+        return out
+
+    def needed(self, exprs):
+        """Assigned variables the given expressions depend on (transitively)."""
+        need, stack = set(), [s for e in exprs for s in sympy.sympify(e).free_symbols]
+        while stack:
+            sym = stack.pop()
+            if sym in self._depends and sym not in need:
+                need.add(sym)
+                stack.extend(self._depends[sym])
+        return need
+
+    def body(self, printer, targets=None, stmt="    {target} = {code}"):
+        """Straight-line code of the sequence, pruned to what ``targets`` need."""
+        cache_key = (id(printer), stmt)
+        if cache_key not in self._printed:
+            em = _Emitter(self.names, printer, stmt, self._cse)
+            chunks = []
+            for a in self.assigns:
+                start = len(em.lines)
+                em.emit(self.names[a.var], a.expr)
+                chunks.append((a.var, em.lines[start:]))
+            self._printed[cache_key] = (chunks, em.tmp)
+        chunks, tmp = self._printed[cache_key]
+        keep = None if targets is None else self.needed(targets)
+        em = _Emitter(self.names, printer, stmt, self._cse)
+        em.tmp = tmp
+        em.lines = [line for var, lines in chunks if keep is None or var in keep for line in lines]
+        return em
+
+    def jacobian_body(self, printer, stmt="    {target} = {code}"):
+        """The rhs/residual body followed by the gradient statements."""
+        em = self.body(printer, self.derivs + self.residuals, stmt)
+        em.names = self.grad_names
+        for sym, e in self.grad_steps:
+            em.emit(sym.name, e)
+        return em
 
 
 def _header(layout, vector=False):
@@ -229,57 +308,28 @@ class GeneratedCode:
         self.outputs = namespace["outputs"]
         self.values = namespace["values"]
         self.digest = hashlib.sha256(self.source.encode()).hexdigest()[:16]
+        from . import native
+
+        # C versions of the hot functions (None without a compiler: the Python ones serve)
+        self.native = native.build(key, lambda: getattr(self, "plan", None) or Plan(reduced, layout),
+                                   self.functions, len(layout.y))
 
     def _generate(self, reduced, layout):
-        names = _names(layout, reduced.sequence)
+        plan = self.plan = Plan(reduced, layout)
+        names = plan.names
         scalar, vector = _ScalarPrinter({"fully_qualified_modules": True}), _VectorPrinter()
         scalar.registry = vector.registry = self.functions  # every function the code calls
-        n_states = len(layout.states)
-        residuals = [r for item in reduced.sequence if isinstance(item, TornBlock) for r in item.residuals]
-        derivs = [reduced.derivatives[s] for s in layout.states]
         src = []
-
-        assigns = list(_flat_assigns(reduced.sequence))
-        depends = {a.var: a.expr.free_symbols for a in assigns}
-        printed = {}  # per printer: each assignment's lines, printed once (cse is costly)
-
-        def needed(exprs):
-            """Assigned variables the given expressions depend on (transitively)."""
-            need, stack = set(), [s for e in exprs for s in sympy.sympify(e).free_symbols]
-            while stack:
-                sym = stack.pop()
-                if sym in depends and sym not in need:
-                    need.add(sym)
-                    stack.extend(depends[sym])
-            return need
-
-        def body(printer, targets=None):
-            """Straight-line code of the sequence, pruned to what ``targets`` need."""
-            if id(printer) not in printed:
-                em = _Emitter(names, printer)
-                chunks = []
-                for a in assigns:
-                    start = len(em.lines)
-                    em.emit(names[a.var], a.expr)
-                    chunks.append((a.var, em.lines[start:]))
-                printed[id(printer)] = (chunks, em.tmp)
-            chunks, tmp = printed[id(printer)]
-            keep = None if targets is None else needed(targets)
-            em = _Emitter(names, printer)
-            em.tmp = tmp
-            em.lines = [line for var, lines in chunks if keep is None or var in keep for line in lines]
-            return em
-
         # f(t, y, p, z) for ODE; residual for DAE
-        em = body(scalar, derivs + residuals)
-        ret_f = [names[d] if d in names else _print(d, names, scalar) for d in derivs]
+        em = plan.body(scalar, plan.derivs + plan.residuals)
+        ret_f = [names[d] if d in names else _print(d, names, scalar) for d in plan.derivs]
         if layout.tears:  # noqa: SIM108
             src.append("def residual(t, y, yp, p, z, out):")
             src += _header(layout) + em.lines
             for k, d in enumerate(ret_f):
                 src.append(f"    out[{k}] = yp[{k}] - ({d})")
-            for k, r in enumerate(residuals):
-                src.append(f"    out[{n_states + k}] = {_print(r, names, scalar)}")
+            for k, r in enumerate(plan.residuals):
+                src.append(f"    out[{plan.n_states + k}] = {_print(r, names, scalar)}")
         else:
             src.append("def rhs(t, y, p, z, out):")
             src += _header(layout) + em.lines
@@ -287,29 +337,17 @@ class GeneratedCode:
                 src.append(f"    out[{k}] = {d}")
         src.append("")
         # Jacobian d(f or g)/dy by forward mode; dense output array
-        keep = needed(derivs + residuals)
-        grad, steps = _forward_gradients(reduced.sequence, layout, names, keep)
-        em = body(scalar, derivs + residuals)
-        gnames = dict(names)
-        for sym, e in steps:
-            gnames[sym] = sym.name
-            em.names = gnames
-            em.emit(sym.name, e)
+        em = plan.jacobian_body(scalar)
         src.append("def jacobian(t, y, p, z, out):")
         src += _header(layout) + em.lines
-        rows = [grad.get(d, {}) if d in grad else _gradient_of(d, grad) for d in derivs]
-        rows += [_gradient_of(r, grad) for r in residuals]
-        for i, row in enumerate(rows):
+        for i, row in enumerate(plan.rows):
             for k, e in sorted(row.items()):
-                src.append(f"    out[{i}, {k}] = {_print(sympy.sympify(e), gnames, scalar)}")
+                src.append(f"    out[{i}, {k}] = {_print(sympy.sympify(e), plan.grad_names, scalar)}")
         src.append("")
-        self.sparsity = np.zeros((len(rows), len(layout.y)), dtype=bool)
-        for i, row in enumerate(rows):
-            for k in row:
-                self.sparsity[i, k] = True
+        self.sparsity = plan.sparsity()
         # indicators (relations then component events)
-        inds = [(r.indicator, None) for r in reduced.relations] + [(e.indicator, e.active) for e in reduced.events]
-        em = body(scalar, [g for g, _ in inds] + [a for _, a in inds if a is not None])
+        inds = plan.indicators
+        em = plan.body(scalar, [g for g, _ in inds] + [a for _, a in inds if a is not None])
         src.append("def indicators(t, y, p, z, out):")
         src += _header(layout) + em.lines
         for k, (g, active) in enumerate(inds):
@@ -331,7 +369,7 @@ class GeneratedCode:
             if d in names:
                 outs[f"der({state.name})"] = d
         for fname, printer, broadcast in (("outputs", vector, " + 0.0 * t"), ("values", scalar, "")):
-            em = body(printer)
+            em = plan.body(printer)
             src.append(f"def {fname}(t, y, p, z):")
             src += _header(layout) + em.lines
             src.append("    _o = {}")

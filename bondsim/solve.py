@@ -253,37 +253,49 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         tspan = np.append(tspan, t_end)
     if len(model.layout.y) == 0:  # purely algebraic (e.g. everything prescribed): nothing to integrate
         return tspan[1:], np.zeros((len(tspan) - 1, 0)), None, None, None
+    native = code.native.bind(p, z) if code.native is not None else None
     if solver in ("cvode", "ida"):
         import sksundae as sun
 
         opts = dict(rtol=rtol, atol=atol, max_num_steps=max_num_steps, max_step=max_step)
         if max_order:
             opts["max_order"] = int(max_order)
-        if n_ind and solver == "cvode":
-            def eventsfn(t, y, ev):
-                code.indicators(t, y, p, z, ev)
-        elif n_ind:
-            def eventsfn(t, y, yp, ev):
-                code.indicators(t, y, p, z, ev)
         if n_ind:
+            indicators = native["indicators"] if native else lambda t, y, ev: code.indicators(t, y, p, z, ev)
+            if solver == "cvode":
+                def eventsfn(t, y, ev):
+                    indicators(t, y, ev)
+            else:
+                def eventsfn(t, y, yp, ev):
+                    indicators(t, y, ev)
             eventsfn.terminal = [True] * n_ind
             eventsfn.direction = model.event_directions
             opts.update(eventsfn=eventsfn, num_events=n_ind)
-        if solver == "cvode":
-            def rhsfn(t, y, yp):
-                try:
-                    code.rhs(t, y, p, z, yp)
-                except (ArithmeticError, ValueError):
-                    yp[:] = np.nan  # a trial point outside the model's domain: the step is rejected
-
-            def jacfn(t, y, yp, jj):
+        if native:  # C: NaN where a trial point leaves the model's domain, and the step is rejected
+            jacobian = native["jacobian"]
+        else:
+            def jacobian(t, y, jj):
                 jj[:, :] = 0.0
                 try:
                     code.jacobian(t, y, p, z, jj)
                 except (ArithmeticError, ValueError):
                     jj[:, :] = np.nan
+        if solver == "cvode":
+            if native:
+                rhsfn = native["rhs"]
+            else:
+                def rhsfn(t, y, yp):
+                    try:
+                        code.rhs(t, y, p, z, yp)
+                    except (ArithmeticError, ValueError):
+                        yp[:] = np.nan  # a trial point outside the model's domain: the step is rejected
+
+            def jacfn(t, y, yp, jj):
+                jacobian(t, y, jj)
 
             fast = _cvode_solve(sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts), tspan, y0)
+            if code.native is not None:
+                code.native.raise_pending()
             if fast is not None:
                 return fast
             solver_obj = sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts)
@@ -291,16 +303,17 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         else:
             nt = len(model.layout.tears)
             jtmp = np.zeros((ns + nt, ns + nt))
-
-            def resfn(t, y, yp, res):
-                try:
-                    code.residual(t, y, yp, p, z, res)
-                except (ArithmeticError, ValueError):
-                    res[:] = np.nan
+            if native:
+                resfn = native["residual"]
+            else:
+                def resfn(t, y, yp, res):
+                    try:
+                        code.residual(t, y, yp, p, z, res)
+                    except (ArithmeticError, ValueError):
+                        res[:] = np.nan
 
             def jacfn_ida(t, y, yp, res, cj, jj):
-                jtmp[:, :] = 0.0
-                code.jacobian(t, y, p, z, jtmp)
+                jacobian(t, y, jtmp)
                 jj[:, :] = 0.0
                 jj[:ns, :] = -jtmp[:ns, :]
                 jj[ns:, :] = jtmp[ns:, :]
@@ -320,6 +333,8 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         out_t, out_y = [], []
         for tout in tspan[1:]:
             step = solver_obj.step(float(tout), tstop=float(t_end))
+            if code.native is not None:
+                code.native.raise_pending()
             if not step.success:
                 t_fail = float(np.atleast_1d(step.t)[-1])
                 y_fail = np.asarray(step.y, dtype=float).reshape(-1)
@@ -343,20 +358,25 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         raise ValueError(f"{solver} solves ODEs only; this model has torn algebraic blocks (use 'ida')")
     out = np.zeros(ns)
     jj = np.zeros((ns, ns))
+    rhs = native["rhs"] if native else lambda t, y, out: code.rhs(t, y, p, z, out)
+    indicators = native["indicators"] if native else lambda t, y, ev: code.indicators(t, y, p, z, ev)
 
     def fun(t, y):
-        code.rhs(t, y, p, z, out)
+        rhs(t, np.ascontiguousarray(y, dtype=float), out)
         return out.copy()
 
     def jac(t, y):
-        jj[:] = 0.0
-        code.jacobian(t, y, p, z, jj)
+        if native:
+            native["jacobian"](t, np.ascontiguousarray(y, dtype=float), jj)
+        else:
+            jj[:] = 0.0
+            code.jacobian(t, y, p, z, jj)
         return jj.copy()
 
     evs = []
     for k in range(n_ind):
         def ev(t, y, k=k):
-            code.indicators(t, y, p, z, g)
+            indicators(t, np.ascontiguousarray(y, dtype=float), g)
             return g[k]
         ev.terminal, ev.direction = True, 0
         evs.append(ev)

@@ -20,6 +20,10 @@ import sympy
 
 from bondsim import Component, Equation, Event, Translational, der
 
+#: [m] how far beyond a free-range bound the friction lets go again (1 nm: far
+#: below any seal's compliance, far above the rounding of positions of order metres)
+RANGE_HYSTERESIS = 1e-9
+
 
 class KarnoppFriction(Component):
     """Stick–slip friction between flange_a and flange_b.
@@ -133,9 +137,12 @@ class KarnoppFriction(Component):
             Event("velocity reversal", self.dirn * self.v, -1, velocity_zero, active=(1 - stuck) * engaged),
         ]
         if self.free_range:
-            x, lo, hi = self.x, self.x_lo, self.x_hi
+            # leaving needs RANGE_HYSTERESIS beyond the bound: a part that lifts off its seat at
+            # creep speed and sticks a few femtometres later would otherwise see x - x_lo
+            # flip sign with the rounding of positions of order metres, and chatter
+            x, lo, hi, eps = self.x, self.x_lo, self.x_hi, RANGE_HYSTERESIS
             events += [Event("enter free range (lower)", x - lo, +1, engage, active=1 - engaged),
                        Event("enter free range (upper)", hi - x, +1, engage, active=1 - engaged),
-                       Event("leave free range (lower)", x - lo, -1, disengage, active=engaged),
-                       Event("leave free range (upper)", hi - x, -1, disengage, active=engaged)]
+                       Event("leave free range (lower)", x - lo + eps, -1, disengage, active=engaged),
+                       Event("leave free range (upper)", hi - x + eps, -1, disengage, active=engaged)]
         return events

@@ -46,6 +46,52 @@ def require_positive_state(owner: str, quantity: str, symbol: str, unit: str, va
             f"{owner}: {quantity} must be positive and finite, got {symbol} = {_first_bad(values, bad)!r} {unit}")
 
 
+class _PropertyExpressions(dict):
+    """Property expressions in (T_SYM, V_SYM) from the Helmholtz energy a, each
+    derived on first use: for a large EOS (Span's 36 terms) deriving all of
+    them, the sound speed's square root of a huge expression above all, costs
+    seconds that a model which never asks for them should not pay."""
+
+    KEYS = ("a", "p", "u", "h", "s", "cv", "cp", "dpdT_v", "dpdv_T", "w")
+
+    def __init__(self, a: sp.Expr):
+        super().__init__(a=a)
+
+    def __missing__(self, key: str):
+        T, v = T_SYM, V_SYM
+        if key == "p":
+            value = -sp.diff(self["a"], v)
+        elif key == "s":
+            value = -sp.diff(self["a"], T)
+        elif key == "u":  # Gibbs-Helmholtz form: avoids T*ln(T) terms that only cancel numerically
+            value = sp.expand(-T**2 * sp.diff(self["a"] / T, T))
+        elif key == "h":
+            value = self["u"] + self["p"] * v
+        elif key == "cv":
+            value = sp.diff(self["u"], T)
+        elif key == "cp":
+            value = self["cv"] + T * self["dpdT_v"] ** 2 / (-self["dpdv_T"])
+        elif key == "dpdT_v":
+            value = sp.diff(self["p"], T)
+        elif key == "dpdv_T":
+            value = sp.diff(self["p"], v)
+        elif key == "w":
+            value = v * sp.sqrt(-self["cp"] / self["cv"] * self["dpdv_T"])
+        else:
+            raise KeyError(key)
+        self[key] = value
+        return value
+
+    def keys(self):
+        return self.KEYS
+
+    def items(self):
+        return [(k, self[k]) for k in self.KEYS]
+
+    def __iter__(self):
+        return iter(self.KEYS)
+
+
 class _LazyFunctions(dict):
     """numpy functions f(T, v) of the cached expressions, lambdified on first use."""
 
@@ -113,29 +159,8 @@ class HelmholtzEOS(abc.ABC):
     # -- symbolic layer ----------------------------------------------------------------
 
     @cached_property
-    def _expressions(self) -> dict[str, sp.Expr]:
-        T, v = T_SYM, V_SYM
-        a = self.helmholtz(T, v)
-        p = -sp.diff(a, v)
-        s = -sp.diff(a, T)
-        # Gibbs-Helmholtz form: avoids carrying T*ln(T) terms that only cancel numerically.
-        u = sp.expand(-T**2 * sp.diff(a / T, T))
-        dpdT = sp.diff(p, T)
-        dpdv = sp.diff(p, v)
-        cv = sp.diff(u, T)
-        cp = cv + T * dpdT**2 / (-dpdv)
-        return {
-            "a": a,
-            "p": p,
-            "u": u,
-            "h": u + p * v,
-            "s": s,
-            "cv": cv,
-            "cp": cp,
-            "dpdT_v": dpdT,
-            "dpdv_T": dpdv,
-            "w": v * sp.sqrt(-cp / cv * dpdv),
-        }
+    def _expressions(self) -> "_PropertyExpressions":
+        return _PropertyExpressions(self.helmholtz(T_SYM, V_SYM))
 
     @cached_property
     def _numeric(self) -> "_LazyFunctions":

@@ -30,8 +30,7 @@ class OpaqueProperties:
     def __init__(self, expressions: dict, T_sym, v_sym, tag: str):
         self._expressions = expressions
         self._args = (T_sym, v_sym)
-        digest = hashlib.sha1(repr(sorted((k, sp.srepr(e)) for k, e in expressions.items()
-                                          if k in ("a", "p"))).encode()).hexdigest()[:8]
+        digest = hashlib.sha1(repr([(k, sp.srepr(expressions[k])) for k in ("a", "p")]).encode()).hexdigest()[:8]
         self._tag = f"{tag}_{digest}"
         self._classes = {}   # (key, derivative suffix) -> Function class
         self._groups = {}    # (keys, suffix) -> _Group, compiled on first numeric call
@@ -60,10 +59,15 @@ class OpaqueProperties:
                 return r"\mathrm{%s}^{\mathrm{eos}}%s(%s)" % (
                     key.replace("_", r"\_"), marks, ", ".join(printer._print(a) for a in fn.args))
 
+            def c_expression():
+                # the symbolic body, for native code (bondsim.native prints it as a C function)
+                return factory.expression(key, suffix), factory._args
+
             name = f"{self._tag}_{key}" + "".join(f"__d{q}" for q in suffix)
             self._classes[key, suffix] = type(name, (sp.Function,),
                                               {"nargs": 2, "_imp_": staticmethod(numeric), "fdiff": fdiff,
-                                               "_latex": _latex, "is_real": True})
+                                               "_latex": _latex, "is_real": True,
+                                               "c_expression": staticmethod(c_expression)})
         return self._classes[key, suffix]
 
     def _group(self, key, suffix):

@@ -1,0 +1,303 @@
+"""Native code for the solver's hot functions: right-hand side (or residual),
+Jacobian and event indicators, printed as C99 and compiled by the system C
+compiler.
+
+Why: an implicit solver calls these functions hundreds of thousands of times
+in a long run (a quasi-static strut test with thousands of stick–slip events),
+and interpreted Python pays tens of microseconds per call for a strut — far
+more for the Span reference EOS, whose 36 exponential terms enter every
+pressure.  The same :class:`bondsim.codegen.Plan` that gives the Python code
+is printed as C, so both compute the same sequence of operations.
+
+* The compiler is ``$CC`` or ``cc``; the library lands in the code cache
+  (bondsim.cache) next to the Python source, under the same model key, so a
+  second compile() of the same model in any process only loads it.
+* Implemented functions with a symbolic body (opaque EOS properties expose
+  ``c_expression``) become static C functions; any other implemented function
+  (tables, user callables, Input signals) is called back into Python.
+* Without a compiler, or with ``BONDSIM_NATIVE=off``, models run on the
+  generated Python code alone (same results to rounding, slower).
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+
+import sympy
+from sympy.printing.c import C99CodePrinter
+
+from . import cache
+from .codegen import Plan, _Emitter, _print
+
+FORMAT = 1  # bump when the C generator's output changes
+_STMT = "    const double {target} = {code};"
+_CDEF = """
+void rhs(double t, const double *y, const double *p, const double *z, double *out);
+void residual(double t, const double *y, const double *yp, const double *p, const double *z, double *out);
+void jacobian(double t, const double *y, const double *p, const double *z, double *out);
+void indicators(double t, const double *y, const double *p, const double *z, double *out);
+void bondsim_set_callback(double (*cb)(int, int, const double *));
+const char *bondsim_callback_name(int k);
+"""
+_ffi = None
+
+
+def _get_ffi():
+    global _ffi
+    if _ffi is None:
+        import cffi
+
+        _ffi = cffi.FFI()
+        _ffi.cdef(_CDEF)
+    return _ffi
+
+
+def compiler() -> str | None:
+    """Path of the C compiler native code is built with, or None (then: Python only)."""
+    if os.environ.get("BONDSIM_NATIVE", "").lower() in ("off", "0", "no", "false"):
+        return None
+    try:
+        import cffi  # noqa: F401
+    except ImportError:
+        return None
+    cc = os.environ.get("CC") or "cc"
+    return shutil.which(cc) or shutil.which("gcc")
+
+
+class _CPrinter(C99CodePrinter):
+    """C99 printer that knows bondsim's implemented functions."""
+
+    def __init__(self, static, callbacks):
+        super().__init__()
+        self.static, self.callbacks = static, callbacks  # shared with nested printers
+
+    def _print_Piecewise(self, expr):
+        # nested conditional expressions; a Piecewise without a True branch gives NaN
+        out = "NAN"
+        for value, cond in reversed(expr.args):
+            if cond is sympy.true:
+                out = self._print(value)
+            else:
+                out = f"(({self._print(cond)}) ? ({self._print(value)}) : ({out}))"
+        return out
+
+    def _print_Function(self, expr):
+        if not hasattr(expr, "_imp_"):
+            return super()._print_Function(expr)
+        name = expr.func.__name__
+        args = [self._print(a) for a in expr.args]
+        body = getattr(expr.func, "c_expression", None)
+        if body is not None:
+            cname = "f_" + re.sub(r"\W", "_", name)
+            if cname not in self.static:
+                self.static[cname] = None  # reserve: the body may call other functions
+                self.static[cname] = _static_function(cname, body, self.static, self.callbacks)
+            return f"{cname}({', '.join(args)})"
+        if name not in self.callbacks:
+            self.callbacks.append(name)
+        return f"_cb({self.callbacks.index(name)}, {len(args)}, (const double[]){{{', '.join(args)}}})"
+
+
+_functions_printed: dict = {}  # C name -> source, within this process
+
+
+def _static_function(cname, body, static, callbacks):
+    """C source of an implemented function with a symbolic body.  The name of
+    such a function carries a digest of its defining expressions (an opaque EOS
+    property, see components.media.opaque), so its source is kept on disk by
+    name and printed once per machine: printing Span's property derivatives
+    takes seconds, and every model with that EOS needs the same ones."""
+    if cname in _functions_printed:
+        return _functions_printed[cname]
+    folder = cache.cache_dir()
+    path = folder / "functions" / f"{cname}.v{FORMAT}.c" if folder else None
+    if path is not None and path.is_file():
+        text = path.read_text()
+    else:
+        expr, args = body()
+        names = {a: f"a{i}" for i, a in enumerate(args)}
+        em = _Emitter(names, _CPrinter(static, callbacks), _STMT)
+        em.emit("r", expr)
+        params = ", ".join(f"double a{i}" for i in range(len(args)))
+        text = f"static double {cname}({params})\n{{\n" + "\n".join(em.lines) + "\n    return r;\n}\n"
+        if path is not None and "_cb(" not in text:  # a call-back index belongs to one model only
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                part = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+                part.write_text(text)
+                part.replace(path)
+            except OSError:
+                pass
+    if "_cb(" not in text:
+        _functions_printed[cname] = text
+    return text
+
+
+def _header(layout):
+    lines = [f"    const double y{k} = y[{k}];" for k in range(len(layout.y))]
+    lines += [f"    const double p{k} = p[{k}];" for k in range(len(layout.params))]
+    lines += [f"    const double z{k} = z[{k}];" for k in range(len(layout.modes))]
+    return lines
+
+
+def c_source(plan: Plan) -> str:
+    """C99 source of rhs (or residual), jacobian and indicators for ``plan``."""
+    static, callbacks = {}, []
+    printer = _CPrinter(static, callbacks)
+    layout, names = plan.layout, plan.names
+    n = len(layout.y)
+    fns = []
+    em = plan.body(printer, plan.derivs + plan.residuals, _STMT)
+    ret_f = [names[d] if d in names else _print(d, names, printer) for d in plan.derivs]
+    if layout.tears:
+        fns.append("void residual(double t, const double *y, const double *yp, const double *p, "
+                   "const double *z, double *out)\n{")
+        fns += _header(layout) + em.lines
+        fns += [f"    out[{k}] = yp[{k}] - ({d});" for k, d in enumerate(ret_f)]
+        fns += [f"    out[{plan.n_states + k}] = {_print(r, names, printer)};" for k, r in enumerate(plan.residuals)]
+    else:
+        fns.append("void rhs(double t, const double *y, const double *p, const double *z, double *out)\n{")
+        fns += _header(layout) + em.lines
+        fns += [f"    out[{k}] = {d};" for k, d in enumerate(ret_f)]
+    fns.append("}\n")
+    em = plan.jacobian_body(printer, _STMT)
+    fns.append("void jacobian(double t, const double *y, const double *p, const double *z, double *out)\n{")
+    fns += _header(layout) + em.lines
+    fns.append(f"    memset(out, 0, {n * n} * sizeof(double));")
+    for i, row in enumerate(plan.rows):
+        for k, e in sorted(row.items()):
+            fns.append(f"    out[{i * n + k}] = {_print(sympy.sympify(e), plan.grad_names, printer)};")
+    fns.append("}\n")
+    inds = plan.indicators
+    em = plan.body(printer, [g for g, _ in inds] + [a for _, a in inds if a is not None], _STMT)
+    fns.append("void indicators(double t, const double *y, const double *p, const double *z, double *out)\n{")
+    fns += _header(layout) + em.lines
+    for k, (g, active) in enumerate(inds):
+        value = _print(g, names, printer)
+        if active is not None:  # an inactive event is held away from zero
+            value = f"(({_print(active, names, printer)}) != 0) ? ({value}) : 1.0"
+        fns.append(f"    out[{k}] = {value};")
+    fns.append("}\n")
+    head = [
+        "/* generated by bondsim from the reduced model; do not edit */",
+        "#include <math.h>", "#include <stdbool.h>", "#include <string.h>", "",
+        "typedef double (*bondsim_cb)(int, int, const double *);",
+        "static bondsim_cb cb_python = 0;",
+        "void bondsim_set_callback(bondsim_cb f) { cb_python = f; }",
+        "static double _cb(int k, int n, const double *a) { return cb_python ? cb_python(k, n, a) : NAN; }",
+        "static const char *cb_names[] = {" + "".join(f'"{c}", ' for c in callbacks) + "0};",
+        "const char *bondsim_callback_name(int k) { return cb_names[k]; }", "",
+    ]
+    return "\n".join(head + [s for s in static.values()] + fns) + "\n"
+
+
+def _compile(source: str, target: Path, cc: str) -> None:
+    with tempfile.TemporaryDirectory(prefix="bondsim-cc-") as tmp:
+        c_file, so_file = Path(tmp) / "model.c", Path(tmp) / "model.so"
+        c_file.write_text(source)
+        cmd = [cc, "-O1", "-fPIC", "-shared", "-o", str(so_file), str(c_file), "-lm"]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+        part = target.with_name(f"{target.name}.{os.getpid()}.tmp")
+        shutil.copyfile(so_file, part)
+        part.replace(target)  # atomic: parallel workers never load half a library
+
+
+class NativeCode:
+    """The compiled library of one model, with Python-callable wrappers.
+
+    ``bind(p, z)`` returns the per-segment callables the solvers take:
+    rhs(t, y, out), residual(t, y, yp, out), jacobian(t, y, out) (dense,
+    row-major n×n) and indicators(t, y, out).
+    """
+
+    def __init__(self, path: Path, functions: dict, n: int):
+        ffi = _get_ffi()
+        self.lib = ffi.dlopen(str(path))
+        self.n = n
+        self.functions = functions  # looked up at call time: Input signals can be swapped
+        names, k = [], 0
+        while True:
+            name = self.lib.bondsim_callback_name(k)
+            if name == ffi.NULL:
+                break
+            names.append(ffi.string(name).decode())
+            k += 1
+        self.callback_names = names
+        self.error = None
+        if names:
+            def dispatch(k, n_args, args):
+                return float(self.functions[names[k]](*(args[i] for i in range(n_args))))
+
+            def onerror(exc_type, exc_value, tb):
+                # a trial point outside a function's domain is NaN (the step is rejected);
+                # anything else is a bug in the function, raised after the solver returns
+                if not issubclass(exc_type, (ArithmeticError, ValueError)) and self.error is None:
+                    self.error = exc_value
+
+            self._callback = ffi.callback("double(int, int, const double *)", dispatch,
+                                          error=float("nan"), onerror=onerror)
+            self.lib.bondsim_set_callback(self._callback)
+
+    def raise_pending(self):
+        """Raise an exception a called-back Python function raised during a solver run."""
+        if self.error is not None:
+            err, self.error = self.error, None
+            raise err
+
+    def bind(self, p, z):
+        ffi, lib = _get_ffi(), self.lib
+        fb, D = ffi.from_buffer, ffi.typeof("double[]")
+        pp, zp = fb(D, p), fb(D, z)
+        out = {}
+        try:
+            f_rhs = lib.rhs
+            out["rhs"] = lambda t, y, yp: f_rhs(t, fb(D, y), pp, zp, fb(D, yp))
+        except AttributeError:  # a DAE library has a residual instead
+            f_res = lib.residual
+            out["residual"] = lambda t, y, yp, res: f_res(t, fb(D, y), fb(D, yp), pp, zp,
+                                                           fb(D, res))
+        f_jac, f_ind = lib.jacobian, lib.indicators
+        out["jacobian"] = lambda t, y, jj: f_jac(t, fb(D, y), pp, zp, fb(D, jj))
+        out["indicators"] = lambda t, y, ev: f_ind(t, fb(D, y), pp, zp, fb(D, ev))
+        out["_keep"] = (pp, zp, p, z)  # the buffers must outlive the callables
+        return out
+
+
+_warned = False
+
+
+def build(key: str, plan_factory, functions: dict, n: int) -> NativeCode | None:
+    """Load the model's library from the cache or compile it; None if no compiler
+    is available or compiling fails (with a warning: the model runs in Python)."""
+    global _warned
+    cc = compiler()
+    if cc is None:
+        return None
+    folder = cache.cache_dir()
+    name = f"{key}.native{FORMAT}.so"
+    target = folder / name if folder else None
+    try:
+        if target is None or not target.is_file():
+            source = c_source(plan_factory())
+            if target is None:
+                tmp = tempfile.mkdtemp(prefix="bondsim-native-")
+                target = Path(tmp) / name
+            else:
+                folder.mkdir(parents=True, exist_ok=True)
+                part = folder / f"{key}.native{FORMAT}.{os.getpid()}.c"
+                part.write_text(source)  # kept beside the library, for reading
+                part.replace(folder / f"{key}.native{FORMAT}.c")
+            _compile(source, target, cc)
+        return NativeCode(target, functions, n)
+    except (OSError, RuntimeError) as exc:
+        if not _warned:
+            warnings.warn(f"bondsim: native code unavailable ({exc}); using generated Python code", stacklevel=3)
+            _warned = True
+        return None

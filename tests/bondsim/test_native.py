@@ -1,0 +1,125 @@
+"""Native (C) code against the generated Python code of the same model: the
+same numbers for rhs, Jacobian and indicators (opaque Span EOS functions and
+event relations included), Python call-backs for functions without a symbolic
+body, errors of such call-backs raised rather than turned into numbers, and
+the fallback to Python when no compiler is there."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy
+
+import bondsim as bs
+import bondsim.native as native
+from bondsim.components import EndStop, Fixed, Force, GasChamber, KarnoppFriction, Mass, Position
+from bondsim.components.media import SpanNitrogen
+
+pytestmark = pytest.mark.skipif(native.compiler() is None, reason="no C compiler (or cffi) on this machine")
+
+
+def _span_spring():
+    """Span nitrogen chamber squeezed by a prescribed piston: opaque EOS functions in C."""
+    sys = bs.System("span_spring")
+    gas = sys.add(GasChamber("gas", eos=SpanNitrogen(), V0=1e-3, p0=10e6, T0=293.15, area=1e-3))
+    ground, piston = sys.add(Fixed("ground")), sys.add(Position("piston", s=0.5 * sympy.sin(bs.t)))
+    sys.connect(gas.housing, ground.flange)
+    sys.connect(gas.wall, piston.flange)
+    return sys.compile()
+
+
+def _block_on_stop():
+    """Stick–slip block against an end stop: relations and guarded events in C."""
+    sys = bs.System("block_stop")
+    body, ground = sys.add(Mass("body", m=10.0)), sys.add(Fixed("ground"))
+    fric = sys.add(KarnoppFriction("fric", F_S=500.0, F_C=300.0, V_S=0.05))
+    stop = sys.add(EndStop("stop", -1.0, 0.05, 1e6, 1e3))
+    push = sys.add(Force("push", F=800.0 * sympy.sin(3 * bs.t)))
+    sys.connect(ground.flange, fric.flange_a, stop.flange_a)
+    sys.connect(fric.flange_b, stop.flange_b, body.flange, push.flange)
+    return sys.compile()
+
+
+def _compare(model, states, t=0.3):
+    """max relative difference of native and Python rhs, Jacobian and indicators."""
+    code, p, z = model.code, model._p, model.initial_mode_vector()
+    n, ni = len(model.layout.y), model.n_indicators
+    fns = code.native.bind(p, z)
+    worst = 0.0
+    for y in states:
+        pairs = []
+        a, b = np.zeros(n), np.zeros(n)
+        code.rhs(t, y, p, z, a)
+        fns["rhs"](t, y, b)
+        pairs.append((a, b))
+        ja, jb = np.zeros((n, n)), np.zeros((n, n))
+        code.jacobian(t, y, p, z, ja)
+        fns["jacobian"](t, y, jb)
+        pairs.append((ja.ravel(), jb.ravel()))
+        ga, gb = np.zeros(ni), np.zeros(ni)
+        code.indicators(t, y, p, z, ga)
+        fns["indicators"](t, y, gb)
+        pairs.append((ga, gb))
+        for u, v in pairs:
+            assert np.array_equal(np.isfinite(u), np.isfinite(v))
+            fin = np.isfinite(u)
+            assert np.array_equal(u[~fin], v[~fin])  # the same infinities
+            scale = np.maximum(np.abs(u[fin]), 1e-300)
+            worst = max(worst, float(np.max(np.abs(u[fin] - v[fin]) / scale, initial=0.0)))
+    return worst
+
+
+@pytest.mark.parametrize("build", [_span_spring, _block_on_stop])
+def test_native_code_equals_python_code(build):
+    model = build()
+    assert model.code.native is not None
+    rng = np.random.default_rng(7)
+    y0 = model.initial_vector({})
+    states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0))
+              for _ in range(8)]
+    worst = _compare(model, states)
+    assert worst <= 1e-11, worst  # rounding only (measured about 1e-14 .. 3e-12)
+
+
+def test_native_and_python_simulations_agree():
+    model = _block_on_stop()
+    res_c = model.simulate(4.0, rtol=1e-10, atol=1e-12, output=81)
+    lib, model.code.native = model.code.native, None
+    try:
+        res_py = model.simulate(4.0, rtol=1e-10, atol=1e-12, output=81)
+    finally:
+        model.code.native = lib
+    assert [e.name for e in res_c.events] == [e.name for e in res_py.events]
+    assert np.allclose([e.time for e in res_c.events], [e.time for e in res_py.events], rtol=0, atol=1e-8)
+    assert np.allclose(res_c["body.s"], res_py["body.s"], rtol=1e-7, atol=1e-10)
+
+
+def _pushed(name):
+    sys = bs.System(name)
+    m, f = sys.add(Mass("m", m=2.0)), sys.add(Force("f", F=bs.Input("load", "N")))
+    sys.connect(m.flange, f.flange)
+    return sys.compile()
+
+
+def test_function_without_symbolic_body_is_called_back():
+    model = _pushed("pushed_native")
+    assert model.code.native.callback_names  # the Input signal is evaluated in Python
+    res = model.simulate(1.0, inputs={"load": lambda t: 6.0 * t}, rtol=1e-10, atol=1e-12)
+    assert res["m.s"][-1] == pytest.approx(1.0 / 2.0, rel=1e-7)  # s = F' t³/(6m)
+
+
+def test_error_in_a_called_back_function_is_raised():
+    model = _pushed("pushed_error")
+
+    def broken(t):
+        raise TypeError("load curve not defined here")
+
+    with pytest.raises(TypeError, match="load curve not defined"):
+        model.simulate(1.0, inputs={"load": broken})
+
+
+def test_without_a_compiler_the_python_code_runs(monkeypatch):
+    monkeypatch.setattr(native, "compiler", lambda: None)
+    model = _pushed("pushed_python_only")
+    assert model.code.native is None
+    res = model.simulate(1.0, inputs={"load": 4.0}, rtol=1e-10, atol=1e-12)
+    assert res["m.s"][-1] == pytest.approx(1.0, rel=1e-8)  # s = F t²/(2m)
