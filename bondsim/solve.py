@@ -280,6 +280,11 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
                     code.jacobian(t, y, p, z, jj)
                 except (ArithmeticError, ValueError):
                     jj[:, :] = np.nan
+        if solver == "cvode" and native:  # the whole segment in C, when the CVODE driver builds
+            fast = code.native.cvode_segment(p, z, t0, y0, tspan[1:], rtol, atol, max_step, max_num_steps,
+                                             max_order, model.event_directions)
+            if fast is not None:
+                return fast
         if solver == "cvode":
             if native:
                 rhsfn = native["rhs"]

@@ -123,3 +123,13 @@ def test_without_a_compiler_the_python_code_runs(monkeypatch):
     assert model.code.native is None
     res = model.simulate(1.0, inputs={"load": 4.0}, rtol=1e-10, atol=1e-12)
     assert res["m.s"][-1] == pytest.approx(1.0, rel=1e-8)  # s = F t²/(2m)
+
+
+def test_cvode_segments_run_in_the_c_driver():
+    # with SUNDIALS from scikit-sundae and a compiler, every CVODE segment runs in C
+    if native.cvode_driver() is None:
+        pytest.skip("SUNDIALS libraries of scikit-sundae not found")
+    model = _pushed("pushed_driver")
+    res = model.simulate(1.0, inputs={"load": 4.0}, rtol=1e-10, atol=1e-12)
+    assert res["m.s"][-1] == pytest.approx(1.0, rel=1e-8)
+    assert model.code.native.last_stats["nsteps"] > 0
