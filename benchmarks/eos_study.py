@@ -11,7 +11,7 @@ Prints
     compile / simulate.
 
 Run: python benchmarks/eos_study.py [--skip-study] [--out DIR]
-(the study takes about 5 minutes on 2 cores).
+(the study takes about 20 s on 2 cores with a filled code cache, 35 s without).
 """
 from __future__ import annotations
 

@@ -196,11 +196,17 @@ def c_source(plan: Plan) -> str:
     return "\n".join(head + [s for s in static.values()] + fns) + "\n"
 
 
+#: Above this many lines of C the optimiser is switched off: gcc -O1 needs 19 s for the 41000
+#: lines of a 1000-mass chain, -O0 1.6 s, and a model that large spends its time in linear algebra.
+OPTIMISE_LINES = 10000
+
+
 def _compile(source: str, target: Path, cc: str, extra=()) -> None:
     with tempfile.TemporaryDirectory(prefix="bondsim-cc-") as tmp:
         c_file, so_file = Path(tmp) / "model.c", Path(tmp) / "model.so"
         c_file.write_text(source)
-        cmd = [cc, "-O1", "-fPIC", "-shared", "-o", str(so_file), str(c_file), *extra, "-lm"]
+        level = "-O1" if source.count("\n") <= OPTIMISE_LINES else "-O0"
+        cmd = [cc, level, "-fPIC", "-shared", "-o", str(so_file), str(c_file), *extra, "-lm"]
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")

@@ -24,7 +24,7 @@ def _channels(res, strut):
     return res
 
 
-def ramp_stroke(stroke=0.44, duration=600.0):
+def ramp_stroke(stroke=0.44, duration=6000.0):
     """Default slow stroke history: smooth (C²) ramp 0 → stroke over duration [s]."""
     tau = bs.t / duration
     # (for t >= 0; a relation that starts exactly at its zero would never fire)
@@ -32,17 +32,29 @@ def ramp_stroke(stroke=0.44, duration=600.0):
     return stroke * shape
 
 
-def quasi_static_test(strut, stroke=None, duration=600.0, output=400, rtol=1e-6, atol=1e-9):
+def loading_curve(stroke, force):
+    """The loading branch of a force–stroke record: the samples at which the
+    stroke reaches a new maximum (so a force at stroke x is read where the
+    strut first gets there, not where it creeps or rests later)."""
+    stroke, force = np.asarray(stroke, dtype=float), np.asarray(force, dtype=float)
+    reached = np.maximum.accumulate(stroke)
+    new = np.concatenate([[True], stroke[1:] > reached[:-1]])
+    return stroke[new], force[new]
+
+
+def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6, atol=1e-9):
     """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s).
 
     Slow enough means the gas stays near wall temperature, i.e. the duration is
     long against the thermal time constants m·c_v/G of the chambers — with the
     shipped G = 5 W/K about 15 s (primary, 0.10 kg) and 51 s (secondary, 0.35 kg).
-    Measured with the ideal gas, the hottest gas temperature is 442 K for a 60 s
-    ramp, 324 K for 600 s and 300 K for 3000 s (wall 293 K).  The default is
-    600 s: slower ramps cost more, because the floating piston then creeps
-    through many more stick–slip cycles near the second-stage knee (Peng–Robinson:
-    4670 located events at 600 s, more than 20000 at 3000 s).
+    Measured with the Span EOS (wall 293 K), the hottest gas is 502 K for a
+    60 s ramp, 339 K for 600 s, 303 K for 3000 s and 298 K for the default
+    6000 s; the force at 0.40 m is 462, 341, 301 and 295 kN, against 292 kN
+    for a 12000 s ramp (so the default is within 1 % of the isothermal curve).
+    A slower ramp costs hardly more: the floating piston's stick–slip cycles
+    (about 2000 with Span, each two located events) are set by the friction
+    and the second-stage force range, not by the ramp speed.
     ``stroke``: a number (ramp target), a sympy expression of bondsim.t, a
     callable, or a (times, strokes) table.
     """

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .params import load_strut
-from .rigs import drop_test, dynamic_test, quasi_static_test
+from .rigs import drop_test, dynamic_test, loading_curve, quasi_static_test
 
 EOS_LIST = (("ideal", "Ideal gas"), ("vdw", "van der Waals"), ("rks", "Redlich-Kwong-Soave"),
             ("pr", "Peng-Robinson"), ("span", "Span et al. (reference)"))
@@ -41,7 +41,7 @@ def _run_case(strut, eos, rig, quasi_duration):
     return eos, rig, data, info, len(res.events), time.perf_counter() - t0
 
 
-def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=600.0,
+def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=6000.0,
               workers=None):
     """Run every rig with every EOS (in parallel worker processes), write figures
     and the table into ``out``; returns the table rows."""
@@ -69,8 +69,9 @@ def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progr
         dyn, _ = results[key, "dynamic"]
         drop, drop_info = results[key, "drop"]
         row = {"eos": label}
+        loading = loading_curve(qs["stroke"], qs["force"])
         for x in (0.30, 0.40, 0.44):
-            row[f"F_qs@{x:.2f}m [kN]"] = float(np.interp(x, qs["stroke"], qs["force"])) / 1e3
+            row[f"F_qs@{x:.2f}m [kN]"] = float(np.interp(x, *loading)) / 1e3
         row["dyn max stroke [m]"] = float(np.max(dyn["stroke"]))
         row["drop max stroke [m]"] = drop_info["max_stroke"]
         row["drop max force [kN]"] = drop_info["max_force"] / 1e3
