@@ -196,6 +196,19 @@ class Plan:
         em.lines = [line for var, lines in chunks if keep is None or var in keep for line in lines]
         return em
 
+    def indicator_code(self, printer, guard, stmt="    {target} = {code}"):
+        """(body, printed value of each indicator); an inactive event's indicator
+        is held away from zero by ``guard``, a format of ``value`` and ``active``."""
+        inds = self.indicators
+        em = self.body(printer, [g for g, _ in inds] + [a for _, a in inds if a is not None], stmt)
+        values = []
+        for g, active in inds:
+            value = _print(g, self.names, printer)
+            if active is not None:
+                value = guard.format(value=value, active=_print(active, self.names, printer))
+            values.append(value)
+        return em, values
+
     def jacobian_body(self, printer, stmt="    {target} = {code}"):
         """The rhs/residual body followed by the gradient statements."""
         em = self.body(printer, self.derivs + self.residuals, stmt)
@@ -346,15 +359,10 @@ class GeneratedCode:
         src.append("")
         self.sparsity = plan.sparsity()
         # indicators (relations then component events)
-        inds = plan.indicators
-        em = plan.body(scalar, [g for g, _ in inds] + [a for _, a in inds if a is not None])
+        em, values = plan.indicator_code(scalar, "({value}) if ({active}) != 0 else 1.0")
         src.append("def indicators(t, y, p, z, out):")
         src += _header(layout) + em.lines
-        for k, (g, active) in enumerate(inds):
-            value = _print(g, names, scalar)
-            if active is not None:  # an inactive event is held away from zero
-                value = f"({value}) if ({_print(active, names, scalar)}) != 0 else 1.0"
-            src.append(f"    out[{k}] = {value}")
+        src += [f"    out[{k}] = {value}" for k, value in enumerate(values)]
         src.append("")
         # outputs: every flat variable — vectorised over time (numpy) for result
         # series, and scalar (math) for single instants such as event affects
