@@ -168,6 +168,20 @@ class Plan:
                 out[i, k] = True
         return out
 
+    def csc(self):
+        """The Jacobian's pattern in compressed-column form, every diagonal entry
+        included (the solver's iteration matrix is I − γJ): (column pointers,
+        row indices, [(row, column)] in that order)."""
+        n = len(self.layout.y)
+        entries = {(i, k) for i, row in enumerate(self.rows) for k in row} | {(i, i) for i in range(n)}
+        order = sorted(entries, key=lambda ik: (ik[1], ik[0]))
+        colptr = [0] * (n + 1)
+        for _, k in order:
+            colptr[k + 1] += 1
+        for k in range(n):
+            colptr[k + 1] += colptr[k]
+        return colptr, [i for i, _ in order], order
+
     def needed(self, exprs):
         """Assigned variables the given expressions depend on (transitively)."""
         need, stack = set(), [s for e in exprs for s in sympy.sympify(e).free_symbols]

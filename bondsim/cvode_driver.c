@@ -32,6 +32,11 @@ SUNMatrix SUNDenseMatrix(sunindextype M, sunindextype N, SUNContext ctx);
 sunrealtype *SUNDenseMatrix_Data(SUNMatrix A);
 void SUNMatDestroy(SUNMatrix A);
 SUNLinearSolver SUNLinSol_Dense(N_Vector y, SUNMatrix A, SUNContext ctx);
+SUNMatrix SUNSparseMatrix(sunindextype M, sunindextype N, sunindextype NNZ, int sparsetype, SUNContext ctx);
+sunrealtype *SUNSparseMatrix_Data(SUNMatrix A);
+sunindextype *SUNSparseMatrix_IndexValues(SUNMatrix A);
+sunindextype *SUNSparseMatrix_IndexPointers(SUNMatrix A);
+SUNLinearSolver SUNLinSol_SuperLUMT(N_Vector y, SUNMatrix A, int num_threads, SUNContext ctx);
 int SUNLinSolFree(SUNLinearSolver S);
 void *CVodeCreate(int lmm, SUNContext ctx);
 int CVodeInit(void *mem, CVRhsFn f, sunrealtype t0, N_Vector y0);
@@ -56,14 +61,16 @@ void CVodeFree(void **mem);
 #define CV_NORMAL 1
 #define CV_ROOT_RETURN 2
 #define CV_MEM_FAIL (-20)
+#define CSC_MAT 0
 
 typedef void (*model_fn)(double, const double *, const double *, const double *, double *);
 
 typedef struct {
-    int n;
+    int n, nnz, sparse;
     model_fn rhs, jac, ind;
     const double *p, *z;
-    double *jbuf;
+    const int *colptr, *rowind; /* the Jacobian's pattern, compressed columns */
+    double *jbuf;               /* its nnz values */
 } model_t;
 
 /* A trial point outside the model's domain gives non-finite numbers: a
@@ -89,12 +96,24 @@ static int f_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *data
 {
     model_t *m = data;
     int n = m->n;
-    double *col_major = SUNDenseMatrix_Data(J);
-    m->jac(t, N_VGetArrayPointer(y), m->p, m->z, m->jbuf); /* row-major */
-    for (int i = 0; i < n; i++)
+    m->jac(t, N_VGetArrayPointer(y), m->p, m->z, m->jbuf);
+    if (m->sparse) { /* the pattern is set again: the linear solver may reorder it */
+        sunrealtype *values = SUNSparseMatrix_Data(J);
+        sunindextype *rows = SUNSparseMatrix_IndexValues(J), *cols = SUNSparseMatrix_IndexPointers(J);
+        for (int k = 0; k <= n; k++)
+            cols[k] = m->colptr[k];
+        for (int q = 0; q < m->nnz; q++) {
+            rows[q] = m->rowind[q];
+            values[q] = m->jbuf[q];
+        }
+    } else {
+        double *col_major = SUNDenseMatrix_Data(J);
+        memset(col_major, 0, sizeof(double) * (size_t)n * (size_t)n);
         for (int k = 0; k < n; k++)
-            col_major[k * n + i] = m->jbuf[i * n + k];
-    return all_finite(m->jbuf, n * n) ? 0 : 1;
+            for (int q = m->colptr[k]; q < m->colptr[k + 1]; q++)
+                col_major[(size_t)k * n + m->rowind[q]] = m->jbuf[q];
+    }
+    return all_finite(m->jbuf, m->nnz) ? 0 : 1;
 }
 
 static int f_root(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
@@ -112,7 +131,8 @@ static int f_root(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
                           const double *p, const double *z, double t0, const double *y0, int n_out,
                           const double *t_out, double rtol, double atol, double max_step, long max_steps,
-                          int max_order, double *t_res, double *y_res, int *n_res, double *t_root, double *y_root,
+                          int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
+                          double *t_res, double *y_res, int *n_res, double *t_root, double *y_root,
                           int *roots_found, long *stats)
 {
     SUNContext ctx = NULL;
@@ -121,20 +141,20 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
     SUNLinearSolver LS = NULL;
     void *mem = NULL;
     int flag = CV_MEM_FAIL, *dirs = NULL;
-    model_t m = {n, (model_fn)rhs, (model_fn)jac, (model_fn)ind, p, z, NULL};
+    model_t m = {n, nnz, sparse, (model_fn)rhs, (model_fn)jac, (model_fn)ind, p, z, colptr, rowind, NULL};
 
     *n_res = 0;
-    m.jbuf = malloc(sizeof(double) * (size_t)(n * n > 0 ? n * n : 1));
+    m.jbuf = malloc(sizeof(double) * (size_t)(nnz > 0 ? nnz : 1));
     if (!m.jbuf || SUNContext_Create(0, &ctx) != 0)
         goto done;
     SUNContext_ClearErrHandlers(ctx); /* flags are returned; nothing is printed */
     y = N_VNew_Serial(n, ctx);
-    A = SUNDenseMatrix(n, n, ctx);
+    A = sparse ? SUNSparseMatrix(n, n, nnz, CSC_MAT, ctx) : SUNDenseMatrix(n, n, ctx);
     mem = CVodeCreate(CV_BDF, ctx);
     if (!y || !A || !mem)
         goto done;
     memcpy(N_VGetArrayPointer(y), y0, sizeof(double) * (size_t)n);
-    LS = SUNLinSol_Dense(y, A, ctx);
+    LS = sparse ? SUNLinSol_SuperLUMT(y, A, 1, ctx) : SUNLinSol_Dense(y, A, ctx);
     if (!LS)
         goto done;
     if ((flag = CVodeInit(mem, f_rhs, t0, y)) < 0 || (flag = CVodeSetUserData(mem, &m)) < 0

@@ -28,13 +28,14 @@ import tempfile
 import warnings
 from pathlib import Path
 
+import numpy as np
 import sympy
 from sympy.printing.c import C99CodePrinter
 
 from . import cache
 from .codegen import Plan, _Emitter, _print
 
-FORMAT = 1  # bump when the C generator's output changes
+FORMAT = 2  # bump when the C generator's output changes
 _STMT = "    const double {target} = {code};"
 _CDEF = """
 void rhs(double t, const double *y, const double *p, const double *z, double *out);
@@ -43,6 +44,9 @@ void jacobian(double t, const double *y, const double *p, const double *z, doubl
 void indicators(double t, const double *y, const double *p, const double *z, double *out);
 void bondsim_set_callback(double (*cb)(int, int, const double *));
 const char *bondsim_callback_name(int k);
+int bondsim_jacobian_nnz(void);
+const int *bondsim_jacobian_colptr(void);
+const int *bondsim_jacobian_rowind(void);
 """
 _ffi = None
 
@@ -165,14 +169,21 @@ def c_source(plan: Plan) -> str:
         fns += _header(layout) + em.lines
         fns += [f"    out[{k}] = {d};" for k, d in enumerate(ret_f)]
     fns.append("}\n")
+    # the Jacobian's non-zeros in compressed-column order (plan.csc); the solver scatters them
+    # into a dense matrix or hands them to a sparse direct solver
+    colptr, rowind, order = plan.csc()
     em = plan.jacobian_body(printer, _STMT)
     fns.append("void jacobian(double t, const double *y, const double *p, const double *z, double *out)\n{")
     fns += _header(layout) + em.lines
-    fns.append(f"    memset(out, 0, {n * n} * sizeof(double));")
-    for i, row in enumerate(plan.rows):
-        for k, e in sorted(row.items()):
-            fns.append(f"    out[{i * n + k}] = {_print(sympy.sympify(e), plan.grad_names, printer)};")
+    for pos, (i, k) in enumerate(order):
+        e = plan.rows[i].get(k, 0)
+        fns.append(f"    out[{pos}] = {_print(sympy.sympify(e), plan.grad_names, printer)};")
     fns.append("}\n")
+    fns.append(f"static const int jac_colptr[] = {{{', '.join(map(str, colptr))}}};")
+    fns.append(f"static const int jac_rowind[] = {{{', '.join(map(str, rowind)) or '0'}}};")
+    fns.append(f"int bondsim_jacobian_nnz(void) {{ return {len(order)}; }}")
+    fns.append("const int *bondsim_jacobian_colptr(void) { return jac_colptr; }")
+    fns.append("const int *bondsim_jacobian_rowind(void) { return jac_rowind; }\n")
     em, values = plan.indicator_code(printer, "(({active}) != 0) ? ({value}) : 1.0", _STMT)
     fns.append("void indicators(double t, const double *y, const double *p, const double *z, double *out)\n{")
     fns += _header(layout) + em.lines
@@ -232,6 +243,11 @@ class NativeCode:
             k += 1
         self.callback_names = names
         self.error = None
+        nnz = self.lib.bondsim_jacobian_nnz()
+        self.colptr = np.array(ffi.unpack(self.lib.bondsim_jacobian_colptr(), n + 1), dtype=np.intc)
+        self.rowind = np.array(ffi.unpack(self.lib.bondsim_jacobian_rowind(), max(nnz, 1))[:nnz], dtype=np.intc)
+        self.jac_rows = self.rowind.astype(np.intp)
+        self.jac_cols = np.repeat(np.arange(n), np.diff(self.colptr)).astype(np.intp)
         if names:
             def dispatch(k, n_args, args):
                 return float(self.functions[names[k]](*(args[i] for i in range(n_args))))
@@ -246,14 +262,13 @@ class NativeCode:
                                           error=float("nan"), onerror=onerror)
             self.lib.bondsim_set_callback(self._callback)
 
-    def cvode_segment(self, p, z, t0, y0, t_out, rtol, atol, max_step, max_steps, max_order, directions):
+    def cvode_segment(self, p, z, t0, y0, t_out, rtol, atol, max_step, max_steps, max_order, directions,
+                      sparse=False):
         """One CVODE segment in C (see cvode_driver.c) over the output times
         ``t_out`` (> t0, the last one the end): (output times, states, fired
         [(indicator, ±1)] or None, root time, root state) as the solver path
         expects; None when the driver is unavailable or CVODE fails (the caller
         then steps through scikit-sundae, which diagnoses the failure)."""
-        import numpy as np
-
         driver = cvode_driver()
         if driver is None:
             return None
@@ -270,6 +285,7 @@ class NativeCode:
             n, ffi.cast("void *", lib.rhs), ffi.cast("void *", lib.jacobian), ffi.cast("void *", lib.indicators),
             nr, ffi.cast("int *", fb(dirs)), fb(D, p), fb(D, z), float(t0), fb(D, y0), m, fb(D, t_out),
             float(rtol), float(atol), float(max_step), int(max_steps), int(max_order or 0),
+            len(self.rowind), ffi.cast("int *", fb(self.colptr)), ffi.cast("int *", fb(self.rowind)), int(sparse),
             fb(D, t_res), fb(D, y_res), n_res, t_root, fb(D, y_root), ffi.cast("int *", fb(roots)), stats)
         self.raise_pending()
         self.last_stats = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2]}
@@ -300,7 +316,15 @@ class NativeCode:
             out["residual"] = lambda t, y, yp, res: f_res(t, fb(D, y), fb(D, yp), pp, zp,
                                                            fb(D, res))
         f_jac, f_ind = lib.jacobian, lib.indicators
-        out["jacobian"] = lambda t, y, jj: f_jac(t, fb(D, y), pp, zp, fb(D, jj))
+        values = np.empty(len(self.rowind))
+        rows, cols = self.jac_rows, self.jac_cols
+
+        def jacobian(t, y, jj):  # dense n×n (row-major) from the compressed-column values
+            f_jac(t, fb(D, y), pp, zp, fb(D, values))
+            jj[:, :] = 0.0
+            jj[rows, cols] = values
+
+        out["jacobian"] = jacobian
         out["indicators"] = lambda t, y, ev: f_ind(t, fb(D, y), pp, zp, fb(D, ev))
         out["_keep"] = (pp, zp, p, z)  # the buffers must outlive the callables
         return out
@@ -345,10 +369,12 @@ _DRIVER_CDEF = """
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
                           const double *p, const double *z, double t0, const double *y0, int n_out,
                           const double *t_out, double rtol, double atol, double max_step, long max_steps,
-                          int max_order, double *t_res, double *y_res, int *n_res, double *t_root,
+                          int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
+                          double *t_res, double *y_res, int *n_res, double *t_root,
                           double *y_root, int *roots_found, long *stats);
 """
-_SUNDIALS_PARTS = ("core", "cvode", "nvecserial", "sunmatrixdense", "sunlinsoldense")
+_SUNDIALS_PARTS = ("core", "cvode", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatrixsparse",
+                   "sunlinsolsuperlumt")
 _driver = None  # (ffi, lib) once built, False if it cannot be
 
 

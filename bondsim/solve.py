@@ -15,6 +15,9 @@ from .errors import SimulationError
 from .result import EventRecord, Result
 
 SOLVERS = ("auto", "cvode", "ida", "scipy-radau", "scipy-bdf", "scipy-lsoda")
+#: From this many solver unknowns on, CVODE (in C) factors the Jacobian as a sparse matrix
+#: (benchmarks/sparse_chain.py: SuperLU_MT takes 1.14× the dense LU time at 40 unknowns, 0.87× at 80).
+SPARSE_STATES = 60
 
 
 class EventContext:
@@ -164,7 +167,7 @@ def simulate(model, t_end, **kwargs):
 
 def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6, atol=1e-9, solver="auto",
              output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000, max_order=None,
-             equilibrium=False):
+             equilibrium=False, linear_solver="auto"):
     """Simulate ``model`` from ``t_start`` to ``t_end`` [s]; returns a Result.
 
     initial: {state name: value} (other states take their declared start);
@@ -173,10 +176,15 @@ def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6
     501) or an array of times; solver: one of SOLVERS; equilibrium: True to
     start from static equilibrium — every state except temperatures (unit K)
     is solved so that its derivative vanishes (a strut settling under a static
-    load), or a list of the state names to solve for.
+    load), or a list of the state names to solve for; linear_solver: "dense",
+    "sparse" (SuperLU_MT on the Jacobian's pattern; CVODE in C only) or "auto"
+    (sparse from SPARSE_STATES states on).
     """
     if solver not in SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+    if linear_solver not in ("auto", "dense", "sparse"):
+        raise ValueError(f"unknown linear_solver {linear_solver!r}; choose 'auto', 'dense' or 'sparse'")
+    sparse = linear_solver == "sparse" or (linear_solver == "auto" and len(model.layout.y) >= SPARSE_STATES)
     if not (np.isfinite(t_end) and t_end > t_start):
         raise ValueError(f"t_end = {t_end} must be finite and greater than t_start = {t_start}")
     model.set_parameters(params or {})
@@ -212,7 +220,7 @@ def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6
     n_events = 0
     while True:
         ts, ys, hit, t_hit, y_hit = _integrate(model, solver, t, y, z, pending, t_end, rtol, atol,
-                                              max_step, max_num_steps, max_order)
+                                              max_step, max_num_steps, max_order, sparse)
         if len(ts):
             seg_t.append(ts)
             seg_y.append(ys)
@@ -239,7 +247,8 @@ def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6
     return _assemble(model, seg_t, seg_y, seg_z, events, solver)
 
 
-def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, max_num_steps, max_order=None):
+def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, max_num_steps, max_order=None,
+               sparse=False):
     """Integrate one smooth segment until t_end or the first event.
 
     Returns (output times, output states, fired indicator list or None, event time, event state).
@@ -282,7 +291,7 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
                     jj[:, :] = np.nan
         if solver == "cvode" and native:  # the whole segment in C, when the CVODE driver builds
             fast = code.native.cvode_segment(p, z, t0, y0, tspan[1:], rtol, atol, max_step, max_num_steps,
-                                             max_order, model.event_directions)
+                                             max_order, model.event_directions, sparse)
             if fast is not None:
                 return fast
         if solver == "cvode":

@@ -133,3 +133,37 @@ def test_cvode_segments_run_in_the_c_driver():
     res = model.simulate(1.0, inputs={"load": 4.0}, rtol=1e-10, atol=1e-12)
     assert res["m.s"][-1] == pytest.approx(1.0, rel=1e-8)
     assert model.code.native.last_stats["nsteps"] > 0
+
+
+def _chain(n):
+    from bondsim.components import Spring
+
+    sys = bs.System(f"chain_{n}")
+    prev = sys.add(Fixed("ground")).flange
+    for i in range(n):
+        k, m = sys.add(Spring(f"k{i}", k=1e4)), sys.add(Mass(f"m{i}", m=1.0))
+        sys.connect(prev, k.flange_a)
+        sys.connect(k.flange_b, m.flange)
+        prev = m.flange
+    return sys.compile()
+
+
+def test_sparse_and_dense_linear_solvers_agree_and_conserve_energy():
+    if native.cvode_driver() is None:
+        pytest.skip("SUNDIALS libraries of scikit-sundae not found")
+    model = _chain(30)  # 60 states: "auto" factors sparse
+    kw = dict(initial={"m0.s": 0.01}, rtol=1e-10, atol=1e-13, output=51)
+    dense = model.simulate(0.2, linear_solver="dense", **kw)
+    sparse = model.simulate(0.2, linear_solver="sparse", **kw)
+    for i in (0, 10, 29):
+        assert np.allclose(sparse[f"m{i}.s"], dense[f"m{i}.s"], rtol=0, atol=1e-9)
+    # independent check: the undamped chain keeps its energy — at the start the first mass
+    # stretches spring 0 and compresses spring 1 by 0.01 m each: 2·½k·0.01² = 1 J
+    energy = sum(0.5 * sparse[f"m{i}.v"] ** 2 for i in range(30))
+    energy = energy + sum(0.5 * 1e4 * sparse[f"k{i}.f"] ** 2 / 1e8 for i in range(30))
+    assert np.allclose(energy, 2 * 0.5 * 1e4 * 0.01**2, rtol=1e-6)  # measured 5e-8
+
+
+def test_unknown_linear_solver_is_rejected():
+    with pytest.raises(ValueError, match="unknown linear_solver 'klu'"):
+        _chain(2).simulate(0.1, linear_solver="klu")
