@@ -71,12 +71,12 @@ def time_study(out):
     t0 = time.perf_counter()
     run_study(out, progress=progress)
     total = time.perf_counter() - t0
-    # "[ 17.2 s] Ideal gas: dynamic ..." -> time spent in each (EOS, rig) step
+    # "[ 17.2 s]  3/15 Ideal gas, dynamic: 1.2 s, 78 events" -> seconds of each (EOS, rig) case in its worker
     steps = {}
-    for (t_a, msg), (t_b, _) in zip(stamps, stamps[1:]):
-        m = re.match(r"\[\s*[\d.]+ s\] (.+): (quasi-static|dynamic|drop) \.\.\.", msg)
+    for _, msg in stamps:
+        m = re.match(r"\[\s*[\d.]+ s\]\s+\d+/\d+ (.+), (quasi-static|dynamic|drop): ([\d.]+) s", msg)
         if m:
-            steps[(m.group(1), m.group(2))] = t_b - t_a
+            steps[(m.group(1), m.group(2))] = float(m.group(3))
     return total, steps
 
 
@@ -109,9 +109,11 @@ def main():
     for label in dict.fromkeys(label for label, _ in steps):
         row = [steps.get((label, r), float("nan")) for r in rigs]
         print(f"  {label:28s}" + "".join(f"{v:12.1f} s" for v in row) + f"{sum(row):8.1f} s")
-    print("  (each step includes its compile; the last one also writing the table and the figures)")
+    print("  (seconds of each case in its worker process, load_strut and compile included)")
     per_rig = {r: sum(v for (_, rr), v in steps.items() if rr == r) for r in rigs}
-    print("  share of study: " + ", ".join(f"{r} {100 * v / total:.0f} %" for r, v in per_rig.items()))
+    busy = sum(per_rig.values())
+    print("  share of the workers' time: " + ", ".join(f"{r} {100 * v / busy:.0f} %" for r, v in per_rig.items())
+          + f"; {busy:.1f} s of work in {total:.1f} s wall time")
     print(f"  ratio study / one PR drop test (compile + simulate) {total / one_drop:8.1f}")
     print(f"  ratio study / one PR drop simulate                 {total / t_sim:8.1f}")
     print(f"  ratio study / 15 PR drop tests (compile + simulate) {total / (15 * one_drop):8.2f}"
