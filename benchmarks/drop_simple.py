@@ -16,11 +16,15 @@ Run: python benchmarks/drop_simple.py
 """
 from __future__ import annotations
 
+import os
 import statistics
+import tempfile
 import time
 
 import numpy as np
 
+# a fresh code cache: the first compile below is cold, the second one is served from the cache
+os.environ["BONDSIM_CACHE"] = tempfile.mkdtemp(prefix="bondsim-bench-cache-")
 T0 = time.perf_counter()
 import sympy  # noqa: E402
 
@@ -106,8 +110,15 @@ def main():
     sys_ = build()
     model = sys_.compile()
     t_compile = time.perf_counter() - t0
-    print(f"bondsim import {t_import:.3f} s, cold compile {t_compile:.3f} s  stages: "
+    print(f"bondsim import {t_import:.3f} s, cold compile {t_compile:.3f} s (goal <= 0.5 s)  stages: "
           + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in sys_.timings.items()))
+    cached = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        again = build().compile()
+        cached.append(time.perf_counter() - t0)
+    assert again.code.from_cache
+    print(f"compile from the code cache: median {statistics.median(cached) * 1e3:.1f} ms of 5 (goal <= 50 ms)")
     print(model)
 
     rows = []
