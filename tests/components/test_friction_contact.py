@@ -160,3 +160,30 @@ def test_end_stop_damping_ramp_makes_force_continuous():
     assert np.allclose(res["stop.f"][inside], f_ref, rtol=1e-12, atol=1e-9)
     # the damped bounce loses energy: the body does not return to the drop height
     assert np.max(res["body.s"][res.t > res.events[1].time]) < H - 1e-3
+
+
+def _lift_off():
+    """A 2 kg piston pressed onto its stiff seat (1e9 N/m) by 5 kN, and a lifting force
+    growing at 500 N/s; the seal's friction acts only off the seat (free_range)."""
+    sys = bs.System("lift_off")
+    seat = sys.add(Fixed("seat"))
+    piston = sys.add(Mass("piston", m=2.0, s_start=-5e3 / 1e9))  # resting, the seat compressed
+    stops = sys.add(EndStop("stops", 0.0, 0.2, 1e9, 1e3))
+    fric = sys.add(KarnoppFriction("fric", F_S=2000.0, F_C=1500.0, V_S=0.01, free_range=(0.0, 0.2), stuck=False))
+    load = sys.add(Force("load", F=-5e3 + 500.0 * bs.t))
+    sys.connect(seat.flange, stops.flange_a, fric.flange_a)
+    sys.connect(piston.flange, stops.flange_b, fric.flange_b, load.flange)
+    return sys.compile()
+
+
+def test_lift_off_the_seat_engages_the_seal_once_and_breaks_away_at_stiction():
+    # the piston leaves the seat at t = 10 s creeping at 5e-7 m/s, the seal stops it within
+    # femtometres and holds it until the net force reaches F_S: t = (5e3 + 2e3)/500 = 14 s.
+    # Without the free range's 1 nm hysteresis x - x_lo flipped sign on rounding and the
+    # seal engaged and let go until the 20000-event limit stopped the run (at the strut rig's tolerances).
+    res = _lift_off().simulate(14.5, rtol=1e-6, atol=1e-9)
+    names = [e.name for e in res.events if e.origin == "fric"]
+    assert names.count("enter free range (lower)") == 1
+    assert "leave free range (lower)" not in names
+    away = [e.time for e in res.events if e.name == "break away (+)"]
+    assert away and away[0] == pytest.approx(14.0, abs=1e-6)
