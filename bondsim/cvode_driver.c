@@ -9,6 +9,7 @@
  * that SUNDIALS build.
  */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 

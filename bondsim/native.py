@@ -15,6 +15,9 @@ is printed as C, so both compute the same sequence of operations.
 * Implemented functions with a symbolic body (opaque EOS properties expose
   ``c_expression``) become static C functions; any other implemented function
   (tables, user callables, Input signals) is called back into Python.
+* CVODE segments run in C as well (``cvode_driver.c``, built once per machine
+  against the SUNDIALS libraries scikit-sundae loaded), calling the model's
+  functions without a Python call per evaluation; ``NativeCode.cvode_segment``.
 * Without a compiler, or with ``BONDSIM_NATIVE=off``, models run on the
   generated Python code alone (same results to rounding, slower).
 """
@@ -398,8 +401,8 @@ def _sundials_libraries():
     for line in maps:
         path = line.split()[-1] if line.split() else ""
         name = Path(path).name
-        for part in _SUNDIALS_PARTS:
-            if name.startswith(f"libsundials_{part}") and ".so" in name:
+        for part in _SUNDIALS_PARTS:  # libsundials_cvode.so.7, libsundials_cvode-cf29dc23.so.7.9.0, ...
+            if re.match(rf"libsundials_{part}[-.].*so", name):
                 found.setdefault(part, path)
     if set(found) != set(_SUNDIALS_PARTS):
         return None
