@@ -158,6 +158,17 @@ class Plan:
         # indicators: relations, then component events with their activity guards
         self.indicators = ([(r.indicator, None) for r in reduced.relations]
                            + [(e.indicator, e.active) for e in reduced.events])
+        # every flat variable by name (a solver entry, an assigned variable or an observable), and the
+        # state derivatives that are assigned
+        self.outputs = {}
+        for v in reduced.flat.variables.values():
+            if v.symbol in self.names:
+                self.outputs[v.name] = v.symbol
+            elif v.symbol in reduced.observables:
+                self.outputs[v.name] = reduced.observables[v.symbol]
+        for state, d in reduced.derivatives.items():
+            if d in self.names:
+                self.outputs[f"der({state.name})"] = d
         self._printed = {}  # per (printer, stmt): each assignment's lines, printed once
         self._cse = {}  # and the cse of each expression, shared by all printers (it is costly)
 
@@ -380,16 +391,7 @@ class GeneratedCode:
         src.append("")
         # outputs: every flat variable — vectorised over time (numpy) for result
         # series, and scalar (math) for single instants such as event affects
-        flat = reduced.flat
-        outs = {}
-        for v in flat.variables.values():
-            if v.symbol in names:
-                outs[v.name] = v.symbol
-            elif v.symbol in reduced.observables:
-                outs[v.name] = reduced.observables[v.symbol]
-        for state, d in reduced.derivatives.items():
-            if d in names:
-                outs[f"der({state.name})"] = d
+        outs = plan.outputs
         for fname, printer, broadcast in (("outputs", vector, " + 0.0 * t"), ("values", scalar, "")):
             em = plan.body(printer)
             src.append(f"def {fname}(t, y, p, z):")

@@ -64,6 +64,8 @@ class EventContext:
 
 def _scalar_values(model, t, y, z):
     """Every variable at one instant; NaN where the current modes make a value undefined."""
+    if model.code.native is not None:
+        return model.code.native.values(t, y, model._p, z)
     try:
         with np.errstate(all="ignore"):
             return model.code.values(t, y, model._p, z)

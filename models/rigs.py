@@ -32,14 +32,19 @@ def ramp_stroke(stroke=0.44, duration=6000.0):
     return stroke * shape
 
 
-def loading_curve(stroke, force):
+def loading_curve(stroke, force, resolution=1e-9):
     """The loading branch of a force–stroke record: the samples at which the
-    stroke reaches a new maximum (so a force at stroke x is read where the
-    strut first gets there, not where it creeps or rests later)."""
+    stroke passes every earlier one by more than ``resolution`` [m] (so a force
+    at stroke x is read where the strut first gets there, not where it creeps,
+    rests or rounds about that stroke later — at the end of a smooth ramp the
+    stroke creeps by femtometres while the gas cools at constant stroke)."""
     stroke, force = np.asarray(stroke, dtype=float), np.asarray(force, dtype=float)
-    reached = np.maximum.accumulate(stroke)
-    new = np.concatenate([[True], stroke[1:] > reached[:-1]])
-    return stroke[new], force[new]
+    keep, reached = [], -np.inf
+    for k, x in enumerate(stroke):
+        if x > reached + resolution:
+            keep.append(k)
+            reached = x
+    return stroke[keep], force[keep]
 
 
 def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6, atol=1e-9):

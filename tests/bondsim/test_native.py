@@ -40,7 +40,7 @@ def _block_on_stop():
 
 
 def _compare(model, states, t=0.3):
-    """max relative difference of native and Python rhs, Jacobian and indicators."""
+    """max relative difference of native and Python rhs, Jacobian, indicators and all variables."""
     code, p, z = model.code, model._p, model.initial_mode_vector()
     n, ni = len(model.layout.y), model.n_indicators
     fns = code.native.bind(p, z)
@@ -59,6 +59,9 @@ def _compare(model, states, t=0.3):
         code.indicators(t, y, p, z, ga)
         fns["indicators"](t, y, gb)
         pairs.append((ga, gb))
+        va, vb = code.values(t, y, p, z), code.native.values(t, y, p, z)
+        assert list(va) == list(vb)  # every variable, in the same order
+        pairs.append((np.array([float(va[k]) for k in va]), np.array([vb[k] for k in vb])))
         for u, v in pairs:
             assert np.array_equal(np.isfinite(u), np.isfinite(v))
             fin = np.isfinite(u)

@@ -104,3 +104,15 @@ def test_single_stage_strut_from_a_parameter_file(tmp_path):
     assert 0.05 < res.info["max_stroke"] < 0.45
     assert res.info["energy_balance_error"] < 5e-3
     assert np.all(np.isnan(res["p_secondary"]))
+
+
+def test_loading_curve_reads_first_arrival_not_later_creep():
+    from bondsim.models.rigs import loading_curve
+
+    # a ramp to 0.44 m whose last samples creep by rounding while the force relaxes
+    stroke = np.array([0.0, 0.2, 0.44 - 1e-7, 0.44, 0.44 + 5e-17, 0.44, 0.3])
+    force = np.array([10.0, 20.0, 30.0, 31.0, 29.0, 28.0, 15.0])
+    x, f = loading_curve(stroke, force)
+    assert list(x) == [0.0, 0.2, 0.44 - 1e-7, 0.44]
+    assert np.interp(0.44, x, f) == 31.0  # where the stroke first got there
+    assert np.interp(0.1, x, f) == pytest.approx(15.0)
