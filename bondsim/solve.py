@@ -292,8 +292,10 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
                 except (ArithmeticError, ValueError):
                     jj[:, :] = np.nan
         if solver == "cvode" and native:  # the whole segment in C, when the CVODE driver builds
-            fast = code.native.cvode_segment(p, z, t0, y0, tspan[1:], rtol, atol, max_step, max_num_steps,
-                                             max_order, model.event_directions, sparse)
+            from .native_cvode import cvode_segment
+
+            fast = cvode_segment(code.native, p, z, t0, y0, tspan[1:], rtol, atol, max_step, max_num_steps,
+                                 max_order, model.event_directions, sparse)
             if fast is not None:
                 return fast
         if solver == "cvode":

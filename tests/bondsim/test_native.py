@@ -11,6 +11,7 @@ import sympy
 
 import bondsim as bs
 import bondsim.native as native
+from bondsim.native_cvode import cvode_driver
 from bondsim.components import EndStop, Fixed, Force, GasChamber, KarnoppFriction, Mass, Position
 from bondsim.components.media import SpanNitrogen
 
@@ -130,7 +131,7 @@ def test_without_a_compiler_the_python_code_runs(monkeypatch):
 
 def test_cvode_segments_run_in_the_c_driver():
     # with SUNDIALS from scikit-sundae and a compiler, every CVODE segment runs in C
-    if native.cvode_driver() is None:
+    if cvode_driver() is None:
         pytest.skip("SUNDIALS libraries of scikit-sundae not found")
     model = _pushed("pushed_driver")
     res = model.simulate(1.0, inputs={"load": 4.0}, rtol=1e-10, atol=1e-12)
@@ -152,7 +153,7 @@ def _chain(n):
 
 
 def test_sparse_and_dense_linear_solvers_agree_and_conserve_energy():
-    if native.cvode_driver() is None:
+    if cvode_driver() is None:
         pytest.skip("SUNDIALS libraries of scikit-sundae not found")
     model = _chain(30)  # 60 states: "auto" factors sparse
     kw = dict(initial={"m0.s": 0.01}, rtol=1e-10, atol=1e-13, output=51)
