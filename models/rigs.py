@@ -47,7 +47,7 @@ def loading_curve(stroke, force, resolution=1e-9):
     return stroke[keep], force[keep]
 
 
-def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6, atol=1e-9):
+def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6, atol=1e-9, max_events=200000):
     """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s).
 
     Slow enough means the gas stays near wall temperature, i.e. the duration is
@@ -59,7 +59,9 @@ def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6
     for a 12000 s ramp (so the default is within 1 % of the isothermal curve).
     A slower ramp costs hardly more: the floating piston's stick–slip cycles
     (about 2000 with Span, each two located events) are set by the friction
-    and the second-stage force range, not by the ramp speed.
+    and the second-stage force range, not by the ramp speed: 2(F_S − F_C) per
+    cycle, so a seal with a smaller stiction excess makes proportionally more
+    events — hence ``max_events`` well above the solver's default of 20000.
     ``stroke``: a number (ramp target), a sympy expression of bondsim.t, a
     callable, or a (times, strokes) table.
     """
@@ -74,7 +76,7 @@ def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6
     system.connect(drive.flange, strut.flange_b)
     model = system.compile()
     # (the seals' initial-mode rule starts them slipping: a kinematically driven strut cannot stick)
-    res = model.simulate(duration, output=output, rtol=rtol, atol=atol)
+    res = model.simulate(duration, output=output, rtol=rtol, atol=atol, max_events=max_events)
     res = _channels(res, strut)
     res.add_channel("force", res["drive.F"], "N")
     res.model = model
