@@ -18,19 +18,7 @@ import timeit
 
 import numpy as np
 
-import bondsim as bs
-from bondsim.components.mechanical import Fixed, Mass, Spring
-
-
-def chain(n):
-    s = bs.System(f"overhead_chain{n}")
-    prev = s.add(Fixed("ground")).flange
-    for i in range(n):
-        k, m = s.add(Spring(f"k{i}", k=1e4)), s.add(Mass(f"m{i}", m=1.0))
-        s.connect(prev, k.flange_a)
-        s.connect(k.flange_b, m.flange)
-        prev = m.flange
-    return s.compile()
+from chain_compile import chain  # the same spring–mass chains (this folder is on sys.path when run)
 
 
 def per_call(fn, number):
@@ -41,7 +29,7 @@ def main(sizes):
     print(f"{'N':>5} {'rhs C':>9} {'rhs py':>9} {'py/C':>6} | {'1pt math':>9} {'1pt numpy':>10} {'np/math':>8} |"
           f" {'1000pt math':>12} {'1000pt numpy':>13} {'math/np':>8}   [µs]")
     for n in sizes:
-        model = chain(n)
+        model = chain(n).compile()
         code, p, z = model.code, model._p, model.initial_mode_vector()
         y = model.initial_vector({}) + 1e-3
         out = np.zeros_like(y)
