@@ -5,7 +5,7 @@ part of compile(); the reduced equations are cheap to obtain and determine the
 generated source exactly, so a second compile() of the same model — in any
 process — reuses it.  Location: ``$BONDSIM_CACHE`` or ``~/.cache/bondsim``;
 ``BONDSIM_CACHE=off`` disables it.  Entries hold only source text that bondsim
-generated itself, plus its sparsity pattern.
+generated itself (bondsim.native keeps the C source and library beside it).
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import sympy
 
-FORMAT = 1  # bump when the code generator's output changes
+FORMAT = 2  # bump when the code generator's output changes
 
 
 def cache_dir() -> Path | None:
@@ -72,15 +72,23 @@ def load(key: str):
     return entry if entry.get("key") == key and entry.get("format") == FORMAT else None
 
 
-def store(key: str, source: str, sparsity) -> None:
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename: parallel
+    workers never read (or load) half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    part = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    if isinstance(data, bytes):
+        part.write_bytes(data)
+    else:
+        part.write_text(data)
+    part.replace(path)
+
+
+def store(key: str, source: str) -> None:
     folder = cache_dir()
     if folder is None:
         return
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f"{key}.{os.getpid()}.tmp"
-        tmp.write_text(json.dumps({"key": key, "format": FORMAT, "source": source,
-                                   "sparsity": [list(map(int, row)) for row in sparsity]}))
-        tmp.replace(folder / f"{key}.json")  # atomic: parallel workers never read half a file
+        write_atomic(folder / f"{key}.json", json.dumps({"key": key, "format": FORMAT, "source": source}))
     except OSError:
         pass  # a read-only home is no reason to fail a compile

@@ -172,13 +172,6 @@ class Plan:
         self._printed = {}  # per (printer, stmt): each assignment's lines, printed once
         self._cse = {}  # and the cse of each expression, shared by all printers (it is costly)
 
-    def sparsity(self):
-        out = np.zeros((len(self.rows), len(self.layout.y)), dtype=bool)
-        for i, row in enumerate(self.rows):
-            for k in row:
-                out[i, k] = True
-        return out
-
     def csc(self):
         """The Jacobian's pattern in compressed-column form, every diagonal entry
         included (the solver's iteration matrix is I − γJ): (column pointers,
@@ -331,11 +324,10 @@ class GeneratedCode:
         self.from_cache = entry is not None
         if entry is not None:
             self.source = entry["source"]
-            self.sparsity = np.array(entry["sparsity"], dtype=bool).reshape(len(layout.y), len(layout.y))
             _register_derivatives(self.functions, atoms)
         else:
             self.source = self._generate(reduced, layout)
-            cache.store(key, self.source, self.sparsity)
+            cache.store(key, self.source)
         namespace = {"math": math, "numpy": np, "_f": self.functions, "_vec": _vectorised, "_exp": _safe_exp}
         code = compile(self.source, f"<bondsim {reduced.flat.name}>", "exec")
         exec(code, namespace)  # generated from our own sympy expressions, never from user files
@@ -351,6 +343,43 @@ class GeneratedCode:
         # C versions of the hot functions (None without a compiler: the Python ones serve)
         self.native = native.build(key, lambda: getattr(self, "plan", None) or Plan(reduced, layout),
                                    self.functions, len(layout.y))
+
+    def bind(self, p, z, guard=True):
+        """The solver-facing callables with parameters and modes bound, as
+        bondsim.native.NativeCode.bind gives them: rhs(t, y, out) or
+        residual(t, y, yp, out), jacobian(t, y, jj) (dense), indicators(t, y, out).
+        With ``guard``, a trial point outside the model's domain (an arithmetic or
+        domain error) gives NaN, so the solver rejects the step."""
+        errors = (ArithmeticError, ValueError) if guard else ()  # (solvers inspect the signatures)
+
+        def rhs(t, y, yp):
+            try:
+                self.rhs(t, y, p, z, yp)
+            except errors:
+                yp[...] = np.nan
+
+        def residual(t, y, yp, res):
+            try:
+                self.residual(t, y, yp, p, z, res)
+            except errors:
+                res[...] = np.nan
+
+        def jacobian(t, y, jj):
+            jj[...] = 0.0
+            try:
+                self.jacobian(t, y, p, z, jj)
+            except errors:
+                jj[...] = np.nan
+
+        def indicators(t, y, ev):
+            self.indicators(t, y, p, z, ev)
+
+        out = {"jacobian": jacobian, "indicators": indicators}
+        out.update({"rhs": rhs} if self.rhs is not None else {"residual": residual})
+        return out
+
+    def raise_pending(self):
+        """Nothing to raise: Python code raises at once (see NativeCode.raise_pending)."""
 
     def _generate(self, reduced, layout):
         plan = self.plan = Plan(reduced, layout)
@@ -382,7 +411,6 @@ class GeneratedCode:
             for k, e in sorted(row.items()):
                 src.append(f"    out[{i}, {k}] = {_print(sympy.sympify(e), plan.grad_names, scalar)}")
         src.append("")
-        self.sparsity = plan.sparsity()
         # indicators (relations then component events)
         em, values = plan.indicator_code(scalar, "({value}) if ({active}) != 0 else 1.0")
         src.append("def indicators(t, y, p, z, out):")

@@ -101,9 +101,9 @@ class _CPrinter(C99CodePrinter):
         body = getattr(expr.func, "c_expression", None)
         if body is not None:
             cname = "f_" + re.sub(r"\W", "_", name)
-            if cname not in self.static:
-                self.static[cname] = None  # reserve: the body may call other functions
-                self.static[cname] = _static_function(cname, body, self.static, self.callbacks)
+            if cname not in self.static:  # (a function its body calls is entered first: C order)
+                text = _static_function(cname, body, self.static, self.callbacks)
+                self.static[cname] = text
             return f"{cname}({', '.join(args)})"
         if name not in self.callbacks:
             self.callbacks.append(name)
@@ -134,10 +134,7 @@ def _static_function(cname, body, static, callbacks):
         text = f"static double {cname}({params})\n{{\n" + "\n".join(em.lines) + "\n    return r;\n}\n"
         if path is not None and "_cb(" not in text:  # a call-back index belongs to one model only
             try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                part = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-                part.write_text(text)
-                part.replace(path)
+                cache.write_atomic(path, text)
             except OSError:
                 pass
     if "_cb(" not in text:
@@ -233,9 +230,7 @@ def _compile(source: str, target: Path, cc: str, extra=()) -> None:
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
-        part = target.with_name(f"{target.name}.{os.getpid()}.tmp")
-        shutil.copyfile(so_file, part)
-        part.replace(target)  # atomic: parallel workers never load half a library
+        cache.write_atomic(target, so_file.read_bytes())
 
 
 def _strings(get):
@@ -257,7 +252,6 @@ class NativeCode:
     def __init__(self, path: Path, functions: dict, n: int):
         ffi = _get_ffi()
         self.lib = ffi.dlopen(str(path))
-        self.n = n
         self.functions = functions  # looked up at call time: Input signals can be swapped
         names = self.callback_names = _strings(self.lib.bondsim_callback_name)
         self.output_names = _strings(self.lib.bondsim_output_name)
@@ -320,8 +314,8 @@ class NativeCode:
             jj[rows, cols] = values
 
         out["jacobian"] = jacobian
+        # (pp and zp keep p and z alive as long as the callables hold them)
         out["indicators"] = lambda t, y, ev: f_ind(t, fb(D, y), pp, zp, fb(D, ev))
-        out["_keep"] = (pp, zp, p, z)  # the buffers must outlive the callables
         return out
 
 
@@ -344,11 +338,8 @@ def build(key: str, plan_factory, functions: dict, n: int) -> NativeCode | None:
             if target is None:
                 tmp = tempfile.mkdtemp(prefix="bondsim-native-")
                 target = Path(tmp) / name
-            else:
-                folder.mkdir(parents=True, exist_ok=True)
-                part = folder / f"{key}.native{FORMAT}.{os.getpid()}.c"
-                part.write_text(source)  # kept beside the library, for reading
-                part.replace(folder / f"{key}.native{FORMAT}.c")
+            else:  # the source is kept beside the library, for reading
+                cache.write_atomic(folder / f"{key}.native{FORMAT}.c", source)
             _compile(source, target, cc)
         return NativeCode(target, functions, n)
     except (OSError, RuntimeError) as exc:

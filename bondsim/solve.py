@@ -264,7 +264,17 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         tspan = np.append(tspan, t_end)
     if len(model.layout.y) == 0:  # purely algebraic (e.g. everything prescribed): nothing to integrate
         return tspan[1:], np.zeros((len(tspan) - 1, 0)), None, None, None
-    native = code.native.bind(p, z) if code.native is not None else None
+    if solver == "cvode" and code.native is not None:  # the whole segment in C, when the CVODE driver builds
+        from .native_cvode import cvode_segment
+
+        fast = cvode_segment(code.native, p, z, t0, y0, tspan[1:], rtol, atol, max_step, max_num_steps,
+                             max_order, model.event_directions, sparse)
+        if fast is not None:
+            return fast
+    # C functions where there are, else Python ones (NaN at a trial point outside the model's domain)
+    lib = code.native or code
+    fns = lib.bind(p, z)
+    jacobian, indicators = fns["jacobian"], fns["indicators"]
     if solver in ("cvode", "ida"):
         import sksundae as sun
 
@@ -272,7 +282,6 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         if max_order:
             opts["max_order"] = int(max_order)
         if n_ind:
-            indicators = native["indicators"] if native else lambda t, y, ev: code.indicators(t, y, p, z, ev)
             if solver == "cvode":
                 def eventsfn(t, y, ev):
                     indicators(t, y, ev)
@@ -282,38 +291,14 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
             eventsfn.terminal = [True] * n_ind
             eventsfn.direction = model.event_directions
             opts.update(eventsfn=eventsfn, num_events=n_ind)
-        if native:  # C: NaN where a trial point leaves the model's domain, and the step is rejected
-            jacobian = native["jacobian"]
-        else:
-            def jacobian(t, y, jj):
-                jj[:, :] = 0.0
-                try:
-                    code.jacobian(t, y, p, z, jj)
-                except (ArithmeticError, ValueError):
-                    jj[:, :] = np.nan
-        if solver == "cvode" and native:  # the whole segment in C, when the CVODE driver builds
-            from .native_cvode import cvode_segment
-
-            fast = cvode_segment(code.native, p, z, t0, y0, tspan[1:], rtol, atol, max_step, max_num_steps,
-                                 max_order, model.event_directions, sparse)
-            if fast is not None:
-                return fast
         if solver == "cvode":
-            if native:
-                rhsfn = native["rhs"]
-            else:
-                def rhsfn(t, y, yp):
-                    try:
-                        code.rhs(t, y, p, z, yp)
-                    except (ArithmeticError, ValueError):
-                        yp[:] = np.nan  # a trial point outside the model's domain: the step is rejected
+            rhsfn = fns["rhs"]
 
             def jacfn(t, y, yp, jj):
                 jacobian(t, y, jj)
 
             fast = _cvode_solve(sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts), tspan, y0)
-            if code.native is not None:
-                code.native.raise_pending()
+            lib.raise_pending()
             if fast is not None:
                 return fast
             solver_obj = sun.cvode.CVODE(rhsfn, jacfn=jacfn, method="BDF", **opts)
@@ -321,14 +306,7 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         else:
             nt = len(model.layout.tears)
             jtmp = np.zeros((ns + nt, ns + nt))
-            if native:
-                resfn = native["residual"]
-            else:
-                def resfn(t, y, yp, res):
-                    try:
-                        code.residual(t, y, yp, p, z, res)
-                    except (ArithmeticError, ValueError):
-                        res[:] = np.nan
+            resfn = fns["residual"]
 
             def jacfn_ida(t, y, yp, res, cj, jj):
                 jacobian(t, y, jtmp)
@@ -351,8 +329,7 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         out_t, out_y = [], []
         for tout in tspan[1:]:
             step = solver_obj.step(float(tout), tstop=float(t_end))
-            if code.native is not None:
-                code.native.raise_pending()
+            lib.raise_pending()
             if not step.success:
                 t_fail = float(np.atleast_1d(step.t)[-1])
                 y_fail = np.asarray(step.y, dtype=float).reshape(-1)
@@ -376,19 +353,16 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
         raise ValueError(f"{solver} solves ODEs only; this model has torn algebraic blocks (use 'ida')")
     out = np.zeros(ns)
     jj = np.zeros((ns, ns))
-    rhs = native["rhs"] if native else lambda t, y, out: code.rhs(t, y, p, z, out)
-    indicators = native["indicators"] if native else lambda t, y, ev: code.indicators(t, y, p, z, ev)
+    if code.native is None:  # scipy gets the Python code's own exceptions, as before
+        fns = code.bind(p, z, guard=False)
+    rhs, jacobian, indicators = fns["rhs"], fns["jacobian"], fns["indicators"]
 
     def fun(t, y):
         rhs(t, np.ascontiguousarray(y, dtype=float), out)
         return out.copy()
 
     def jac(t, y):
-        if native:
-            native["jacobian"](t, np.ascontiguousarray(y, dtype=float), jj)
-        else:
-            jj[:] = 0.0
-            code.jacobian(t, y, p, z, jj)
+        jacobian(t, np.ascontiguousarray(y, dtype=float), jj)
         return jj.copy()
 
     evs = []
