@@ -13,6 +13,7 @@ sympy derives the expressions once per instance; numpy evaluates them.
 from __future__ import annotations
 
 import abc
+from collections.abc import Mapping
 from functools import cached_property
 
 import numpy as np
@@ -46,7 +47,7 @@ def require_positive_state(owner: str, quantity: str, symbol: str, unit: str, va
             f"{owner}: {quantity} must be positive and finite, got {symbol} = {_first_bad(values, bad)!r} {unit}")
 
 
-class _PropertyExpressions(dict):
+class _PropertyExpressions(Mapping):
     """Property expressions in (T_SYM, V_SYM) from the Helmholtz energy a, each
     derived on first use: for a large EOS (Span's 36 terms) deriving all of
     them, the sound speed's square root of a huge expression above all, costs
@@ -55,41 +56,40 @@ class _PropertyExpressions(dict):
     KEYS = ("a", "p", "u", "h", "s", "cv", "cp", "dpdT_v", "dpdv_T", "w")
 
     def __init__(self, a: sp.Expr):
-        super().__init__(a=a)
+        self._derived = {"a": a}
 
-    def __missing__(self, key: str):
-        T, v = T_SYM, V_SYM
-        if key == "p":
-            value = -sp.diff(self["a"], v)
-        elif key == "s":
-            value = -sp.diff(self["a"], T)
-        elif key == "u":  # Gibbs-Helmholtz form: avoids T*ln(T) terms that only cancel numerically
-            value = sp.expand(-T**2 * sp.diff(self["a"] / T, T))
-        elif key == "h":
-            value = self["u"] + self["p"] * v
-        elif key == "cv":
-            value = sp.diff(self["u"], T)
-        elif key == "cp":
-            value = self["cv"] + T * self["dpdT_v"] ** 2 / (-self["dpdv_T"])
-        elif key == "dpdT_v":
-            value = sp.diff(self["p"], T)
-        elif key == "dpdv_T":
-            value = sp.diff(self["p"], v)
-        elif key == "w":
-            value = v * sp.sqrt(-self["cp"] / self["cv"] * self["dpdv_T"])
-        else:
-            raise KeyError(key)
-        self[key] = value
-        return value
-
-    def keys(self):
-        return self.KEYS
-
-    def items(self):
-        return [(k, self[k]) for k in self.KEYS]
+    def __getitem__(self, key: str) -> sp.Expr:
+        if key not in self._derived:
+            self._derived[key] = self._derive(key)
+        return self._derived[key]
 
     def __iter__(self):
         return iter(self.KEYS)
+
+    def __len__(self):
+        return len(self.KEYS)
+
+    def _derive(self, key: str) -> sp.Expr:
+        T, v = T_SYM, V_SYM
+        if key == "p":
+            return -sp.diff(self["a"], v)
+        if key == "s":
+            return -sp.diff(self["a"], T)
+        if key == "u":  # Gibbs-Helmholtz form: avoids T*ln(T) terms that only cancel numerically
+            return sp.expand(-T**2 * sp.diff(self["a"] / T, T))
+        if key == "h":
+            return self["u"] + self["p"] * v
+        if key == "cv":
+            return sp.diff(self["u"], T)
+        if key == "cp":
+            return self["cv"] + T * self["dpdT_v"] ** 2 / (-self["dpdv_T"])
+        if key == "dpdT_v":
+            return sp.diff(self["p"], T)
+        if key == "dpdv_T":
+            return sp.diff(self["p"], v)
+        if key == "w":
+            return v * sp.sqrt(-self["cp"] / self["cv"] * self["dpdv_T"])
+        raise KeyError(key)
 
 
 class _LazyFunctions(dict):
