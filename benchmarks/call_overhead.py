@@ -11,13 +11,13 @@ per call and the ratios that decide which code serves which use:
 
 Run: python benchmarks/call_overhead.py [N ...]   (default 1 10 100)
 """
+
 from __future__ import annotations
 
 import sys
 import timeit
 
 import numpy as np
-
 from chain_compile import chain  # the same spring–mass chains (this folder is on sys.path when run)
 
 
@@ -26,8 +26,10 @@ def per_call(fn, number):
 
 
 def main(sizes):
-    print(f"{'N':>5} {'rhs C':>9} {'rhs py':>9} {'py/C':>6} | {'1pt math':>9} {'1pt numpy':>10} {'np/math':>8} |"
-          f" {'1000pt math':>12} {'1000pt numpy':>13} {'math/np':>8}   [µs]")
+    print(
+        f"{'N':>5} {'rhs C':>9} {'rhs py':>9} {'py/C':>6} | {'1pt math':>9} {'1pt numpy':>10} {'np/math':>8} |"
+        f" {'1000pt math':>12} {'1000pt numpy':>13} {'math/np':>8}   [µs]"
+    )
     for n in sizes:
         model = chain(n).compile()
         code, p, z = model.code, model._p, model.initial_mode_vector()
@@ -46,8 +48,10 @@ def main(sizes):
         reps_k = max(2, reps // 500)
         t_math_k = per_call(lambda: [code.values(t, ys[:, j], p, z) for j, t in enumerate(ts)], reps_k)
         t_np_k = per_call(lambda: code.outputs(ts, ys, p, z), reps_k)
-        print(f"{n:5d} {t_c:9.2f} {t_py:9.2f} {t_py / t_c:6.1f} | {t_math1:9.2f} {t_np1:10.2f} {t_np1 / t_math1:8.1f} |"
-              f" {t_math_k:12.0f} {t_np_k:13.0f} {t_math_k / t_np_k:8.1f}")
+        print(
+            f"{n:5d} {t_c:9.2f} {t_py:9.2f} {t_py / t_c:6.1f} | {t_math1:9.2f} {t_np1:10.2f} {t_np1 / t_math1:8.1f} |"
+            f" {t_math_k:12.0f} {t_np_k:13.0f} {t_math_k / t_np_k:8.1f}"
+        )
 
 
 if __name__ == "__main__":

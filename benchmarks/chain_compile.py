@@ -2,14 +2,16 @@
 
 Run: python benchmarks/chain_compile.py [N ...]   (default 10 100 1000)
 """
+
 from __future__ import annotations
 
 import math
 import sys
 import time
 
-import bondsim as bs
 from bondsim.components.mechanical import Fixed, Mass, Spring
+
+import bondsim as bs
 
 
 def chain(n):
@@ -34,8 +36,10 @@ def main(sizes):
         total = time.perf_counter() - t0
         totals[n] = total
         tm = s.timings
-        print(f"{n:>6} {tm['flatten']:9.3f} {tm['units']:9.3f} {tm['structure']:10.3f} {tm['codegen']:9.3f} "
-              f"{total:9.3f}  {len(model.states)}")
+        print(
+            f"{n:>6} {tm['flatten']:9.3f} {tm['units']:9.3f} {tm['structure']:10.3f} {tm['codegen']:9.3f} "
+            f"{total:9.3f}  {len(model.states)}"
+        )
         res = model.simulate(0.01, initial={f"m{n - 1}.s": 1e-3}, output=3)
         assert res["m0.s"].shape == (3,)
     if 100 in totals and 1000 in totals:

@@ -14,6 +14,7 @@ non-terminal event function v = 0 to locate the maximum.
 
 Run: python benchmarks/drop_simple.py
 """
+
 from __future__ import annotations
 
 import os
@@ -27,10 +28,10 @@ import numpy as np
 os.environ["BONDSIM_CACHE"] = tempfile.mkdtemp(prefix="bondsim-bench-cache-")
 T0 = time.perf_counter()
 import sympy  # noqa: E402
+from bondsim.components.mechanical import Mass  # noqa: E402
 
 import bondsim as bs  # noqa: E402
 from bondsim import der  # noqa: E402
-from bondsim.components.mechanical import Mass  # noqa: E402
 
 P = dict(M=5000.0, g=9.81, p0=1.5e6, V0=2.0e-3, Ap=0.008, Ah=0.008, n=1.3, rho=850.0, Ao=5e-5, Cd=0.7)
 S_MAX_REF, T_MAX_REF = 0.177386807, 0.454646229
@@ -110,8 +111,10 @@ def main():
     sys_ = build()
     model = sys_.compile()
     t_compile = time.perf_counter() - t0
-    print(f"bondsim import {t_import:.3f} s, cold compile {t_compile:.3f} s (goal <= 0.5 s)  stages: "
-          + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in sys_.timings.items()))
+    print(
+        f"bondsim import {t_import:.3f} s, cold compile {t_compile:.3f} s (goal <= 0.5 s)  stages: "
+        + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in sys_.timings.items())
+    )
     cached = []
     for _ in range(5):
         t0 = time.perf_counter()
@@ -136,8 +139,10 @@ def main():
         kw = {} if method == "LSODA" else {"jac": jac}
 
         def run(method=method, kw=kw):
-            return solve_ivp(rhs, (0.0, T_END), [0.0, 3.0], method=method, t_eval=t_eval, rtol=RTOL,
-                             atol=ATOL, events=v_zero, **kw)
+            return solve_ivp(
+                rhs, (0.0, T_END), [0.0, 3.0], method=method, t_eval=t_eval, rtol=RTOL, atol=ATOL, events=v_zero, **kw
+            )
+
         sol = run()
         rows.append((f"scipy {method}", sol.y_events[0][0][0], sol.t_events[0][0], median_time(run)))
 
@@ -150,20 +155,22 @@ def main():
         fg = P["p0"] * (P["V0"] / (P["V0"] - P["Ap"] * x[0])) ** P["n"] * P["Ap"]
         fh = P["rho"] * P["Ah"] ** 3 / (2 * (P["Cd"] * P["Ao"]) ** 2) * x[1] * ca.fabs(x[1])
         ode = ca.vertcat(x[1], P["g"] - (fg + fh) / P["M"])
-        integ = ca.integrator("F", "cvodes", {"x": x, "ode": ode}, 0.0, t_eval[1:],
-                              {"abstol": ATOL, "reltol": RTOL})
+        integ = ca.integrator("F", "cvodes", {"x": x, "ode": ode}, 0.0, t_eval[1:], {"abstol": ATOL, "reltol": RTOL})
 
         def run_ca():
             return np.array(integ(x0=[0.0, 3.0])["xf"])
+
         xs = np.hstack([[[0.0], [3.0]], run_ca()])
         k = int(np.argmax(xs[0]))  # no event location: max over the output grid
         rows.append(("CasADi CVODES (grid max)", xs[0, k], t_eval[k], median_time(run_ca)))
 
-    print(f"\n{'solver':<26} {'max stroke [m]':>15} {'err [m]':>10} {'t_max [s]':>12} {'err [s]':>10} "
-          f"{'median [ms]':>12}")
+    print(
+        f"\n{'solver':<26} {'max stroke [m]':>15} {'err [m]':>10} {'t_max [s]':>12} {'err [s]':>10} {'median [ms]':>12}"
+    )
     for name, smax, tmax, dt in rows:
-        print(f"{name:<26} {smax:15.9f} {smax - S_MAX_REF:10.2e} {tmax:12.9f} {tmax - T_MAX_REF:10.2e} "
-              f"{dt * 1e3:12.2f}")
+        print(
+            f"{name:<26} {smax:15.9f} {smax - S_MAX_REF:10.2e} {tmax:12.9f} {tmax - T_MAX_REF:10.2e} {dt * 1e3:12.2f}"
+        )
     tb = rows[0][3]
     for name, _, _, dt in rows[1:]:
         print(f"bondsim / {name}: {tb / dt:.2f}")

@@ -13,6 +13,7 @@ Prints
 Run: python benchmarks/eos_study.py [--skip-study] [--out DIR]
 (the study takes about 20 s on 2 cores with a filled code cache, 35 s without).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,9 +22,10 @@ import statistics
 import tempfile
 import time
 
-import bondsim as bs
 from bondsim.models import drop_test, load_strut
 from bondsim.models.study import STUDY_OVERRIDES, run_study
+
+import bondsim as bs
 
 REPEAT = 5
 
@@ -93,8 +95,10 @@ def main():
     print(f"  System.compile        {t_compile:8.3f} s")
     print(f"  first drop_test call  {t_first:8.3f} s  (compile + simulate + channels)")
     print(f"  simulate, median of {REPEAT} {t_sim:8.3f} s  (min {min(sims):.3f}, max {max(sims):.3f})")
-    print(f"  max stroke {res.info['max_stroke']:.4f} m, max force {res.info['max_force'] / 1e3:.1f} kN, "
-          f"{len(res.t)} output points, {len(res.events)} events")
+    print(
+        f"  max stroke {res.info['max_stroke']:.4f} m, max force {res.info['max_force'] / 1e3:.1f} kN, "
+        f"{len(res.t)} output points, {len(res.events)} events"
+    )
     one_drop = t_compile + t_sim
     print(f"  ratio compile / simulate            {t_compile / t_sim:8.2f}")
     if args.skip_study:
@@ -112,12 +116,16 @@ def main():
     print("  (seconds of each case in its worker process, load_strut and compile included)")
     per_rig = {r: sum(v for (_, rr), v in steps.items() if rr == r) for r in rigs}
     busy = sum(per_rig.values())
-    print("  share of the workers' time: " + ", ".join(f"{r} {100 * v / busy:.0f} %" for r, v in per_rig.items())
-          + f"; {busy:.1f} s of work in {total:.1f} s wall time")
+    print(
+        "  share of the workers' time: "
+        + ", ".join(f"{r} {100 * v / busy:.0f} %" for r, v in per_rig.items())
+        + f"; {busy:.1f} s of work in {total:.1f} s wall time"
+    )
     print(f"  ratio study / one PR drop test (compile + simulate) {total / one_drop:8.1f}")
     print(f"  ratio study / one PR drop simulate                 {total / t_sim:8.1f}")
-    print(f"  ratio study / 15 PR drop tests (compile + simulate) {total / (15 * one_drop):8.2f}"
-          "  (study has 15 rig runs)")
+    print(
+        f"  ratio study / 15 PR drop tests (compile + simulate) {total / (15 * one_drop):8.2f}  (study has 15 rig runs)"
+    )
     return 0
 
 

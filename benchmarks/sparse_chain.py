@@ -9,6 +9,7 @@ last mass's displacement between the two (they solve the same equations).
 
 Run: python benchmarks/sparse_chain.py [N ...]   (default 5 10 20 40 100 300)
 """
+
 from __future__ import annotations
 
 import statistics
@@ -16,9 +17,9 @@ import sys
 import time
 
 import numpy as np
+from bondsim.components.mechanical import Damper, Fixed, Mass, Spring
 
 import bondsim as bs
-from bondsim.components.mechanical import Damper, Fixed, Mass, Spring
 
 
 def chain(n):
@@ -40,8 +41,7 @@ def timed(model, linear_solver, repeat):
     times, res = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
-        res = model.simulate(0.5, initial={"m0.s": 0.01}, rtol=1e-6, atol=1e-9, output=101,
-                             linear_solver=linear_solver)
+        res = model.simulate(0.5, initial={"m0.s": 0.01}, rtol=1e-6, atol=1e-9, output=101, linear_solver=linear_solver)
         times.append(time.perf_counter() - t0)
     return statistics.median(times), res
 
@@ -55,8 +55,10 @@ def main(sizes):
         t_sparse, r_sparse = timed(model, "sparse", repeat)
         last = f"m{n - 1}.s"
         diff = float(np.max(np.abs(r_dense[last] - r_sparse[last])))
-        print(f"{n:5d} {len(model.states):7d} {1e3 * t_dense:11.2f} {1e3 * t_sparse:12.2f} "
-              f"{t_sparse / t_dense:13.2f} {diff:13.2e}")
+        print(
+            f"{n:5d} {len(model.states):7d} {1e3 * t_dense:11.2f} {1e3 * t_sparse:12.2f} "
+            f"{t_sparse / t_dense:13.2f} {diff:13.2e}"
+        )
 
 
 if __name__ == "__main__":

@@ -1,9 +1,17 @@
 """bondsim — acausal, equation-based modelling of thermo-hydraulic-mechanical
 systems, built first for aircraft oleo-pneumatic shock absorbers."""
+
 from .component import Component, Equation, Event, Port
 from .domains import Hydraulic, Thermal, Translational
-from .errors import (BondsimError, ConnectionError, MediumRangeError, ParameterError,
-                     SimulationError, StructureError, UnitError)
+from .errors import (
+    BondsimError,
+    ConnectionError,
+    MediumRangeError,
+    ParameterError,
+    SimulationError,
+    StructureError,
+    UnitError,
+)
 from .result import Result
 from .signals import Input
 from .symbols import der, t
@@ -11,6 +19,24 @@ from .system import System
 
 __version__ = "0.1.0"
 
-__all__ = ["Input", "Component", "Equation", "Event", "Port", "System", "Result", "der", "t",
-           "Translational", "Hydraulic", "Thermal", "BondsimError", "ConnectionError",
-           "StructureError", "UnitError", "ParameterError", "MediumRangeError", "SimulationError"]
+__all__ = [
+    "Input",
+    "Component",
+    "Equation",
+    "Event",
+    "Port",
+    "System",
+    "Result",
+    "der",
+    "t",
+    "Translational",
+    "Hydraulic",
+    "Thermal",
+    "BondsimError",
+    "ConnectionError",
+    "StructureError",
+    "UnitError",
+    "ParameterError",
+    "MediumRangeError",
+    "SimulationError",
+]

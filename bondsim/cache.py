@@ -7,6 +7,7 @@ process — reuses it.  Location: ``$BONDSIM_CACHE`` or ``~/.cache/bondsim``;
 ``BONDSIM_CACHE=off`` disables it.  Entries hold only source text that bondsim
 generated itself (bondsim.native keeps the C source and library beside it).
 """
+
 from __future__ import annotations
 
 import hashlib

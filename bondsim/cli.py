@@ -1,4 +1,5 @@
 """The ``bondsim`` command: study eos | simulate | latex | info."""
+
 from __future__ import annotations
 
 import argparse
@@ -30,20 +31,34 @@ def main(argv=None):
     st.add_argument("--out", default="eos-study", help="output folder for figures and tables (default ./eos-study)")
     sim = sub.add_parser("simulate", help="run one rig on a strut")
     sim.add_argument("strut", help="strut TOML path or shipped name")
-    sim.add_argument("--rig", choices=["quasi-static", "dynamic", "drop"], default="drop",
-                     help="test rig (default drop; quasi-static takes tens of seconds)")
-    sim.add_argument("--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)")
-    sim.add_argument("--set", action="append", metavar="KEY=VALUE",
-                     help="override a parameter (dotted key as listed by `bondsim info`); repeatable")
+    sim.add_argument(
+        "--rig",
+        choices=["quasi-static", "dynamic", "drop"],
+        default="drop",
+        help="test rig (default drop; quasi-static takes tens of seconds)",
+    )
+    sim.add_argument(
+        "--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)"
+    )
+    sim.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a parameter (dotted key as listed by `bondsim info`); repeatable",
+    )
     sim.add_argument("--out", default="bondsim-out", help="output folder for RIG.csv and RIG.png")
     lx = sub.add_parser("latex", help="LaTeX document of a strut's equations")
     lx.add_argument("strut", help="strut TOML path or shipped name")
-    lx.add_argument("--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)")
+    lx.add_argument(
+        "--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)"
+    )
     lx.add_argument("--flat", action="store_true", help="flattened equations instead of the reduced system")
     lx.add_argument("-o", "--output", default="strut.tex", help="output .tex file (default strut.tex)")
     info = sub.add_parser("info", help="parameters, states and equation count of a strut")
     info.add_argument("strut", help="strut TOML path or shipped name")
-    info.add_argument("--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)")
+    info.add_argument(
+        "--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)"
+    )
     args = ap.parse_args(argv)
     try:
         return _run(args)
@@ -60,8 +75,11 @@ def main(argv=None):
     except Exception as exc:  # a bug, not bad input: one line unless asked for the traceback
         if os.environ.get("BONDSIM_DEBUG"):
             raise
-        print(f"bondsim: internal error ({type(exc).__name__}): {exc}\n"
-              "  this is a bug in bondsim; rerun with BONDSIM_DEBUG=1 for the traceback", file=sys.stderr)
+        print(
+            f"bondsim: internal error ({type(exc).__name__}): {exc}\n"
+            "  this is a bug in bondsim; rerun with BONDSIM_DEBUG=1 for the traceback",
+            file=sys.stderr,
+        )
         return 3
 
 

@@ -1,4 +1,5 @@
 """CompiledModel: generated functions plus the bookkeeping to call them by name."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,13 +20,14 @@ class CompiledModel:
         self.reduced, self.flat = reduced, reduced.flat
         flat = self.flat
         modes = [r.mode for r in reduced.relations] + [m.symbol for m in flat.modes.values()]
-        self.layout = Layout(list(reduced.states), list(reduced.tears),
-                             [p.symbol for p in flat.parameters.values()], modes)
+        self.layout = Layout(
+            list(reduced.states), list(reduced.tears), [p.symbol for p in flat.parameters.values()], modes
+        )
         atoms = _function_atoms(reduced)
-        self._inputs = {a.func.bondsim_base: a.func.bondsim_default for a in atoms
-                        if getattr(a.func, "bondsim_input", False)}
-        self.code = GeneratedCode(reduced, self.layout,
-                                  functions or {a.func.__name__: a._imp_ for a in atoms}, atoms)
+        self._inputs = {
+            a.func.bondsim_base: a.func.bondsim_default for a in atoms if getattr(a.func, "bondsim_input", False)
+        }
+        self.code = GeneratedCode(reduced, self.layout, functions or {a.func.__name__: a._imp_ for a in atoms}, atoms)
         self.param_index = {s: k for k, s in enumerate(self.layout.params)}
         self.mode_index = {s: k for k, s in enumerate(self.layout.modes)}
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}
@@ -35,8 +37,9 @@ class CompiledModel:
         self.n_indicators = len(reduced.relations) + len(reduced.events)
         # relations flip both ways; component events watch only their declared direction
         self.event_directions = [0] * len(reduced.relations) + [int(e.direction) for e in reduced.events]
-        self._bounded = [(v.name, v.min, v.max) for v in flat.variables.values()
-                         if v.min is not None or v.max is not None]
+        self._bounded = [
+            (v.name, v.min, v.max) for v in flat.variables.values() if v.min is not None or v.max is not None
+        ]
 
     # -- names ------------------------------------------------------------------
     @property
@@ -52,7 +55,7 @@ class CompiledModel:
         return {p.name: p.value for p in self.flat.parameters.values()}
 
     def parameter_values(self):
-        return {s.name: float(v) for s, v in zip(self.layout.params, self._p)}
+        return {s.name: float(v) for s, v in zip(self.layout.params, self._p, strict=False)}
 
     # -- vectors -----------------------------------------------------------------
     def set_parameters(self, params):
@@ -108,10 +111,14 @@ class CompiledModel:
                 given[s.name] = given.pop(name) / coeff
                 continue
             if expr is not None:
-                raise ParameterError(f"{name} is fixed by the model equations ({name} = {expr}); "
-                                     f"it cannot take an initial value. States: {self.states}")
-            raise ParameterError(f"{name} is not a state of this model (index reduction or the structure "
-                                 f"made it algebraic); states are {self.states}")
+                raise ParameterError(
+                    f"{name} is fixed by the model equations ({name} = {expr}); "
+                    f"it cannot take an initial value. States: {self.states}"
+                )
+            raise ParameterError(
+                f"{name} is not a state of this model (index reduction or the structure "
+                f"made it algebraic); states are {self.states}"
+            )
         missing = []
         for k, s in enumerate(self.layout.y):
             if s.name in given:
@@ -126,8 +133,9 @@ class CompiledModel:
             else:
                 y[k] = float(start)
         if missing:
-            raise ParameterError(f"no initial value for state(s) {missing}: give them in initial={{...}} "
-                                 "or declare a start value")
+            raise ParameterError(
+                f"no initial value for state(s) {missing}: give them in initial={{...}} or declare a start value"
+            )
         return y
 
     def bound_violations(self, values):
@@ -159,9 +167,11 @@ class CompiledModel:
 
     def __repr__(self):
         kind = "ODE" if not self.layout.tears else "DAE"
-        return (f"<CompiledModel {self.flat.name}: {kind}, {len(self.layout.states)} states, "
-                f"{len(self.reduced.algebraics)} algebraics, {len(self.layout.tears)} torn unknowns, "
-                f"{self.n_indicators} event indicators>")
+        return (
+            f"<CompiledModel {self.flat.name}: {kind}, {len(self.layout.states)} states, "
+            f"{len(self.reduced.algebraics)} algebraics, {len(self.layout.tears)} torn unknowns, "
+            f"{self.n_indicators} event indicators>"
+        )
 
 
 def _function_atoms(reduced):

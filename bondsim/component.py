@@ -6,12 +6,13 @@ returns its equations from ``equations()``.  Symbols are local and unique
 (``strut.primary.gas.p``).  A component may contain subcomponents and
 connections; a ``System`` is simply the top-level component.
 """
+
 from __future__ import annotations
 
 import keyword
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import sympy
 
@@ -47,8 +48,9 @@ class Equation:
         return self.lhs - self.rhs
 
     def xreplace(self, mapping):
-        return Equation(self.lhs.xreplace(mapping), self.rhs.xreplace(mapping), self.label,
-                        self.check_units, self.origin)
+        return Equation(
+            self.lhs.xreplace(mapping), self.rhs.xreplace(mapping), self.label, self.check_units, self.origin
+        )
 
     def __str__(self):
         return f"{self.lhs} = {self.rhs}"
@@ -104,12 +106,14 @@ class Port:
     names, e.g. ``flange.s`` and ``flange.f`` for translational ports.
     """
 
-    def __init__(self, owner: "Component", name: str, domain: Domain, description=""):
+    def __init__(self, owner: Component, name: str, domain: Domain, description=""):
         self.owner, self.name, self.domain, self.description = owner, name, domain, description
-        self.across = owner.variable(f"{name}.{domain.across}", domain.across_unit,
-                                     f"{domain.across_description} at {name}")
-        self.through = owner.variable(f"{name}.{domain.through}", domain.through_unit,
-                                      f"{domain.through_description} at {name}")
+        self.across = owner.variable(
+            f"{name}.{domain.across}", domain.across_unit, f"{domain.across_description} at {name}"
+        )
+        self.through = owner.variable(
+            f"{name}.{domain.through}", domain.through_unit, f"{domain.through_description} at {name}"
+        )
         setattr(self, domain.across, self.across)
         setattr(self, domain.through, self.through)
 
@@ -140,8 +144,7 @@ class Component:
         self.connections: list[tuple[Port, ...]] = []
 
     # -- declarations -----------------------------------------------------
-    def parameter(self, name, value, unit, description="", *, min=None, max=None,
-                  positive=False, nonnegative=False):
+    def parameter(self, name, value, unit, description="", *, min=None, max=None, positive=False, nonnegative=False):
         """Declare a parameter and return its symbol.  ``positive`` means > 0."""
         _check_name(name, "parameter")
         if name in self.parameters or name in self.variables:
@@ -156,8 +159,7 @@ class Component:
         self.parameters[name] = info
         return info.symbol
 
-    def variable(self, name, unit, description="", *, start=None, min=None, max=None,
-                 state_priority=0):
+    def variable(self, name, unit, description="", *, start=None, min=None, max=None, state_priority=0):
         """Declare a variable (an unknown function of time) and return its symbol."""
         if name in self.variables or name in self.parameters:
             raise ParameterError(f"{self.name}: duplicate declaration {name!r}")
@@ -179,7 +181,7 @@ class Component:
         self.ports[name] = p
         return p
 
-    def add(self, child: "Component") -> "Component":
+    def add(self, child: Component) -> Component:
         """Add a subcomponent; returns it."""
         if not isinstance(child, Component):
             raise ConnectionError(f"{self.name}: can only add components, got {child!r}")
@@ -200,12 +202,14 @@ class Component:
                 raise ConnectionError(f"connect(): {p!r} is not a port")
             if p.owner is not self and p.owner.parent is not self:
                 raise ConnectionError(
-                    f"port {p.path} is neither a port of {self.name!r} nor of one of its direct subcomponents")
+                    f"port {p.path} is neither a port of {self.name!r} nor of one of its direct subcomponents"
+                )
         first = ports[0]
         for p in ports[1:]:
             if p.domain is not first.domain:
                 raise ConnectionError(
-                    f"cannot connect {first.path} ({first.domain.name}) to {p.path} ({p.domain.name})")
+                    f"cannot connect {first.path} ({first.domain.name}) to {p.path} ({p.domain.name})"
+                )
         self.connections.append(tuple(ports))
 
     # -- behaviour (override) ---------------------------------------------

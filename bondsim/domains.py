@@ -9,6 +9,7 @@
 Connection sets equate the across variables and sum the through variables to
 zero.  A through variable is positive *into* the component.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -6,6 +6,7 @@ component of the graph is a connection set, which gives the equations
 inside its own (composite) component counts its through variable negatively,
 as in Modelica.  An unconnected port has zero through variable.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -89,13 +90,20 @@ def flatten(root: Component) -> FlatModel:
         for item in comp.initial_equations():
             initial.append(as_equation(item, origin).xreplace(mapping))
         for ev in comp.events():
-            events.append(Event(ev.name, ev.indicator.xreplace(mapping), ev.direction,
-                                _bind_affect(ev.affect, mapping),
-                                None if ev.active is None else ev.active.xreplace(mapping),
-                                origin, ev.at_start))
+            events.append(
+                Event(
+                    ev.name,
+                    ev.indicator.xreplace(mapping),
+                    ev.direction,
+                    _bind_affect(ev.affect, mapping),
+                    None if ev.active is None else ev.active.xreplace(mapping),
+                    origin,
+                    ev.at_start,
+                )
+            )
         for conn in comp.connections:
             nodes = [(p.path, "inside" if p.owner is comp else "outside") for p in conn]
-            for a, b in zip(nodes, nodes[1:]):
+            for a, b in zip(nodes, nodes[1:], strict=False):
                 graph.add_edge(a, b)
             for p in conn:
                 ports[p.path] = p
@@ -112,8 +120,7 @@ def flatten(root: Component) -> FlatModel:
     for cset in nx.connected_components(graph):
         members = sorted(cset)
         across = [sym(pp, "across") for pp, _ in members]
-        through = sum((sym(pp, "through") if side == "outside" else -sym(pp, "through"))
-                      for pp, side in members)
+        through = sum((sym(pp, "through") if side == "outside" else -sym(pp, "through")) for pp, side in members)
         label = "{" + ", ".join(pp if side == "outside" else f"{pp} (inside)" for pp, side in members) + "}"
         for a in across[1:]:
             equations.append(Equation(a, across[0], label=f"connection {label}", origin="connection"))
@@ -147,6 +154,7 @@ def check_units(flat: FlatModel):
     for m in flat.modes.values():
         dims[m.symbol] = parse_unit("1")
     from .symbols import t
+
     dims[t] = parse_unit("s")
     for eq in flat.equations + flat.initial_equations:
         if not eq.check_units:
@@ -154,10 +162,11 @@ def check_units(flat: FlatModel):
         try:
             dl, dr = dimension_of(eq.lhs, dims), dimension_of(eq.rhs, dims)
             from .units import _common
+
             _common([dl, dr], eq)
         except DimensionMismatch as exc:
             raise UnitError(
-                f"unit mismatch in equation '{eq}' of component {eq.origin}: "
-                f"{exc.left} vs {exc.right} (in {exc.where})") from None
+                f"unit mismatch in equation '{eq}' of component {eq.origin}: {exc.left} vs {exc.right} (in {exc.where})"
+            ) from None
         except UnitError as exc:
             raise UnitError(f"equation '{eq}' of component {eq.origin}: {exc}") from None

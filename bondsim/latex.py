@@ -18,6 +18,7 @@ in the including document; ``document=True`` returns a complete article that
 pdflatex compiles with the Debian packages texlive-latex-base (article,
 amsmath, longtable, geometry) and texlive-base (amssymb).
 """
+
 from __future__ import annotations
 
 import re
@@ -31,13 +32,64 @@ from .symbols import der
 
 __all__ = ["to_latex", "latex_names", "LatexNamer"]
 
-GREEK = {"alpha", "beta", "gamma", "delta", "epsilon", "varepsilon", "zeta", "eta", "theta",
-         "vartheta", "iota", "kappa", "lambda", "mu", "nu", "xi", "pi", "varpi", "rho", "varrho",
-         "sigma", "varsigma", "tau", "upsilon", "phi", "varphi", "chi", "psi", "omega",
-         "Gamma", "Delta", "Theta", "Lambda", "Xi", "Pi", "Sigma", "Upsilon", "Phi", "Psi", "Omega"}
-_GREEK_CAPS_AS_LATIN = {"Alpha": "A", "Beta": "B", "Epsilon": "E", "Zeta": "Z", "Eta": "H", "Iota": "I",
-                        "Kappa": "K", "Mu": "M", "Nu": "N", "Omicron": "O", "Rho": "P", "Tau": "T",
-                        "Chi": "X", "omicron": "o"}
+GREEK = {
+    "alpha",
+    "beta",
+    "gamma",
+    "delta",
+    "epsilon",
+    "varepsilon",
+    "zeta",
+    "eta",
+    "theta",
+    "vartheta",
+    "iota",
+    "kappa",
+    "lambda",
+    "mu",
+    "nu",
+    "xi",
+    "pi",
+    "varpi",
+    "rho",
+    "varrho",
+    "sigma",
+    "varsigma",
+    "tau",
+    "upsilon",
+    "phi",
+    "varphi",
+    "chi",
+    "psi",
+    "omega",
+    "Gamma",
+    "Delta",
+    "Theta",
+    "Lambda",
+    "Xi",
+    "Pi",
+    "Sigma",
+    "Upsilon",
+    "Phi",
+    "Psi",
+    "Omega",
+}
+_GREEK_CAPS_AS_LATIN = {
+    "Alpha": "A",
+    "Beta": "B",
+    "Epsilon": "E",
+    "Zeta": "Z",
+    "Eta": "H",
+    "Iota": "I",
+    "Kappa": "K",
+    "Mu": "M",
+    "Nu": "N",
+    "Omicron": "O",
+    "Rho": "P",
+    "Tau": "T",
+    "Chi": "X",
+    "omicron": "o",
+}
 _DER = re.compile(r"^der\((.*)\)$")
 _REL = re.compile(r"^__rel(\d+)$")
 _LINE = 100  # LaTeX source characters per displayed line before a long sum is broken
@@ -46,15 +98,43 @@ _LINE = 100  # LaTeX source characters per displayed line before a long sum is b
 # escaping
 
 
-_TEXT_ESCAPES = {"\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": r"\&",
-                 "#": r"\#", "%": r"\%", "_": r"\_", "^": r"\textasciicircum{}",
-                 "~": r"\textasciitilde{}", "<": r"\textless{}", ">": r"\textgreater{}",
-                 "|": r"\textbar{}"}
-_UNICODE_TEXT = {"\u00b7": r"$\cdot$", "\u00d7": r"$\times$", "\u2212": "-", "\u2013": "--",
-                 "\u2014": "---", "\u2018": "`", "\u2019": "'", "\u201c": "``", "\u201d": "''",
-                 "\u00b0": r"$^\circ$", "\u00b5": r"$\mu$", "\u2026": r"\dots{}", "\u2264": r"$\leq$",
-                 "\u2265": r"$\geq$", "\u2248": r"$\approx$", "\u00b1": r"$\pm$", "\u221e": r"$\infty$",
-                 "\u2192": r"$\rightarrow$", "\u00a0": "~", "\u2202": r"$\partial$"}
+_TEXT_ESCAPES = {
+    "\\": r"\textbackslash{}",
+    "{": r"\{",
+    "}": r"\}",
+    "$": r"\$",
+    "&": r"\&",
+    "#": r"\#",
+    "%": r"\%",
+    "_": r"\_",
+    "^": r"\textasciicircum{}",
+    "~": r"\textasciitilde{}",
+    "<": r"\textless{}",
+    ">": r"\textgreater{}",
+    "|": r"\textbar{}",
+}
+_UNICODE_TEXT = {
+    "\u00b7": r"$\cdot$",
+    "\u00d7": r"$\times$",
+    "\u2212": "-",
+    "\u2013": "--",
+    "\u2014": "---",
+    "\u2018": "`",
+    "\u2019": "'",
+    "\u201c": "``",
+    "\u201d": "''",
+    "\u00b0": r"$^\circ$",
+    "\u00b5": r"$\mu$",
+    "\u2026": r"\dots{}",
+    "\u2264": r"$\leq$",
+    "\u2265": r"$\geq$",
+    "\u2248": r"$\approx$",
+    "\u00b1": r"$\pm$",
+    "\u221e": r"$\infty$",
+    "\u2192": r"$\rightarrow$",
+    "\u00a0": "~",
+    "\u2202": r"$\partial$",
+}
 
 
 def _unicode_char(ch, math=False):
@@ -237,8 +317,13 @@ class LatexNamer:
             segs = n.split(".")
             path, local = tuple(segs[:-1]), segs[-1]
             kmin = min(2 if n in ports else 1, len(path))
-            self.entries[n] = {"path": path, "local": local, "k": kmin, "style": 0,
-                               "orders": range(der_orders.get(n, 0) + 1)}
+            self.entries[n] = {
+                "path": path,
+                "local": local,
+                "k": kmin,
+                "style": 0,
+                "orders": range(der_orders.get(n, 0) + 1),
+            }
         self._resolve_local()
         self._resolve_paths()
         self.mapping = {}
@@ -255,7 +340,7 @@ class LatexNamer:
     def _render(self, e, order=0, k=None):
         head, dots, sub = _local_form(e["local"], e["style"])
         k = e["k"] if k is None else k
-        path = e["path"][len(e["path"]) - k:] if k else ()
+        path = e["path"][len(e["path"]) - k :] if k else ()
         if path:
             sub = sub + [r"\mathrm{%s}" % ",".join(_escape_mathrm(p) for p in path)]
         tex = _dots(head, dots + order)
@@ -283,9 +368,10 @@ class LatexNamer:
                     # bump the one whose pretty form is special first; then everybody involved
                     if e["style"] == 0 and head0 != head1:
                         e["style"] = 1
-                    elif e["style"] == 1 or all(_local_form(self.entries[m]["local"], 0)
-                                                == _local_form(self.entries[m]["local"], 1)
-                                                for m in clash):
+                    elif e["style"] == 1 or all(
+                        _local_form(self.entries[m]["local"], 0) == _local_form(self.entries[m]["local"], 1)
+                        for m in clash
+                    ):
                         e["style"] = 2
 
     def _resolve_paths(self):
@@ -298,8 +384,7 @@ class LatexNamer:
             groups = [g for g in seen.values() if len(g) > 1]
             if not groups:
                 return
-            bump = {n for g in groups for n in g
-                    if self.entries[n]["k"] < len(self.entries[n]["path"])}
+            bump = {n for g in groups for n in g if self.entries[n]["k"] < len(self.entries[n]["path"])}
             if not bump:
                 break
             for n in bump:
@@ -355,8 +440,11 @@ class _Printer(LatexPrinter):
         if isinstance(inner, sympy.Symbol):
             tex = self.namer.name(LatexNamer._der_name(inner.name, n))
         else:
-            tex = r"\frac{d^{%d}}{dt^{%d}}\left(%s\right)" % (n, n, self._print(inner)) if n > 1 else \
-                r"\frac{d}{dt}\left(%s\right)" % self._print(inner)
+            tex = (
+                r"\frac{d^{%d}}{dt^{%d}}\left(%s\right)" % (n, n, self._print(inner))
+                if n > 1
+                else r"\frac{d}{dt}\left(%s\right)" % self._print(inner)
+            )
         return r"\left(%s\right)^{%s}" % (tex, exp) if exp is not None else tex
 
     def _print_Function(self, expr, exp=None):
@@ -392,8 +480,7 @@ def _parts(model):
     if flat is None and hasattr(model, "equations") and hasattr(model, "variables"):
         flat = model
     if flat is None:
-        raise TypeError("to_latex() needs a CompiledModel, ReducedModel or FlatModel, "
-                        f"got {type(model).__name__}")
+        raise TypeError(f"to_latex() needs a CompiledModel, ReducedModel or FlatModel, got {type(model).__name__}")
     return flat, reduced
 
 
@@ -514,12 +601,20 @@ def _inline_list(texs):
 def _parameter_table(flat, p):
     if not flat.parameters:
         return "No parameters.\n"
-    lines = [r"\begin{longtable}{@{}l l l p{0.45\textwidth}@{}}", r"\hline",
-             r"symbol & value & unit & description \\", r"\hline", r"\endhead", r"\hline", r"\endfoot"]
+    lines = [
+        r"\begin{longtable}{@{}l l l p{0.45\textwidth}@{}}",
+        r"\hline",
+        r"symbol & value & unit & description \\",
+        r"\hline",
+        r"\endhead",
+        r"\hline",
+        r"\endfoot",
+    ]
     for name, info in flat.parameters.items():
-        lines.append("$%s$ & %s & %s & %s (%s) \\\\" % (
-            p.namer.name(name), _number(info.value), unit_latex(info.unit),
-            escape_text(info.description), _tt(name)))
+        lines.append(
+            "$%s$ & %s & %s & %s (%s) \\\\"
+            % (p.namer.name(name), _number(info.value), unit_latex(info.unit), escape_text(info.description), _tt(name))
+        )
     lines.append(r"\end{longtable}")
     return "\n".join(lines) + "\n"
 
@@ -528,12 +623,21 @@ def _variable_table(flat, p, names=None):
     names = list(flat.variables) if names is None else names
     if not names:
         return ""
-    lines = [r"\begin{longtable}{@{}l l p{0.55\textwidth}@{}}", r"\hline",
-             r"symbol & unit & description \\", r"\hline", r"\endhead", r"\hline", r"\endfoot"]
+    lines = [
+        r"\begin{longtable}{@{}l l p{0.55\textwidth}@{}}",
+        r"\hline",
+        r"symbol & unit & description \\",
+        r"\hline",
+        r"\endhead",
+        r"\hline",
+        r"\endfoot",
+    ]
     for name in names:
         info = flat.variables[name]
-        lines.append("$%s$ & %s & %s (%s) \\\\" % (p.namer.name(name), unit_latex(info.unit),
-                                                 escape_text(info.description), _tt(name)))
+        lines.append(
+            "$%s$ & %s & %s (%s) \\\\"
+            % (p.namer.name(name), unit_latex(info.unit), escape_text(info.description), _tt(name))
+        )
     lines.append(r"\end{longtable}")
     return "\n".join(lines) + "\n"
 
@@ -541,9 +645,11 @@ def _variable_table(flat, p, names=None):
 def _flat_body(flat, p):
     out = [r"\section*{Flattened equations of %s}" % _tt(flat.name), ""]
     n_eq, n_var = len(flat.equations), len(flat.variables)
-    out.append(f"{n_eq} equations in {n_var} variables and {len(flat.parameters)} parameters, grouped "
-               "by the component that declares them; connection sets give the last group (across "
-               "variables equal, through variables summing to zero).\n")
+    out.append(
+        f"{n_eq} equations in {n_var} variables and {len(flat.parameters)} parameters, grouped "
+        "by the component that declares them; connection sets give the last group (across "
+        "variables equal, through variables summing to zero).\n"
+    )
     groups = {}
     for eq in flat.equations:
         groups.setdefault(eq.origin or "(top level)", []).append(eq)
@@ -555,7 +661,7 @@ def _flat_body(flat, p):
             for eq in groups[origin]:
                 sets.setdefault(eq.label, []).append(eq)
             for label, eqs in sets.items():
-                members = label[len("connection "):] if label.startswith("connection ") else label
+                members = label[len("connection ") :] if label.startswith("connection ") else label
                 out.append(r"\paragraph{Connection set} %s" % escape_text(members))
                 out.append(_align([r for eq in eqs for r in _rows(p, eq.lhs, eq.rhs)]))
         else:
@@ -563,8 +669,9 @@ def _flat_body(flat, p):
             out.append(_align(rows))
     if flat.initial_equations:
         out.append(r"\subsection*{Initial equations}")
-        out.append(_align([r for eq in flat.initial_equations
-                           for r in _rows(p, eq.lhs, eq.rhs, tag=eq.origin or None)]))
+        out.append(
+            _align([r for eq in flat.initial_equations for r in _rows(p, eq.lhs, eq.rhs, tag=eq.origin or None)])
+        )
     if flat.events:
         out.append(r"\subsection*{Events}")
         out.append(_events(flat.events, p))
@@ -579,8 +686,12 @@ def _events(events, p):
     lines = [r"\begin{itemize}"]
     for ev in events:
         direction = {1: "rising", -1: "falling"}.get(ev.direction, "either direction")
-        item = r"\item %s (component %s): $%s = 0$, %s" % (_tt(ev.name), _tt(ev.origin or "(top level)"),
-                                                           p._print(ev.indicator), direction)
+        item = r"\item %s (component %s): $%s = 0$, %s" % (
+            _tt(ev.name),
+            _tt(ev.origin or "(top level)"),
+            p._print(ev.indicator),
+            direction,
+        )
         if ev.active is not None:
             item += r", watched while $%s \neq 0$" % p._print(ev.active)
         lines.append(item)
@@ -596,11 +707,13 @@ def _reduced_body(flat, reduced, p):
     tears = reduced.tears
     kind = "an ODE" if not tears else "a semi-explicit index-1 DAE"
     out = [r"\section*{Reduced system of %s}" % _tt(flat.name), ""]
-    out.append(f"After structural simplification the model is {kind}: {len(states)} states, {n_alg} "
-               f"algebraic variables ({len(tears)} of them torn unknowns solved numerically), "
-               f"{len(reduced.observables)} eliminated aliases and "
-               f"{len(reduced.relations) + len(reduced.events)} "
-               "event indicators.\n")
+    out.append(
+        f"After structural simplification the model is {kind}: {len(states)} states, {n_alg} "
+        f"algebraic variables ({len(tears)} of them torn unknowns solved numerically), "
+        f"{len(reduced.observables)} eliminated aliases and "
+        f"{len(reduced.relations) + len(reduced.events)} "
+        "event indicators.\n"
+    )
     out.append(r"\subsection*{States}")
     if states:
         out.append(r"$\mathbf{x} = \left(%s\right)$" % r",\ ".join(p._print(s) for s in states) + "\n")
@@ -608,8 +721,11 @@ def _reduced_body(flat, reduced, p):
     else:
         out.append("No states: every variable follows from the inputs and time.\n")
     out.append(r"\subsection*{Evaluation sequence}")
-    out.append("Evaluated in this order; each group names the component whose equation is solved. "
-               r"Lines $\dot{x} = \dots$ are the state derivatives.""\n")
+    out.append(
+        "Evaluated in this order; each group names the component whose equation is solved. "
+        r"Lines $\dot{x} = \dots$ are the state derivatives."
+        "\n"
+    )
     run_origin, run_rows = None, []
 
     def flush():
@@ -622,10 +738,15 @@ def _reduced_body(flat, reduced, p):
             flush()
             run_origin, run_rows = None, []
             origins = sorted({o for o in item.origins if o})
-            out.append(r"\paragraph{Torn block} (from %s) tear variable%s %s solved numerically so that "
-                       r"the residuals vanish:" % (", ".join(_tt(o) for o in origins) or "the model",
-                                                  "s" if len(item.tears) > 1 else "",
-                                                  _inline_list(p._print(v) for v in item.tears)))
+            out.append(
+                r"\paragraph{Torn block} (from %s) tear variable%s %s solved numerically so that "
+                r"the residuals vanish:"
+                % (
+                    ", ".join(_tt(o) for o in origins) or "the model",
+                    "s" if len(item.tears) > 1 else "",
+                    _inline_list(p._print(v) for v in item.tears),
+                )
+            )
             rows = [r for a in item.assigns for r in _rows(p, a.var, a.expr)]
             rows += [r for res in item.residuals for r in _rows(p, sympy.Integer(0), res)]
             out.append(_align(rows))
@@ -649,20 +770,27 @@ def _reduced_body(flat, reduced, p):
     if reduced.dummies or reduced.differentiated:
         out.append(r"\subsection*{Index reduction}")
         if reduced.differentiated:
-            out.append("Pantelides' algorithm differentiated these equations (as the components "
-                       "state them) to make the system index 1:\n")
+            out.append(
+                "Pantelides' algorithm differentiated these equations (as the components "
+                "state them) to make the system index 1:\n"
+            )
             out.append(_align(_differentiated_rows(reduced, flat, p)))
         if reduced.dummies:
-            out.append("Dummy derivatives (algebraic variables, no longer integrated): "
-                       + _inline_list(p.namer.name(d) for d in reduced.dummies) + ".\n")
+            out.append(
+                "Dummy derivatives (algebraic variables, no longer integrated): "
+                + _inline_list(p.namer.name(d) for d in reduced.dummies)
+                + ".\n"
+            )
     if reduced.relations or reduced.events:
         out.append(r"\subsection*{Event-generating relations}")
         if reduced.relations:
             rows = []
             for rel in reduced.relations:
                 op = ">" if rel.strict else r"\geq"
-                rows.append(r"%s &= \left[\, %s %s 0 \,\right] \tag*{\small %s}" % (
-                    p._print(rel.mode), p._print(rel.indicator), op, escape_text(rel.origin)))
+                rows.append(
+                    r"%s &= \left[\, %s %s 0 \,\right] \tag*{\small %s}"
+                    % (p._print(rel.mode), p._print(rel.indicator), op, escape_text(rel.origin))
+                )
             out.append("Each mode $z_{k}$ is 1 while its relation holds and switches at the zero crossing:\n")
             out.append(_align(rows))
         if reduced.events:
@@ -676,8 +804,10 @@ def _der_to_symbols(expr):
     """der(x) → the reduced model's derivative symbol ``der(x)``."""
     if not expr.has(der):
         return expr
-    return expr.replace(lambda e: isinstance(e, der) and isinstance(e.args[0], sympy.Symbol),
-                        lambda e: sympy.Symbol(f"der({e.args[0].name})", real=True))
+    return expr.replace(
+        lambda e: isinstance(e, der) and isinstance(e.args[0], sympy.Symbol),
+        lambda e: sympy.Symbol(f"der({e.args[0].name})", real=True),
+    )
 
 
 def _differentiated_rows(reduced, flat, p):
@@ -734,28 +864,29 @@ def to_latex(model, flat=False, document=False) -> str:
     """
     flat_model, reduced = _parts(model)
     if not flat and reduced is None:
-        raise TypeError("to_latex(flat=False) needs a compiled or reduced model; "
-                        "pass flat=True for a FlatModel")
+        raise TypeError("to_latex(flat=False) needs a compiled or reduced model; pass flat=True for a FlatModel")
     p = _Printer(_namer(flat_model, reduced))
     body = _flat_body(flat_model, p) if flat else _reduced_body(flat_model, reduced, p)
     if not document:
         return body
     title = escape_text(flat_model.name)
     what = "flattened equations" if flat else "reduced system"
-    return "\n".join([
-        r"\documentclass[10pt]{article}",
-        r"\usepackage{amsmath}",
-        r"\usepackage{amssymb}",
-        r"\usepackage{longtable}",
-        r"\usepackage[margin=2cm]{geometry}",
-        r"\allowdisplaybreaks",
-        r"\setcounter{secnumdepth}{0}",
-        r"\title{Model %s: %s}" % (title, what),
-        r"\author{generated by bondsim}",
-        r"\date{}",
-        r"\begin{document}",
-        r"\maketitle",
-        body,
-        r"\end{document}",
-        "",
-    ])
+    return "\n".join(
+        [
+            r"\documentclass[10pt]{article}",
+            r"\usepackage{amsmath}",
+            r"\usepackage{amssymb}",
+            r"\usepackage{longtable}",
+            r"\usepackage[margin=2cm]{geometry}",
+            r"\allowdisplaybreaks",
+            r"\setcounter{secnumdepth}{0}",
+            r"\title{Model %s: %s}" % (title, what),
+            r"\author{generated by bondsim}",
+            r"\date{}",
+            r"\begin{document}",
+            r"\maketitle",
+            body,
+            r"\end{document}",
+            "",
+        ]
+    )

@@ -10,6 +10,7 @@ build's index type comes from scikit-sundae's configuration.  Where any of
 that is missing, :func:`cvode_driver` returns None and the solver path uses
 scikit-sundae's Python interface instead.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -31,8 +32,15 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
                           double *t_res, double *y_res, int *n_res, double *t_root,
                           double *y_root, int *roots_found, long *stats);
 """
-_SUNDIALS_PARTS = ("core", "cvode", "nvecserial", "sunmatrixdense", "sunlinsoldense", "sunmatrixsparse",
-                   "sunlinsolsuperlumt")
+_SUNDIALS_PARTS = (
+    "core",
+    "cvode",
+    "nvecserial",
+    "sunmatrixdense",
+    "sunlinsoldense",
+    "sunmatrixsparse",
+    "sunlinsolsuperlumt",
+)
 _driver = None  # (ffi, lib) once built, False if it cannot be
 
 
@@ -95,8 +103,9 @@ def cvode_driver():
     return _driver
 
 
-def cvode_segment(native: NativeCode, p, z, t0, y0, t_out, rtol, atol, max_step, max_steps, max_order, directions,
-                  sparse=False):
+def cvode_segment(
+    native: NativeCode, p, z, t0, y0, t_out, rtol, atol, max_step, max_steps, max_order, directions, sparse=False
+):
     """One CVODE segment in C (see cvode_driver.c) over the output times
     ``t_out`` (> t0, the last one the end): (output times, states, fired
     [(indicator, ±1)] or None, root time, root state) as the solver path
@@ -115,11 +124,35 @@ def cvode_segment(native: NativeCode, p, z, t0, y0, t_out, rtol, atol, max_step,
     n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[3]")
     lib = native.lib
     flag = drv.bondsim_cvode_segment(
-        n, ffi.cast("void *", lib.rhs), ffi.cast("void *", lib.jacobian), ffi.cast("void *", lib.indicators),
-        nr, ffi.cast("int *", fb(dirs)), fb(D, p), fb(D, z), float(t0), fb(D, y0), m, fb(D, t_out),
-        float(rtol), float(atol), float(max_step), int(max_steps), int(max_order or 0),
-        len(native.rowind), ffi.cast("int *", fb(native.colptr)), ffi.cast("int *", fb(native.rowind)), int(sparse),
-        fb(D, t_res), fb(D, y_res), n_res, t_root, fb(D, y_root), ffi.cast("int *", fb(roots)), stats)
+        n,
+        ffi.cast("void *", lib.rhs),
+        ffi.cast("void *", lib.jacobian),
+        ffi.cast("void *", lib.indicators),
+        nr,
+        ffi.cast("int *", fb(dirs)),
+        fb(D, p),
+        fb(D, z),
+        float(t0),
+        fb(D, y0),
+        m,
+        fb(D, t_out),
+        float(rtol),
+        float(atol),
+        float(max_step),
+        int(max_steps),
+        int(max_order or 0),
+        len(native.rowind),
+        ffi.cast("int *", fb(native.colptr)),
+        ffi.cast("int *", fb(native.rowind)),
+        int(sparse),
+        fb(D, t_res),
+        fb(D, y_res),
+        n_res,
+        t_root,
+        fb(D, y_root),
+        ffi.cast("int *", fb(roots)),
+        stats,
+    )
     native.raise_pending()
     native.last_stats = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2]}
     k = n_res[0]
@@ -129,4 +162,3 @@ def cvode_segment(native: NativeCode, p, z, t0, y0, t_out, rtol, atol, max_step,
     if flag < 0:
         return None
     return t_res[:k], y_res[:k], None, None, None
-

@@ -1,4 +1,5 @@
 """Simulation results: named time series, events, export and plotting."""
+
 from __future__ import annotations
 
 import csv
@@ -69,7 +70,7 @@ class Result:
             w = csv.writer(fh)
             w.writerow(["t"] + [f"{n} [{self.units[n]}]" if self.units.get(n) else n for n in names])
             cols = [self.t] + [self[n] for n in names]
-            for row in zip(*cols):
+            for row in zip(*cols, strict=False):
                 w.writerow([f"{v:.10g}" for v in row])
 
     def to_dataframe(self):

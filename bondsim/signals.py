@@ -9,6 +9,7 @@ with h = 1e-5 s for the first and 1e-4 s for higher orders, each order
 differenced once from the order below), so a prescribed position can be
 differentiated by index reduction.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -35,13 +36,25 @@ def _chain(name, unit, implementation, order=0, is_input=False, arg_unit="s"):
     """Function class ``name_d…d`` (``order`` derivatives) whose value is
     ``implementation(order)`` and whose fdiff is the next class of the chain.
     The argument is time by default; ``arg_unit`` declares another (a stroke)."""
+
     def fdiff(self, argindex=1):
         return _chain(name, unit, implementation, order + 1, is_input, arg_unit)(self.args[0])
 
-    return type(derivative_name(name, order), (sympy.Function,),
-                {"nargs": 1, "_imp_": staticmethod(implementation(order)), "fdiff": fdiff,
-                 "bondsim_unit": _unit(unit, order, arg_unit), "bondsim_arg_unit": arg_unit, "is_real": True,
-                 "bondsim_input": is_input, "bondsim_base": name, "bondsim_default": staticmethod(implementation)})
+    return type(
+        derivative_name(name, order),
+        (sympy.Function,),
+        {
+            "nargs": 1,
+            "_imp_": staticmethod(implementation(order)),
+            "fdiff": fdiff,
+            "bondsim_unit": _unit(unit, order, arg_unit),
+            "bondsim_arg_unit": arg_unit,
+            "is_real": True,
+            "bondsim_input": is_input,
+            "bondsim_base": name,
+            "bondsim_default": staticmethod(implementation),
+        },
+    )
 
 
 def implementations(value, name):
@@ -50,23 +63,29 @@ def implementations(value, name):
         c = float(value)
         return lambda k: (lambda tt: c + 0.0 * tt) if k == 0 else (lambda tt: 0.0 * tt)
     if callable(value):
+
         def of_order(k, f=value):
             for j in range(k):
                 f = _central_difference(f, 1e-5 if j == 0 else 1e-4)
             return f
+
         return of_order
     if isinstance(value, (tuple, list)) and len(value) == 2:
         spline = _spline(value[0], value[1], name)
-        return lambda k: (lambda tt, sp=spline.derivative(k) if k else spline:
-                          float(sp(tt)) if np.isscalar(tt) else sp(tt))
-    raise ParameterError(f"{name}: expected a number, a sympy expression of bondsim.t, a callable "
-                         f"or a (times, values) table, got {type(value).__name__}")
+        return lambda k: (
+            lambda tt, sp=spline.derivative(k) if k else spline: float(sp(tt)) if np.isscalar(tt) else sp(tt)
+        )
+    raise ParameterError(
+        f"{name}: expected a number, a sympy expression of bondsim.t, a callable "
+        f"or a (times, values) table, got {type(value).__name__}"
+    )
 
 
 def _central_difference(f, h):
     def df(tt):
         step = h * max(1.0, abs(float(tt)))
         return (f(tt + step) - f(tt - step)) / (2 * step)
+
     return df
 
 
@@ -118,5 +137,7 @@ def as_signal(value, unit, name):
         return signal(value, unit, name)
     if isinstance(value, (tuple, list)) and len(value) == 2:
         return table(value[0], value[1], unit, name)
-    raise ParameterError(f"{name}: expected a number, a sympy expression of bondsim.t, a callable "
-                         f"or a (times, values) table, got {type(value).__name__}")
+    raise ParameterError(
+        f"{name}: expected a number, a sympy expression of bondsim.t, a callable "
+        f"or a (times, values) table, got {type(value).__name__}"
+    )

@@ -6,6 +6,7 @@ index-1 DAE (torn nonlinear blocks remain) → SUNDIALS IDA.  scipy's
 solvers' root finding; after each event the affect is applied, the algebraic
 unknowns are made consistent again, and the integrator restarts.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -105,12 +106,20 @@ def _consistent_tears(model, t, y, z):
     if nt == 0:
         return y
     yp = np.zeros(ns + nt)
-    y, sol = _solve_for(model, t, y, z, list(range(ns, ns + nt)),
-                        lambda yy, out: model.code.residual(t, yy, yp, model._p, z, out), 1e-13)
+    y, sol = _solve_for(
+        model,
+        t,
+        y,
+        z,
+        list(range(ns, ns + nt)),
+        lambda yy, out: model.code.residual(t, yy, yp, model._p, z, out),
+        1e-13,
+    )
     if not sol.success or not np.all(np.isfinite(sol.x)):
         names = [s.name for s in model.layout.tears]
-        raise SimulationError(f"t = {t:.6g} s: cannot make the algebraic unknowns {names} consistent: "
-                              f"{sol.message}", t, names)
+        raise SimulationError(
+            f"t = {t:.6g} s: cannot make the algebraic unknowns {names} consistent: {sol.message}", t, names
+        )
     return y
 
 
@@ -118,8 +127,9 @@ def _equilibrium(model, t, y, z, which):
     """States with zero derivatives: solve f(x) = 0 for the chosen states."""
     names = [s.name for s in model.layout.states]
     if which is True:
-        chosen = [k for k, n in enumerate(names) if model.flat.variables.get(n) is None
-                  or model.flat.variables[n].unit != "K"]
+        chosen = [
+            k for k, n in enumerate(names) if model.flat.variables.get(n) is None or model.flat.variables[n].unit != "K"
+        ]
     else:
         unknown = [n for n in which if n not in names]
         if unknown:
@@ -129,8 +139,11 @@ def _equilibrium(model, t, y, z, which):
         raise ValueError("equilibrium initialisation is implemented for ODE models (no torn blocks)")
     y, sol = _solve_for(model, t, y, z, chosen, lambda yy, out: model.code.rhs(t, yy, model._p, z, out), 1e-12)
     if not sol.success or not np.all(np.isfinite(sol.x)):
-        raise SimulationError(f"t = {t:.6g} s: no static equilibrium found for {[names[k] for k in chosen]}: "
-                              f"{sol.message}", t, [names[k] for k in chosen])
+        raise SimulationError(
+            f"t = {t:.6g} s: no static equilibrium found for {[names[k] for k in chosen]}: {sol.message}",
+            t,
+            [names[k] for k in chosen],
+        )
     return y
 
 
@@ -167,9 +180,25 @@ def simulate(model, t_end, **kwargs):
         return _simulate(model, t_end, **kwargs)
 
 
-def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6, atol=1e-9, solver="auto",
-             output=None, t_start=0.0, max_events=20000, max_step=0.0, max_num_steps=100000, max_order=None,
-             equilibrium=False, linear_solver="auto"):
+def _simulate(
+    model,
+    t_end,
+    *,
+    initial=None,
+    params=None,
+    inputs=None,
+    rtol=1e-6,
+    atol=1e-9,
+    solver="auto",
+    output=None,
+    t_start=0.0,
+    max_events=20000,
+    max_step=0.0,
+    max_num_steps=100000,
+    max_order=None,
+    equilibrium=False,
+    linear_solver="auto",
+):
     """Simulate ``model`` from ``t_start`` to ``t_end`` [s]; returns a Result.
 
     initial: {state name: value} (other states take their declared start);
@@ -194,8 +223,11 @@ def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6
     initial = dict(initial or {})
     mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_names}
     y = model.initial_vector(initial)
-    times = (np.linspace(t_start, t_end, 501 if output is None else int(output))
-             if output is None or np.isscalar(output) else np.asarray(output, dtype=float))
+    times = (
+        np.linspace(t_start, t_end, 501 if output is None else int(output))
+        if output is None or np.isscalar(output)
+        else np.asarray(output, dtype=float)
+    )
     t = t_start
     z, y = _initial_modes(model, t, y, mode_overrides)
     if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
@@ -207,8 +239,7 @@ def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6
         z, y = _initial_modes(model, t, ctx.y, chosen)
     if equilibrium:
         y = _equilibrium(model, t, y, z, equilibrium)
-        z, y = _initial_modes(model, t, y, {n: z[k] for k, n in enumerate(model.mode_names)
-                                            if n in model.flat.modes})
+        z, y = _initial_modes(model, t, y, {n: z[k] for k, n in enumerate(model.mode_names) if n in model.flat.modes})
     if solver == "auto":
         solver = "cvode" if not model.layout.tears else "ida"
     if solver == "cvode" and model.layout.tears:
@@ -221,8 +252,9 @@ def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6
     seg_z.append(z.copy())
     n_events = 0
     while True:
-        ts, ys, hit, t_hit, y_hit = _integrate(model, solver, t, y, z, pending, t_end, rtol, atol,
-                                              max_step, max_num_steps, max_order, sparse)
+        ts, ys, hit, t_hit, y_hit = _integrate(
+            model, solver, t, y, z, pending, t_end, rtol, atol, max_step, max_num_steps, max_order, sparse
+        )
         if len(ts):
             seg_t.append(ts)
             seg_y.append(ys)
@@ -249,8 +281,9 @@ def _simulate(model, t_end, *, initial=None, params=None, inputs=None, rtol=1e-6
     return _assemble(model, seg_t, seg_y, seg_z, events, solver)
 
 
-def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, max_num_steps, max_order=None,
-               sparse=False):
+def _integrate(
+    model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, max_num_steps, max_order=None, sparse=False
+):
     """Integrate one smooth segment until t_end or the first event.
 
     Returns (output times, output states, fired indicator list or None, event time, event state).
@@ -267,8 +300,21 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
     if solver == "cvode" and code.native is not None:  # the whole segment in C, when the CVODE driver builds
         from .native_cvode import cvode_segment
 
-        fast = cvode_segment(code.native, p, z, t0, y0, tspan[1:], rtol, atol, max_step, max_num_steps,
-                             max_order, model.event_directions, sparse)
+        fast = cvode_segment(
+            code.native,
+            p,
+            z,
+            t0,
+            y0,
+            tspan[1:],
+            rtol,
+            atol,
+            max_step,
+            max_num_steps,
+            max_order,
+            model.event_directions,
+            sparse,
+        )
         if fast is not None:
             return fast
     # C functions where there are, else Python ones (NaN at a trial point outside the model's domain)
@@ -283,11 +329,14 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
             opts["max_order"] = int(max_order)
         if n_ind:
             if solver == "cvode":
+
                 def eventsfn(t, y, ev):
                     indicators(t, y, ev)
             else:
+
                 def eventsfn(t, y, yp, ev):
                     indicators(t, y, ev)
+
             eventsfn.terminal = [True] * n_ind
             eventsfn.direction = model.event_directions
             opts.update(eventsfn=eventsfn, num_events=n_ind)
@@ -315,16 +364,17 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
                 jj[ns:, :] = jtmp[ns:, :]
                 for k in range(ns):
                     jj[k, k] += cj
+
             yp0 = np.zeros(ns + nt)
             f = np.zeros(ns + nt)
             code.residual(t0, y0, yp0, p, z, f)
             yp0[:ns] = -f[:ns]  # residual = yp - f(y) at yp = 0
-            solver_obj = sun.ida.IDA(resfn, jacfn=jacfn_ida, algebraic_idx=list(range(ns, ns + nt)) or None,
-                                     **opts)
+            solver_obj = sun.ida.IDA(resfn, jacfn=jacfn_ida, algebraic_idx=list(range(ns, ns + nt)) or None, **opts)
             start = solver_obj.init_step(t0, y0, yp0)
         if not start.success:
-            raise SimulationError(f"{solver.upper()} could not start at t = {t0:.9g} s: {start.message}", t0,
-                                  _diagnose(model, t0, y0, z))
+            raise SimulationError(
+                f"{solver.upper()} could not start at t = {t0:.9g} s: {start.message}", t0, _diagnose(model, t0, y0, z)
+            )
         # step output time by output time, so events and restarts stay under our control
         out_t, out_y = [], []
         for tout in tspan[1:]:
@@ -334,8 +384,12 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
                 t_fail = float(np.atleast_1d(step.t)[-1])
                 y_fail = np.asarray(step.y, dtype=float).reshape(-1)
                 bad = _diagnose(model, t_fail, y_fail, z)
-                raise SimulationError(f"{solver.upper()} failed at t = {t_fail:.9g} s: {step.message}"
-                                      + (f"; offending: {bad}" if bad else ""), t_fail, bad)
+                raise SimulationError(
+                    f"{solver.upper()} failed at t = {t_fail:.9g} s: {step.message}"
+                    + (f"; offending: {bad}" if bad else ""),
+                    t_fail,
+                    bad,
+                )
             t_now = float(np.atleast_1d(step.t)[-1])
             y_now = np.asarray(step.y, dtype=float).reshape(-1)
             if step.status == 2:  # root found: the segment ends at the event
@@ -367,16 +421,27 @@ def _integrate(model, solver, t0, y0, z, pending, t_end, rtol, atol, max_step, m
 
     evs = []
     for k in range(n_ind):
+
         def ev(t, y, k=k):
             indicators(t, np.ascontiguousarray(y, dtype=float), g)
             return g[k]
+
         ev.terminal, ev.direction = True, 0
         evs.append(ev)
     kw = {} if method == "LSODA" else {"jac": jac}
     if max_step:
         kw["max_step"] = max_step
-    sol = solve_ivp(fun, (t0, t_end), y0, method=method, t_eval=pending if len(pending) else None,
-                    events=evs or None, rtol=rtol, atol=atol, **kw)
+    sol = solve_ivp(
+        fun,
+        (t0, t_end),
+        y0,
+        method=method,
+        t_eval=pending if len(pending) else None,
+        events=evs or None,
+        rtol=rtol,
+        atol=atol,
+        **kw,
+    )
     if sol.status < 0:
         bad = _diagnose(model, float(sol.t[-1]) if len(sol.t) else t0, sol.y[:, -1] if sol.y.size else y0, z)
         raise SimulationError(f"{method} failed: {sol.message}", float(sol.t[-1]) if len(sol.t) else t0, bad)
@@ -422,8 +487,11 @@ def _apply_events(model, t, y, z, fired):
         if k < nrel:
             rel = model.reduced.relations[k]
             z[model.mode_index[rel.mode]] = 1.0 if direction > 0 else 0.0
-            records.append(EventRecord(t, f"{rel.indicator} {'rises' if direction > 0 else 'falls'} through 0",
-                                       "relation", rel.origin))
+            records.append(
+                EventRecord(
+                    t, f"{rel.indicator} {'rises' if direction > 0 else 'falls'} through 0", "relation", rel.origin
+                )
+            )
         else:
             ev = model.reduced.events[k - nrel]
             if ev.direction and ev.direction != direction:
@@ -438,7 +506,7 @@ def _apply_events(model, t, y, z, fired):
 
 
 def _check_finite(model, t, y):
-    bad = [s.name for s, v in zip(model.layout.y, y) if not np.isfinite(v)]
+    bad = [s.name for s, v in zip(model.layout.y, y, strict=False) if not np.isfinite(v)]
     if bad:
         raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
 
@@ -457,7 +525,7 @@ def _assemble(model, seg_t, seg_y, seg_z, events, solver):
     t_all = np.concatenate(seg_t)
     names = None
     blocks = []
-    for ts, ys, z in zip(seg_t, seg_y, seg_z):
+    for ts, ys, z in zip(seg_t, seg_y, seg_z, strict=False):
         if len(ts) == 1:  # event limits: one instant, cheaper in scalar code
             values = _scalar_values(model, float(ts[0]), ys[0], z)
         else:
@@ -467,16 +535,19 @@ def _assemble(model, seg_t, seg_y, seg_z, events, solver):
         block = np.empty((len(names) + len(z), len(ts)))
         for i, name in enumerate(names):
             block[i] = values[name]  # broadcasts constants over the segment
-        block[len(names):] = np.asarray(z, dtype=float)[:, None]
+        block[len(names) :] = np.asarray(z, dtype=float)[:, None]
         blocks.append(block)
     table = np.concatenate(blocks, axis=1)
-    series = dict(zip(names + list(model.mode_names), table))
+    series = dict(zip(names + list(model.mode_names), table, strict=False))
     violations = model.bound_violations(series)
     if violations:
         name, idx = min(violations, key=lambda v: v[1])
         info = model.flat.variables[name]
         raise SimulationError(
             f"t = {t_all[idx]:.9g} s: variable {name} = {series[name][idx]:.6g} [{info.unit}] left its "
-            f"physical range [{info.min}, {info.max}]", float(t_all[idx]), [name])
+            f"physical range [{info.min}, {info.max}]",
+            float(t_all[idx]),
+            [name],
+        )
     units = {v.name: v.unit for v in model.flat.variables.values()}
     return Result(t_all, series, events, units, {"solver": solver, "params": model.parameter_values()})

@@ -1,5 +1,6 @@
 """Symbols of bondsim models: time, the derivative operator, and the metadata
 that variables and parameters carry (unit, default, bounds, description)."""
+
 from __future__ import annotations
 
 import math
@@ -44,8 +45,7 @@ class VarInfo:
     symbol: sympy.Symbol | None = field(default=None, repr=False)
 
     def renamed(self, name, symbol):
-        return VarInfo(name, self.unit, self.description, self.start, self.min, self.max,
-                       self.state_priority, symbol)
+        return VarInfo(name, self.unit, self.description, self.start, self.min, self.max, self.state_priority, symbol)
 
 
 @dataclass
@@ -65,8 +65,7 @@ class ParamInfo:
     symbol: sympy.Symbol | None = field(default=None, repr=False)
 
     def renamed(self, name, symbol):
-        return ParamInfo(name, self.value, self.unit, self.description, self.min, self.max,
-                         self.min_inclusive, symbol)
+        return ParamInfo(name, self.value, self.unit, self.description, self.min, self.max, self.min_inclusive, symbol)
 
     def check(self, value, owner="") -> float:
         """Validated float value; raises ParameterError naming the parameter."""

@@ -1,4 +1,5 @@
 """System: the top-level component, and compile() through the whole pipeline."""
+
 from __future__ import annotations
 
 import time

@@ -9,6 +9,7 @@ The check walks each equation's expression tree: terms of a sum and both sides
 of a relation must share one dimension; transcendental functions take and give
 dimensionless quantities.  A literal zero fits any dimension.
 """
+
 from __future__ import annotations
 
 import re
@@ -28,10 +29,10 @@ class Dimension(tuple):
         return super().__new__(cls, tuple(Fraction(e) for e in exps))
 
     def __mul__(self, other):
-        return Dimension(a + b for a, b in zip(self, other))
+        return Dimension(a + b for a, b in zip(self, other, strict=False))
 
     def __truediv__(self, other):
-        return Dimension(a - b for a, b in zip(self, other))
+        return Dimension(a - b for a, b in zip(self, other, strict=False))
 
     def __pow__(self, k):
         return Dimension(a * Fraction(k) for a in self)
@@ -43,18 +44,34 @@ class Dimension(tuple):
     def __str__(self):
         if self.dimensionless:
             return "1"
-        return "·".join(f"{b}^{e}" if e != 1 else b for b, e in zip(BASE, self) if e != 0)
+        return "·".join(f"{b}^{e}" if e != 1 else b for b, e in zip(BASE, self, strict=False) if e != 0)
 
 
 ONE = Dimension()
 _M, _L, _T, _K, _N = (Dimension([int(i == j) for j in range(5)]) for i in range(5))
 
 UNITS = {
-    "1": ONE, "": ONE, "-": ONE, "rad": ONE,
-    "kg": _M, "g": _M, "m": _L, "mm": _L, "s": _T, "ms": _T, "K": _K, "mol": _N,
-    "N": _M * _L / _T**2, "kN": _M * _L / _T**2,
-    "Pa": _M / _L / _T**2, "kPa": _M / _L / _T**2, "MPa": _M / _L / _T**2, "bar": _M / _L / _T**2,
-    "J": _M * _L**2 / _T**2, "W": _M * _L**2 / _T**3, "L": _L**3,
+    "1": ONE,
+    "": ONE,
+    "-": ONE,
+    "rad": ONE,
+    "kg": _M,
+    "g": _M,
+    "m": _L,
+    "mm": _L,
+    "s": _T,
+    "ms": _T,
+    "K": _K,
+    "mol": _N,
+    "N": _M * _L / _T**2,
+    "kN": _M * _L / _T**2,
+    "Pa": _M / _L / _T**2,
+    "kPa": _M / _L / _T**2,
+    "MPa": _M / _L / _T**2,
+    "bar": _M / _L / _T**2,
+    "J": _M * _L**2 / _T**2,
+    "W": _M * _L**2 / _T**3,
+    "L": _L**3,
 }
 
 _TOKEN = re.compile(r"\s*(\(|\)|\*|/|\^|\*\*|[A-Za-zΘ_]+|-?\d+(?:\.\d+)?(?:/\d+)?)")

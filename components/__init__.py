@@ -1,4 +1,5 @@
 """bondsim component library (installed as ``bondsim.components``)."""
+
 from .contact import EndStop
 from .friction import KarnoppFriction
 from .gas import GasChamber, PolytropicGasChamber
@@ -7,6 +8,22 @@ from .mechanical import Damper, Fixed, Mass, RigidLink, Spring
 from .sources import Force, Position
 from .thermal import FixedTemperature, HeatCapacitor, HeatTransfer
 
-__all__ = ["EndStop", "KarnoppFriction", "GasChamber", "PolytropicGasChamber", "MeteringPin", "OilChamber",
-           "Orifice", "Damper", "Fixed", "Mass", "RigidLink", "Spring", "Force", "Position",
-           "FixedTemperature", "HeatCapacitor", "HeatTransfer"]
+__all__ = [
+    "EndStop",
+    "KarnoppFriction",
+    "GasChamber",
+    "PolytropicGasChamber",
+    "MeteringPin",
+    "OilChamber",
+    "Orifice",
+    "Damper",
+    "Fixed",
+    "Mass",
+    "RigidLink",
+    "Spring",
+    "Force",
+    "Position",
+    "FixedTemperature",
+    "HeatCapacitor",
+    "HeatTransfer",
+]

@@ -1,4 +1,5 @@
 """Elastic end-stops (seed eq. 42–43)."""
+
 from __future__ import annotations
 
 import sympy
@@ -36,6 +37,9 @@ class EndStop(Component):
         pen_lo, pen_hi = self.x_min - x, x - self.x_max
         f_lo = self.Kb * pen_lo - self.Db * (1 - sympy.exp(-pen_lo / self.Pd)) * v
         f_hi = -(self.Kb * pen_hi + self.Db * (1 - sympy.exp(-pen_hi / self.Pd)) * v)
-        return [sympy.Eq(x, self.flange_b.s - self.flange_a.s),
-                sympy.Eq(self.f, sympy.Piecewise((f_lo, x < self.x_min), (f_hi, x > self.x_max), (0, True))),
-                sympy.Eq(self.flange_b.f, -self.f), sympy.Eq(self.flange_a.f, self.f)]
+        return [
+            sympy.Eq(x, self.flange_b.s - self.flange_a.s),
+            sympy.Eq(self.f, sympy.Piecewise((f_lo, x < self.x_min), (f_hi, x > self.x_max), (0, True))),
+            sympy.Eq(self.flange_b.f, -self.f),
+            sympy.Eq(self.flange_a.f, self.f),
+        ]

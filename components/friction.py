@@ -12,6 +12,7 @@ direction of F); while slipping, v falling to zero against the slip direction st
 force needed is within ±F_S, else the slip reverses.  Karnopp's stick band dv
 is not needed: the zero crossing is located to solver tolerance.
 """
+
 from __future__ import annotations
 
 import math
@@ -38,8 +39,7 @@ class KarnoppFriction(Component):
     its motion (flange_b.f = f, the node receives −f).
     """
 
-    def __init__(self, name, F_S=1000.0, F_C=800.0, F_V=0.0, V_S=0.01, stuck=True, direction=1,
-                 free_range=None):
+    def __init__(self, name, F_S=1000.0, F_C=800.0, F_V=0.0, V_S=0.01, stuck=True, direction=1, free_range=None):
         super().__init__(name)
         self.F_S = self.parameter("F_S", F_S, "N", "stiction force", nonnegative=True)
         self.F_C = self.parameter("F_C", F_C, "N", "Coulomb force", nonnegative=True)
@@ -47,6 +47,7 @@ class KarnoppFriction(Component):
         self.V_S = self.parameter("V_S", V_S, "m/s", "Stribeck velocity", positive=True)
         if self.parameters["F_C"].value > self.parameters["F_S"].value:
             from bondsim import ParameterError
+
             raise ParameterError(f"{name}: Coulomb force F_C = {F_C} N exceeds stiction F_S = {F_S} N")
         self.flange_a = self.port("flange_a", Translational)
         self.flange_b = self.port("flange_b", Translational)
@@ -59,6 +60,7 @@ class KarnoppFriction(Component):
             lo, hi = free_range
             if not lo < hi:
                 from bondsim import ParameterError
+
                 raise ParameterError(f"{name}: free_range lower bound {lo} m must be below the upper {hi} m")
             self.x_lo = self.parameter("x_lo", lo, "m", "friction acts above this relative position")
             self.x_hi = self.parameter("x_hi", hi, "m", "friction acts below this relative position")
@@ -81,9 +83,14 @@ class KarnoppFriction(Component):
             sympy.Eq(self.v, der(self.flange_b.s) - der(self.flange_a.s)),
             # each mode's branch is consistent on its own (m/s² resp. N); the
             # mode-weighted sum is not, so this one equation skips the unit check
-            Equation(engaged * law + (1 - engaged) * self.f, sympy.Integer(0),
-                     "stick (dv/dt = 0) or slip (Stribeck force); no force when disengaged", check_units=False),
-            sympy.Eq(self.flange_b.f, self.f), sympy.Eq(self.flange_a.f, -self.f),
+            Equation(
+                engaged * law + (1 - engaged) * self.f,
+                sympy.Integer(0),
+                "stick (dv/dt = 0) or slip (Stribeck force); no force when disengaged",
+                check_units=False,
+            ),
+            sympy.Eq(self.flange_b.f, self.f),
+            sympy.Eq(self.flange_a.f, -self.f),
         ]
         if self.free_range:
             eqs.append(sympy.Eq(self.x, self.flange_b.s - self.flange_a.s))
@@ -141,8 +148,10 @@ class KarnoppFriction(Component):
             # creep speed and sticks a few femtometres later would otherwise see x - x_lo
             # flip sign with the rounding of positions of order metres, and chatter
             x, lo, hi, eps = self.x, self.x_lo, self.x_hi, RANGE_HYSTERESIS
-            events += [Event("enter free range (lower)", x - lo, +1, engage, active=1 - engaged),
-                       Event("enter free range (upper)", hi - x, +1, engage, active=1 - engaged),
-                       Event("leave free range (lower)", x - lo + eps, -1, disengage, active=engaged),
-                       Event("leave free range (upper)", hi - x + eps, -1, disengage, active=engaged)]
+            events += [
+                Event("enter free range (lower)", x - lo, +1, engage, active=1 - engaged),
+                Event("enter free range (upper)", hi - x, +1, engage, active=1 - engaged),
+                Event("leave free range (lower)", x - lo + eps, -1, disengage, active=engaged),
+                Event("leave free range (upper)", hi - x + eps, -1, disengage, active=engaged),
+            ]
         return events

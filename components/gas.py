@@ -11,12 +11,13 @@ d(mu) = h ṁ + Q̇ − p dV and m dv = dV − v dm.  For a closed chamber (ṁ 
 it reduces to m c_v dT/dt = Q̇ − T(∂p/∂T)_v dV/dt, which is isentropic when
 Q̇ = 0 (ds = c_v/T dT + (∂p/∂T)_v dv = 0).
 """
+
 from __future__ import annotations
 
 import sympy
+from bondsim.components.media import HelmholtzEOS, make_eos
 
 from bondsim import Component, Equation, Hydraulic, MediumRangeError, Thermal, Translational, der
-from bondsim.components.media import HelmholtzEOS, make_eos
 
 
 class GasChamber(Component):
@@ -39,8 +40,21 @@ class GasChamber(Component):
     liquid (hydraulic, if liquid=True).
     """
 
-    def __init__(self, name, eos="ideal", V0=1e-3, p0=1e6, T0=293.15, area=None, direction=1,
-                 wall_s0=0.0, liquid=False, liquid_density=850.0, walls=None, inline_eos=None):
+    def __init__(
+        self,
+        name,
+        eos="ideal",
+        V0=1e-3,
+        p0=1e6,
+        T0=293.15,
+        area=None,
+        direction=1,
+        wall_s0=0.0,
+        liquid=False,
+        liquid_density=850.0,
+        walls=None,
+        inline_eos=None,
+    ):
         super().__init__(name)
         self.inline_eos = inline_eos
         self.eos: HelmholtzEOS = make_eos(eos)
@@ -64,6 +78,7 @@ class GasChamber(Component):
             self.wall = self.walls.get("wall", (None, None, None))[2]
         if V_init <= 0:
             from bondsim import ParameterError
+
             raise ParameterError(f"{name}: initial gas volume {V_init} m^3 must be positive")
         # an impossible precharge (outside the EOS's range) must name this chamber and its
         # parameters, not only the EOS (the bare MediumRangeError did not say which chamber)
@@ -71,12 +86,15 @@ class GasChamber(Component):
         try:
             rho0 = float(self.eos.density(p0_val, T0_val))
         except MediumRangeError as exc:
-            raise MediumRangeError(f"{name}: precharge state p0 = {p0_val} Pa, T0 = {T0_val} K is outside "
-                                   f"the range of the {self.eos.name} EOS: {exc}") from exc
+            raise MediumRangeError(
+                f"{name}: precharge state p0 = {p0_val} Pa, T0 = {T0_val} K is outside "
+                f"the range of the {self.eos.name} EOS: {exc}"
+            ) from exc
         self.m = self.parameter("m", rho0 * V_init, "kg", "gas mass (from the precharge state)", positive=True)
         self.heat = self.port("heat", Thermal, "wall heat exchange")
-        self.T = self.variable("T", "K", "gas temperature", start=self.parameters["T0"].value, min=0.0,
-                               state_priority=1)
+        self.T = self.variable(
+            "T", "K", "gas temperature", start=self.parameters["T0"].value, min=0.0, state_priority=1
+        )
         self.V = self.variable("V", "m^3", "gas volume", min=0.0)
         self.v = self.variable("v", "m^3/kg", "specific volume", min=self.eos.v_min)
         self.p = self.variable("p", "Pa", "gas pressure")
@@ -84,8 +102,9 @@ class GasChamber(Component):
         self.s_gas = self.variable("s_gas", "J/(kg*K)", "specific entropy (EOS reference)")
         self.has_liquid = liquid
         if liquid:
-            self.rho_liquid = self.parameter("liquid_density", liquid_density, "kg/m^3",
-                                             "density of the liquid displacing gas", positive=True)
+            self.rho_liquid = self.parameter(
+                "liquid_density", liquid_density, "kg/m^3", "density of the liquid displacing gas", positive=True
+            )
             self.liquid = self.port("liquid", Hydraulic, "liquid entering the chamber")
             self.V_liquid = self.variable("V_liquid", "m^3", "liquid volume in the chamber", start=0.0)
 
@@ -114,8 +133,7 @@ class GasChamber(Component):
             eqs.append(sympy.Eq(self.housing.f, housing_force))
         if self.has_liquid:
             volume = volume - self.V_liquid
-            eqs += [sympy.Eq(der(self.V_liquid), self.liquid.m_flow / self.rho_liquid),
-                    sympy.Eq(self.liquid.p, self.p)]
+            eqs += [sympy.Eq(der(self.V_liquid), self.liquid.m_flow / self.rho_liquid), sympy.Eq(self.liquid.p, self.p)]
         medium = f"{self.eos.name} EOS"
         eqs += [
             sympy.Eq(self.V, volume),
@@ -124,9 +142,12 @@ class GasChamber(Component):
             Equation(self.u, props["u"], f"internal energy from the {medium}", check_units=False),
             Equation(self.s_gas, props["s"], f"entropy from the {medium}", check_units=False),
             # first law, closed chamber (eq. 16-25 in (m, T) form)
-            Equation(self.m * props["cv"] * der(self.T),
-                     self.heat.Q_flow - self.T * props["dpdT_v"] * self.volume_rate(),
-                     "first law (internal energy)", check_units=False),
+            Equation(
+                self.m * props["cv"] * der(self.T),
+                self.heat.Q_flow - self.T * props["dpdT_v"] * self.volume_rate(),
+                "first law (internal energy)",
+                check_units=False,
+            ),
             sympy.Eq(self.heat.T, self.T),
         ]
         return eqs
@@ -151,6 +172,8 @@ class PolytropicGasChamber(Component):
         self.p = self.variable("p", "Pa", "gas pressure")
 
     def equations(self):
-        return [sympy.Eq(self.V, self.V0 - self.direction * self.area * self.wall.s),
-                sympy.Eq(self.p, self.p0 * (self.V0 / self.V) ** self.n),
-                sympy.Eq(self.wall.f, self.direction * self.p * self.area)]
+        return [
+            sympy.Eq(self.V, self.V0 - self.direction * self.area * self.wall.s),
+            sympy.Eq(self.p, self.p0 * (self.V0 / self.V) ** self.n),
+            sympy.Eq(self.wall.f, self.direction * self.p * self.area),
+        ]

@@ -1,11 +1,12 @@
 """Hydraulic components: compressible oil chambers and metering-pin orifices."""
+
 from __future__ import annotations
 
 import numpy as np
 import sympy
+from bondsim.components.media import HydraulicOil
 
 from bondsim import Component, Equation, Hydraulic, ParameterError, Thermal, Translational, der
-from bondsim.components.media import HydraulicOil
 from bondsim.signals import table as _table
 from bondsim.symbols import ParamInfo
 
@@ -53,17 +54,29 @@ class OilChamber(Component):
         if "area" in self.parameters:
             volume = volume - self.direction * self.area * (self.wall.s - self.housing.s)
             dVdt = -self.direction * self.area * (der(self.wall.s) - der(self.housing.s))
-            eqs += [sympy.Eq(self.wall.f, self.direction * self.p * self.area),
-                    sympy.Eq(self.housing.f, -self.direction * self.p * self.area)]
+            eqs += [
+                sympy.Eq(self.wall.f, self.direction * self.p * self.area),
+                sympy.Eq(self.housing.f, -self.direction * self.p * self.area),
+            ]
         m_flow = self.port_a.m_flow + self.port_b.m_flow
         return eqs + [
             sympy.Eq(self.V, volume),
             Equation(self.rho, props["rho"], "density of the oil medium", check_units=False),
-            Equation(der(self.p), beta * ((m_flow - self.rho * dVdt) / (self.rho * self.V) + alpha * der(self.T)),
-                     "pressure dynamics (eq. 8)", check_units=False),
-            Equation(self.rho * self.V * cp * der(self.T), self.heat.Q_flow + alpha * self.T * self.V * der(self.p),
-                     "temperature dynamics (eq. 15)", check_units=False),
-            sympy.Eq(self.port_a.p, self.p), sympy.Eq(self.port_b.p, self.p), sympy.Eq(self.heat.T, self.T),
+            Equation(
+                der(self.p),
+                beta * ((m_flow - self.rho * dVdt) / (self.rho * self.V) + alpha * der(self.T)),
+                "pressure dynamics (eq. 8)",
+                check_units=False,
+            ),
+            Equation(
+                self.rho * self.V * cp * der(self.T),
+                self.heat.Q_flow + alpha * self.T * self.V * der(self.p),
+                "temperature dynamics (eq. 15)",
+                check_units=False,
+            ),
+            sympy.Eq(self.port_a.p, self.p),
+            sympy.Eq(self.port_b.p, self.p),
+            sympy.Eq(self.heat.T, self.T),
         ]
 
 
@@ -157,13 +170,23 @@ class Orifice(Component):
         eqs = []
         area = self.area_law()
         if self.pin.depends_on_stroke:
-            eqs += [sympy.Eq(self.x, self.stroke_b.s - self.stroke_a.s),
-                    sympy.Eq(self.stroke_a.f, 0), sympy.Eq(self.stroke_b.f, 0)]
+            eqs += [
+                sympy.Eq(self.x, self.stroke_b.s - self.stroke_a.s),
+                sympy.Eq(self.stroke_a.f, 0),
+                sympy.Eq(self.stroke_b.f, 0),
+            ]
         eqs += [
             Equation(self.A, area, "metering-pin area law"),
             sympy.Eq(self.dp, self.port_a.p - self.port_b.p),
-            Equation(self.m_flow, self.Cd * self.A * sympy.sqrt(2 * self.rho) * self.dp
-                     / (self.dp**2 + self.dp_t**2) ** sympy.Rational(1, 4), "orifice flow (eq. 44, regularised)"),
+            Equation(
+                self.m_flow,
+                self.Cd
+                * self.A
+                * sympy.sqrt(2 * self.rho)
+                * self.dp
+                / (self.dp**2 + self.dp_t**2) ** sympy.Rational(1, 4),
+                "orifice flow (eq. 44, regularised)",
+            ),
             sympy.Eq(self.port_a.m_flow, self.m_flow),
             sympy.Eq(self.port_b.m_flow, -self.m_flow),
         ]

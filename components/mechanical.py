@@ -3,6 +3,7 @@
 Sign convention: ``flange.f`` is the force *on* the component at that flange
 (positive into the component, i.e. in +s direction acting on it).
 """
+
 from __future__ import annotations
 
 import sympy
@@ -52,9 +53,11 @@ class Mass(Component):
         self.flange = self.port("flange", Translational)
 
     def equations(self):
-        return [_Eq(self.flange.s, self.s),
-                _Eq(der(self.s), self.v),
-                _Eq(self.m * der(self.v), self.flange.f - self.m * self.g)]
+        return [
+            _Eq(self.flange.s, self.s),
+            _Eq(der(self.s), self.v),
+            _Eq(self.m * der(self.v), self.flange.f - self.m * self.g),
+        ]
 
 
 class _Compliant(Component):
@@ -109,5 +112,4 @@ class RigidLink(Component):
         self.flange_b = self.port("flange_b", Translational)
 
     def equations(self):
-        return [_Eq(self.flange_b.s, self.flange_a.s + self.length),
-                _Eq(self.flange_a.f + self.flange_b.f, 0)]
+        return [_Eq(self.flange_b.s, self.flange_a.s + self.length), _Eq(self.flange_a.f + self.flange_b.f, 0)]

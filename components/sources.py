@@ -4,6 +4,7 @@ The value may be a number, a sympy expression of ``bondsim.t``, a Python
 callable of time, or a measured ``(times, values)`` table (cubic spline whose
 derivatives index reduction can use).
 """
+
 from __future__ import annotations
 
 import sympy
@@ -28,8 +29,14 @@ def _prescribed(comp, value, pname, unit, description):
 def _value_equation(var, value, label):
     # literal numbers in a user's time expression carry no units: they are
     # taken in the source's unit, so this one equation skips the dimension check
-    return Equation(var, value, label=label, check_units=not isinstance(value, sympy.Expr)
-                    or not value.has(sympy.Symbol("t", real=True)) or hasattr(value.func, "bondsim_unit"))
+    return Equation(
+        var,
+        value,
+        label=label,
+        check_units=not isinstance(value, sympy.Expr)
+        or not value.has(sympy.Symbol("t", real=True))
+        or hasattr(value.func, "bondsim_unit"),
+    )
 
 
 class Force(Component):
@@ -63,5 +70,8 @@ class Position(Component):
         self._value = _prescribed(self, s, "s_value", "m", "constant prescribed position")
 
     def equations(self):
-        return [_value_equation(self.s_ref, self._value, "prescribed position"), _Eq(self.flange.s, self.s_ref),
-                _Eq(self.flange.f, -self.F)]
+        return [
+            _value_equation(self.s_ref, self._value, "prescribed position"),
+            _Eq(self.flange.s, self.s_ref),
+            _Eq(self.flange.f, -self.F),
+        ]

@@ -1,4 +1,5 @@
 """Thermal components: fixed temperatures, convective conductances, heat capacitors."""
+
 from __future__ import annotations
 
 import sympy
@@ -33,9 +34,11 @@ class HeatTransfer(Component):
         self.Q_flow = self.variable("Q_flow", "W", "heat flow from port_a to port_b")
 
     def equations(self):
-        return [sympy.Eq(self.Q_flow, self.G * (self.port_a.T - self.port_b.T)),
-                sympy.Eq(self.port_a.Q_flow, self.Q_flow),
-                sympy.Eq(self.port_b.Q_flow, -self.Q_flow)]
+        return [
+            sympy.Eq(self.Q_flow, self.G * (self.port_a.T - self.port_b.T)),
+            sympy.Eq(self.port_a.Q_flow, self.Q_flow),
+            sympy.Eq(self.port_b.Q_flow, -self.Q_flow),
+        ]
 
 
 class HeatCapacitor(Component):

@@ -1,7 +1,16 @@
 """Strut models, test rigs and studies (installed as ``bondsim.models``)."""
+
 from .params import SCHEMA, load_parameters, load_strut
 from .rigs import drop_test, dynamic_test, quasi_static_test
 from .strut import SingleStageStrut, TwoStageStrut
 
-__all__ = ["SCHEMA", "load_parameters", "load_strut", "drop_test", "dynamic_test", "quasi_static_test",
-           "SingleStageStrut", "TwoStageStrut"]
+__all__ = [
+    "SCHEMA",
+    "load_parameters",
+    "load_strut",
+    "drop_test",
+    "dynamic_test",
+    "quasi_static_test",
+    "SingleStageStrut",
+    "TwoStageStrut",
+]

@@ -3,6 +3,7 @@
 Every key is declared in SCHEMA with its unit and physical constraint; unknown,
 missing, mistyped or unphysical values raise ParameterError naming the key.
 """
+
 from __future__ import annotations
 
 import copy
@@ -54,8 +55,9 @@ SCHEMA = {
     "end_stops.penetration": ("m", ">0", "penetration for full damping Pd"),
     "thermal.wall_temperature": ("K", ">0", "wall temperature for heat transfer"),
 }
-SINGLE_STAGE_OPTIONAL = tuple(k for k in SCHEMA if k.startswith(("secondary.", "floating_piston.",
-                                                                "friction.floating_piston.")))
+SINGLE_STAGE_OPTIONAL = tuple(
+    k for k in SCHEMA if k.startswith(("secondary.", "floating_piston.", "friction.floating_piston."))
+)
 
 
 def _flatten(tree, prefix=""):
@@ -136,9 +138,9 @@ def load_parameters(name_or_path, overrides=None) -> dict:
 
 def load_strut(name_or_path, eos="pr", overrides=None, name="strut"):
     """A TwoStageStrut or SingleStageStrut component from a parameter file."""
-    from .strut import SingleStageStrut, TwoStageStrut
-
     from bondsim.components.media import make_eos
+
+    from .strut import SingleStageStrut, TwoStageStrut
 
     params = load_parameters(name_or_path, overrides)
     eos = make_eos(eos)  # one EOS object for both gas chambers: its expressions are built once

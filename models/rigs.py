@@ -5,13 +5,14 @@ and returns a Result with the standard channels: stroke [m], stroke_rate
 [m/s], force [N], p_primary, p_secondary [Pa], T_primary, T_secondary [K]
 (besides every model variable by name).
 """
+
 from __future__ import annotations
 
 import numpy as np
 import sympy
+from bondsim.components import Damper, Fixed, Force, Mass, Position, Spring
 
 import bondsim as bs
-from bondsim.components import Fixed, Force, Mass, Position, Spring, Damper
 
 
 def _channels(res, strut):
@@ -86,8 +87,12 @@ def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6
 def default_dynamic_force(F_max=250e3, rise=0.010, hold=0.300, fall=0.050):
     """Ramp 0 → F_max in ``rise`` s, hold, ramp to 0 in ``fall`` s [N]."""
     t = bs.t
-    return sympy.Piecewise((F_max * t / rise, t < rise), (F_max, t < rise + hold),
-                           (F_max * (1 - (t - rise - hold) / fall), t < rise + hold + fall), (0, True))
+    return sympy.Piecewise(
+        (F_max * t / rise, t < rise),
+        (F_max, t < rise + hold),
+        (F_max * (1 - (t - rise - hold) / fall), t < rise + hold + fall),
+        (0, True),
+    )
 
 
 def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450, rtol=1e-6, atol=1e-9):
@@ -107,8 +112,18 @@ def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450,
     return res
 
 
-def drop_test(strut, mass=6000.0, sink_speed=6.0, lift_factor=1.0, tyre=None, duration=0.6, output=600,
-              rtol=1e-6, atol=1e-9, g=9.81):
+def drop_test(
+    strut,
+    mass=6000.0,
+    sink_speed=6.0,
+    lift_factor=1.0,
+    tyre=None,
+    duration=0.6,
+    output=600,
+    rtol=1e-6,
+    atol=1e-9,
+    g=9.81,
+):
     """Drop mass with gravity and wing lift (lift = lift_factor·m·g) touching
     down at ``sink_speed`` [m/s].  ``tyre``: None (rigid) or a dict with
     stiffness [N/m], damping [N·s/m], unsprung_mass [kg].
@@ -125,8 +140,15 @@ def drop_test(strut, mass=6000.0, sink_speed=6.0, lift_factor=1.0, tyre=None, du
     if tyre is None:
         system.connect(strut.flange_b, ground.flange)
     else:
-        axle = system.add(Mass("axle", tyre.get("unsprung_mass", 100.0), g=g, s_start=strut.static_extension,
-                               v_start=-float(sink_speed)))
+        axle = system.add(
+            Mass(
+                "axle",
+                tyre.get("unsprung_mass", 100.0),
+                g=g,
+                s_start=strut.static_extension,
+                v_start=-float(sink_speed),
+            )
+        )
         spring = system.add(Spring("tyre_spring", tyre.get("stiffness", 2e6)))
         damper = system.add(Damper("tyre_damper", tyre.get("damping", 2e3)))
         system.connect(strut.flange_b, axle.flange, spring.flange_b, damper.flange_b)
@@ -153,11 +175,18 @@ def drop_test(strut, mass=6000.0, sink_speed=6.0, lift_factor=1.0, tyre=None, du
         ma = tyre.get("unsprung_mass", 100.0)
         e_in = e_in + 0.5 * ma * (sink_speed**2 - va**2) - ma * g * (res["axle.s"] - strut.static_extension)
         tyre_work = np.concatenate([[0.0], np.cumsum(0.5 * (fa[1:] * -va[1:] + fa[:-1] * -va[:-1]) * np.diff(res.t))])
-    res.info.update(max_stroke=s_max, t_max_stroke=float(res.t[i_max]), max_force=f_max,
-                    load_factor=f_max / (mass * g), efficiency=work / (f_max * s_max) if s_max > 0 else np.nan,
-                    energy_in=float(e_in[i_max]), strut_work=float(strut_work[i_max]),
-                    tyre_work=float(tyre_work[i_max]),
-                    energy_balance_error=float(abs(e_in[i_max] - strut_work[i_max] - tyre_work[i_max])
-                                               / max(abs(e_in[i_max]), 1.0)))
+    res.info.update(
+        max_stroke=s_max,
+        t_max_stroke=float(res.t[i_max]),
+        max_force=f_max,
+        load_factor=f_max / (mass * g),
+        efficiency=work / (f_max * s_max) if s_max > 0 else np.nan,
+        energy_in=float(e_in[i_max]),
+        strut_work=float(strut_work[i_max]),
+        tyre_work=float(tyre_work[i_max]),
+        energy_balance_error=float(
+            abs(e_in[i_max] - strut_work[i_max] - tyre_work[i_max]) / max(abs(e_in[i_max]), 1.0)
+        ),
+    )
     res.model = model
     return res

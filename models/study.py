@@ -3,6 +3,7 @@ of ``naval_two_stage`` with every equation of state; figures and a table.
 
 Run: ``bondsim study eos --out DIR`` or ``python -m bondsim.models.study``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,8 +18,13 @@ import numpy as np
 from .params import load_strut
 from .rigs import drop_test, dynamic_test, loading_curve, quasi_static_test
 
-EOS_LIST = (("ideal", "Ideal gas"), ("vdw", "van der Waals"), ("rks", "Redlich-Kwong-Soave"),
-            ("pr", "Peng-Robinson"), ("span", "Span et al. (reference)"))
+EOS_LIST = (
+    ("ideal", "Ideal gas"),
+    ("vdw", "van der Waals"),
+    ("rks", "Redlich-Kwong-Soave"),
+    ("pr", "Peng-Robinson"),
+    ("span", "Span et al. (reference)"),
+)
 # Every test runs the shipped parameter set as it is, friction included.
 STUDY_OVERRIDES: dict = {}
 CHANNELS = ("stroke", "stroke_rate", "force", "p_primary", "p_secondary", "T_primary", "T_secondary")
@@ -41,8 +47,9 @@ def _run_case(strut, eos, rig, quasi_duration):
     return eos, rig, data, info, len(res.events), time.perf_counter() - t0
 
 
-def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=6000.0,
-              workers=None):
+def run_study(
+    out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=6000.0, workers=None
+):
     """Run every rig with every EOS (in parallel worker processes), write figures
     and the table into ``out``; returns the table rows."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -54,15 +61,19 @@ def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progr
     t_start = time.perf_counter()
     workers = workers or max(1, min(os.cpu_count() or 1, 4))
     # longest first (the reference EOS's quasi-static run), so the workers finish together
-    cases = sorted(((key, rig) for rig in RIGS for key, _ in eos_list),
-                   key=lambda c: (c[1] != "quasi-static", c[0] != "span", RIGS.index(c[1])))
+    cases = sorted(
+        ((key, rig) for rig in RIGS for key, _ in eos_list),
+        key=lambda c: (c[1] != "quasi-static", c[0] != "span", RIGS.index(c[1])),
+    )
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run_case, strut, key, rig, quasi_duration) for key, rig in cases]
         for done, fut in enumerate(as_completed(futures), 1):
             key, rig, data, info, n_events, seconds = fut.result()
             results[key, rig] = (data, info)
-            progress(f"[{time.perf_counter() - t_start:5.1f} s] {done:2d}/{len(cases)} {labels[key]}, {rig}: "
-                     f"{seconds:.1f} s, {n_events} events")
+            progress(
+                f"[{time.perf_counter() - t_start:5.1f} s] {done:2d}/{len(cases)} {labels[key]}, {rig}: "
+                f"{seconds:.1f} s, {n_events} events"
+            )
     rows = []
     for key, label in eos_list:
         qs, _ = results[key, "quasi-static"]
@@ -76,8 +87,12 @@ def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progr
         row["drop max stroke [m]"] = drop_info["max_stroke"]
         row["drop max force [kN]"] = drop_info["max_force"] / 1e3
         row["efficiency [-]"] = drop_info["efficiency"]
-        row["peak p [MPa]"] = float(np.nanmax([np.nanmax(dyn["p_secondary"]), np.nanmax(drop["p_secondary"]),
-                                               np.nanmax(drop["p_primary"])])) / 1e6
+        row["peak p [MPa]"] = (
+            float(
+                np.nanmax([np.nanmax(dyn["p_secondary"]), np.nanmax(drop["p_secondary"]), np.nanmax(drop["p_primary"])])
+            )
+            / 1e6
+        )
         row["peak T [K]"] = float(np.nanmax([np.nanmax(drop["T_primary"]), np.nanmax(drop["T_secondary"])]))
         rows.append(row)
     ref = rows[-1] if eos_list[-1][0] == "span" else None
@@ -86,8 +101,13 @@ def run_study(out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progr
             row["F_qs@0.44 vs Span [%]"] = 100 * (row["F_qs@0.44m [kN]"] / ref["F_qs@0.44m [kN]"] - 1)
             row["drop stroke vs Span [%]"] = 100 * (row["drop max stroke [m]"] / ref["drop max stroke [m]"] - 1)
     _write_table(rows, out)
-    _plot({key: (label, results[key, "quasi-static"][0], results[key, "dynamic"][0], results[key, "drop"])
-           for key, label in eos_list}, out)
+    _plot(
+        {
+            key: (label, results[key, "quasi-static"][0], results[key, "dynamic"][0], results[key, "drop"])
+            for key, label in eos_list
+        },
+        out,
+    )
     progress(f"[{time.perf_counter() - t_start:5.1f} s] done: {out}/")
     return rows
 
@@ -113,8 +133,12 @@ def _plot(curves, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figs = {"fig4_force_stroke.png": ("stroke [m]", "force [kN]"), "fig6_stroke.png": ("t [s]", "stroke [m]"),
-            "fig7_stroke_rate.png": ("t [s]", "stroke rate [m/s]"), "drop_test.png": ("stroke [m]", "force [kN]")}
+    figs = {
+        "fig4_force_stroke.png": ("stroke [m]", "force [kN]"),
+        "fig6_stroke.png": ("t [s]", "stroke [m]"),
+        "fig7_stroke_rate.png": ("t [s]", "stroke rate [m/s]"),
+        "drop_test.png": ("stroke [m]", "force [kN]"),
+    }
     axes = {}
     for name, (xl, yl) in figs.items():
         fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -129,10 +153,12 @@ def _plot(curves, out):
         # the compression stroke (touchdown to maximum stroke): the load-stroke curve of a drop test
         upto = drop["t"] <= drop_info["t_max_stroke"]
         axes["drop_test.png"][1].plot(drop["stroke"][upto], drop["force"][upto] / 1e3, label=label)
-    titles = {"fig4_force_stroke.png": "Quasi-static compression (cf. paper Fig. 4)",
-              "fig6_stroke.png": "Dynamic compression: stroke (cf. Fig. 6)",
-              "fig7_stroke_rate.png": "Dynamic compression: stroke rate (cf. Fig. 7)",
-              "drop_test.png": "Drop test 6000 kg at 6 m/s: force vs stroke (compression)"}
+    titles = {
+        "fig4_force_stroke.png": "Quasi-static compression (cf. paper Fig. 4)",
+        "fig6_stroke.png": "Dynamic compression: stroke (cf. Fig. 6)",
+        "fig7_stroke_rate.png": "Dynamic compression: stroke rate (cf. Fig. 7)",
+        "drop_test.png": "Drop test 6000 kg at 6 m/s: force vs stroke (compression)",
+    }
     for name, (fig, ax) in axes.items():
         ax.set_title(titles[name])
         ax.legend()

@@ -14,7 +14,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
 from bondsim.components.media import EOS_BY_NAME, make_eos  # noqa: E402
 
 FIGURE = Path(__file__).resolve().parent.parent / "docs" / "figures" / "z_factor.png"
@@ -26,7 +25,7 @@ def main() -> None:
     eos_list = [make_eos(name) for name in EOS_BY_NAME]
     p = np.linspace(1e6, 150e6, 300)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
-    for ax, T in zip(axes, TEMPERATURES):
+    for ax, T in zip(axes, TEMPERATURES, strict=False):
         for eos in eos_list:
             style = {"color": "k", "lw": 2.2} if eos.name.startswith("Span") else {"lw": 1.4}
             ax.plot(p / 1e6, eos.compressibility(T, eos.density(p, T)), label=eos.name, **style)

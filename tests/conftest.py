@@ -1,4 +1,5 @@
 """Shared fixtures and small model builders for the bondsim tests."""
+
 from __future__ import annotations
 
 import os
@@ -6,9 +7,9 @@ import tempfile
 
 import numpy as np
 import pytest
+from bondsim.components.mechanical import Damper, Fixed, Mass, Spring
 
 import bondsim as bs
-from bondsim.components.mechanical import Damper, Fixed, Mass, Spring
 
 # the code cache of the test session lives in a private folder, not in ~/.cache
 os.environ.setdefault("BONDSIM_CACHE", tempfile.mkdtemp(prefix="bondsim-cache-"))

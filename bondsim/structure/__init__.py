@@ -4,6 +4,7 @@ Passes, in order: event-generating relations → derivative symbols → alias
 elimination → balance check and matching → Pantelides index reduction with
 dummy derivatives → BLT with tearing and per-block solving.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -76,8 +77,13 @@ def _score(flat: FlatModel, differentiated):
 
     def score(sym):
         info = by_sym[sym]
-        return (sym in differentiated, info.state_priority, info.name not in port_vars,
-                -info.name.count("."), info.name)
+        return (
+            sym in differentiated,
+            info.state_priority,
+            info.name not in port_vars,
+            -info.name.count("."),
+            info.name,
+        )
 
     return score
 
@@ -100,8 +106,9 @@ def reduce(flat: FlatModel) -> ReducedModel:
     def replace_der(expr):
         if not expr.has(der):
             return expr
-        return expr.replace(lambda e: isinstance(e, der),
-                            lambda e: der_symbol(e.args[0]) if e.args[0] in var_set else _bad_der(e, flat))
+        return expr.replace(
+            lambda e: isinstance(e, der), lambda e: der_symbol(e.args[0]) if e.args[0] in var_set else _bad_der(e, flat)
+        )
 
     residuals = [(replace_der(r), eq) for r, eq in residuals]
     # 3. aliases
@@ -142,13 +149,14 @@ def reduce(flat: FlatModel) -> ReducedModel:
         over_e, _, _, under_v = dulmage_mendelsohn(g.eq_vars, len(g.syms), e2v, v2e, cand)
         raise StructureError(
             "after index reduction the system is structurally singular",
-            [_label(g, i, labels) for i in sorted(over_e)], [g.syms[j].name for j in sorted(under_v)])
+            [_label(g, i, labels) for i in sorted(over_e)],
+            [g.syms[j].name for j in sorted(under_v)],
+        )
     # 6. BLT
     local = {j: k for k, j in enumerate(unknowns)}
     mode_values = {r.mode: (0.0, 1.0) for r in table.relations}
     mode_values.update({m.symbol: m.values for m in flat.modes.values()})
-    seq = blt(g.exprs, g.origins, [g.syms[j] for j in unknowns], {e: local[v] for e, v in e2v.items()},
-              mode_values)
+    seq = blt(g.exprs, g.origins, [g.syms[j] for j in unknowns], {e: local[v] for e, v in e2v.items()}, mode_values)
     # state symbols whose derivative is a dummy are plain algebraics; keep derivatives map
     derivatives = {g.syms[j]: g.syms[g.var_der[j]] for j in states}
     # derivative observables: der(x) for eliminated x are expressible by the others
@@ -165,9 +173,18 @@ def reduce(flat: FlatModel) -> ReducedModel:
     for rel in table.relations:
         rel.indicator = replace_der(rel.indicator).xreplace(full)
     differentiated = [f"{g.origins[i]}: {g.exprs[i]} = 0" for i in range(n0) if g.eq_der[i] is not None]
-    return ReducedModel(flat, [g.syms[j] for j in states], derivatives, seq, observables,
-                        table.relations, events, sorted(g.syms[j].name for j in dummies), differentiated,
-                        start_rules=start_rules)
+    return ReducedModel(
+        flat,
+        [g.syms[j] for j in states],
+        derivatives,
+        seq,
+        observables,
+        table.relations,
+        events,
+        sorted(g.syms[j].name for j in dummies),
+        differentiated,
+        start_rules=start_rules,
+    )
 
 
 def _label(g, i, labels):

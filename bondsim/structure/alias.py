@@ -2,6 +2,7 @@
 variables) are removed before anything else; the eliminated variable becomes an
 observable.  Works with a signed union-find, so it is linear in model size.
 """
+
 from __future__ import annotations
 
 import sympy
@@ -56,8 +57,8 @@ def eliminate_aliases(residuals, variables, score, derivative_of, conflicts=None
     Returns (kept residuals, substitution dict var -> expr, derivative substitution dict).
     """
     unknowns = set(variables) | set(derivative_of.values())
-    parent = {}   # var -> (parent var, sign)
-    const = {}    # root var -> value expr
+    parent = {}  # var -> (parent var, sign)
+    const = {}  # root var -> value expr
     const_eq = {}  # root var -> index of the equation that fixed its value
     related = {}  # index of a kept conflicting equation -> indices of consumed equations
     consumed = set()

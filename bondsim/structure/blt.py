@@ -5,6 +5,7 @@ components (Tarjan via networkx).  Each block is solved with sympy if it is
 linear in its unknowns and small; otherwise it is torn: tear variables become
 unknowns of the numeric solver, the rest of the block is solved explicitly.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -93,7 +94,7 @@ def _solve_block(block, exprs, origins, unknowns, e2v, inc):
     if linear and len(block) <= MAX_SYMBOLIC_LINEAR_BLOCK:
         solved = _solve_linear([exprs[i] for i in block], vars_)
         if solved is not None:
-            return [Assign(v, x, origins[i]) for v, x, i in zip(vars_, solved, block)]
+            return [Assign(v, x, origins[i]) for v, x, i in zip(vars_, solved, block, strict=False)]
     torn = _tear(block, exprs, origins, unknowns, e2v, inc)
     if linear and len(torn.tears) <= MAX_SYMBOLIC_LINEAR_BLOCK:
         # linear block: eliminate the explicit part, solve the small tear system symbolically
@@ -102,7 +103,7 @@ def _solve_block(block, exprs, origins, unknowns, e2v, inc):
             inner[a.var] = a.expr.xreplace(inner)
         solved = _solve_linear([r.xreplace(inner) for r in torn.residuals], torn.tears)
         if solved is not None:
-            return ([Assign(v, x, o) for v, x, o in zip(torn.tears, solved, torn.origins)] + torn.assigns)
+            return [Assign(v, x, o) for v, x, o in zip(torn.tears, solved, torn.origins, strict=False)] + torn.assigns
     return [torn]
 
 
@@ -112,13 +113,14 @@ def _mode_split(block, exprs, origins, unknowns, e2v, inc, vars_):
     so no mode ever divides by a coefficient that vanishes in another mode."""
     import itertools
 
-    coeff_modes = sorted({m for i in block for v in vars_ for m in _MODE_VALUES
-                          if sympy.diff(exprs[i], v).has(m)}, key=str)
+    coeff_modes = sorted(
+        {m for i in block for v in vars_ for m in _MODE_VALUES if sympy.diff(exprs[i], v).has(m)}, key=str
+    )
     if not coeff_modes:
         return None
     cases = []
     for combo in itertools.product(*(_MODE_VALUES[m] for m in coeff_modes)):
-        sub = dict(zip(coeff_modes, combo))
+        sub = dict(zip(coeff_modes, combo, strict=False))
         case_exprs = list(exprs)
         for i in block:
             case_exprs[i] = exprs[i].xreplace(sub)
@@ -131,7 +133,7 @@ def _mode_split(block, exprs, origins, unknowns, e2v, inc, vars_):
         cond = sympy.And(*[sympy.Lt((m - val) ** 2, sympy.Rational(1, 4)) for m, val in sub.items()])
         cases.append((cond, explicit))
     out = []
-    for v, i in zip(vars_, block):
+    for v, i in zip(vars_, block, strict=False):
         pieces = [(explicit[v], cond) for cond, explicit in cases[:-1]] + [(cases[-1][1][v], True)]
         out.append(Assign(v, sympy.Piecewise(*pieces), origins[i]))
     return out

@@ -3,6 +3,7 @@
 Works on an integer incidence structure; sympy is only used to differentiate
 the individual equations that Pantelides marks.
 """
+
 from __future__ import annotations
 
 import sympy
@@ -90,8 +91,9 @@ def pantelides(g: DAEGraph, max_rounds=50):
 
     def augment_from(i, colour_e, colour_v):
         # alternating paths through highest derivatives only (Pantelides 1988)
-        return augment(i, lambda eq: [j for j in sorted(g.eq_vars[eq]) if highest(j)], assign,
-                       seen=colour_v, visited_eqs=colour_e)
+        return augment(
+            i, lambda eq: [j for j in sorted(g.eq_vars[eq]) if highest(j)], assign, seen=colour_v, visited_eqs=colour_e
+        )
 
     n_original = len(g.exprs)
     matched_eqs = set(assign.values())
@@ -106,7 +108,10 @@ def pantelides(g: DAEGraph, max_rounds=50):
             if not g.eq_vars[i]:
                 raise StructureError(
                     f"equation '{g.exprs[i]} = 0' of {g.origins[i]} cannot be assigned a variable "
-                    "(structurally singular)", [f"{g.origins[i]}: {g.exprs[i]} = 0"], [])
+                    "(structurally singular)",
+                    [f"{g.origins[i]}: {g.exprs[i]} = 0"],
+                    [],
+                )
             for j in cv:
                 g.der_var(j)
             for l in ce:
@@ -117,7 +122,10 @@ def pantelides(g: DAEGraph, max_rounds=50):
         else:
             raise StructureError(
                 f"index reduction did not converge after {max_rounds} differentiations of "
-                f"'{g.exprs[k]} = 0' ({g.origins[k]})", [f"{g.origins[k]}: {g.exprs[k]} = 0"], [])
+                f"'{g.exprs[k]} = 0' ({g.origins[k]})",
+                [f"{g.origins[k]}: {g.exprs[k]} = 0"],
+                [],
+            )
     return {e: v for v, e in assign.items()}
 
 

@@ -1,7 +1,7 @@
 """Bipartite matching of equations to variables and the Dulmage–Mendelsohn
 style diagnosis of over- and under-determined parts."""
-from __future__ import annotations
 
+from __future__ import annotations
 
 
 def augment(start, neighbours, v2e, e2v=None, seen=None, visited_eqs=None):
@@ -71,7 +71,7 @@ def dulmage_mendelsohn(eq_vars, n_vars, e2v, v2e, candidates=None):
     """
     var_eqs = {}
     for i, vs in enumerate(eq_vars):
-        for j in (vs if candidates is None else vs & candidates):
+        for j in vs if candidates is None else vs & candidates:
             var_eqs.setdefault(j, set()).add(i)
     over_eq, over_var = set(), set()
     stack = [i for i in range(len(eq_vars)) if i not in e2v]
@@ -80,7 +80,7 @@ def dulmage_mendelsohn(eq_vars, n_vars, e2v, v2e, candidates=None):
         if i in over_eq:
             continue
         over_eq.add(i)
-        for j in (eq_vars[i] if candidates is None else eq_vars[i] & candidates):
+        for j in eq_vars[i] if candidates is None else eq_vars[i] & candidates:
             over_var.add(j)
             if j in v2e:
                 stack.append(v2e[j])

@@ -4,6 +4,7 @@ replaced by a discrete mode symbol, and its two sides become a zero-crossing
 indicator.  Between events the equations are smooth; the solver locates each
 crossing and flips the mode (as Modelica does with event-generating relations).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

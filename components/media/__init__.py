@@ -6,7 +6,7 @@ Gas EOS are defined by their specific Helmholtz energy a(T, v) (see
 
 from .base import HelmholtzEOS
 from .cubic import CubicEOS, PengRobinson, RedlichKwongSoave, VanDerWaals
-from .fluid import AIR, NITROGEN, R, Fluid
+from .fluid import AIR, NITROGEN, Fluid, R
 from .ideal import IdealGas
 from .liquid import HydraulicOil
 from .registry import EOS_BY_NAME, make_eos

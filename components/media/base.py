@@ -44,7 +44,8 @@ def require_positive_state(owner: str, quantity: str, symbol: str, unit: str, va
     bad = ~(np.isfinite(values) & (values > 0.0))
     if bad.any():
         raise MediumRangeError(
-            f"{owner}: {quantity} must be positive and finite, got {symbol} = {_first_bad(values, bad)!r} {unit}")
+            f"{owner}: {quantity} must be positive and finite, got {symbol} = {_first_bad(values, bad)!r} {unit}"
+        )
 
 
 class _PropertyExpressions(Mapping):
@@ -76,7 +77,7 @@ class _PropertyExpressions(Mapping):
         if key == "s":
             return -sp.diff(self["a"], T)
         if key == "u":  # Gibbs-Helmholtz form: avoids T*ln(T) terms that only cancel numerically
-            return sp.expand(-T**2 * sp.diff(self["a"] / T, T))
+            return sp.expand(-(T**2) * sp.diff(self["a"] / T, T))
         if key == "h":
             return self["u"] + self["p"] * v
         if key == "cv":
@@ -159,11 +160,11 @@ class HelmholtzEOS(abc.ABC):
     # -- symbolic layer ----------------------------------------------------------------
 
     @cached_property
-    def _expressions(self) -> "_PropertyExpressions":
+    def _expressions(self) -> _PropertyExpressions:
         return _PropertyExpressions(self.helmholtz(T_SYM, V_SYM))
 
     @cached_property
-    def _numeric(self) -> "_LazyFunctions":
+    def _numeric(self) -> _LazyFunctions:
         return _LazyFunctions(self._expressions)
 
     def symbolic(self, T, v) -> dict[str, sp.Expr]:
@@ -314,7 +315,7 @@ class HelmholtzEOS(abc.ABC):
 
         # Below Tc the bracket may also hold liquid/loop roots: narrow it to the
         # first crossing of a fine grid so the lowest-density root is the one found.
-        sub = T < self.fluid.Tc
+        sub = self.fluid.Tc > T
         if sub.any():
             grid = hi[sub, None] * np.geomspace(1e-4, 1.0, 400)[None, :]
             above = P(T[sub, None], 1.0 / grid) >= p[sub, None]

@@ -91,7 +91,9 @@ class HydraulicOil:
 
     @cached_property
     def _numeric(self) -> dict:
-        return {key: sp.lambdify((P_SYM, T_SYM), expr, modules="numpy") for key, expr in self.symbolic(P_SYM, T_SYM).items()}
+        return {
+            key: sp.lambdify((P_SYM, T_SYM), expr, modules="numpy") for key, expr in self.symbolic(P_SYM, T_SYM).items()
+        }
 
     # -- numeric layer ----------------------------------------------------------------
 

@@ -13,12 +13,12 @@ share, per derivative order, one compiled function (one cse over the three)
 and a one-entry memo of (T, v), so the EOS terms are evaluated once per state;
 the other properties (u, s, h, ...) are compiled one by one.
 """
+
 from __future__ import annotations
 
 import hashlib
 
 import sympy as sp
-
 
 #: Properties evaluated together (what the first law and the wall force need).
 CORE = ("cv", "dpdT_v", "p")
@@ -32,8 +32,8 @@ class OpaqueProperties:
         self._args = (T_sym, v_sym)
         digest = hashlib.sha1(repr([(k, sp.srepr(expressions[k])) for k in ("a", "p")]).encode()).hexdigest()[:8]
         self._tag = f"{tag}_{digest}"
-        self._classes = {}   # (key, derivative suffix) -> Function class
-        self._groups = {}    # (keys, suffix) -> _Group, compiled on first numeric call
+        self._classes = {}  # (key, derivative suffix) -> Function class
+        self._groups = {}  # (keys, suffix) -> _Group, compiled on first numeric call
 
     def __call__(self, key, T, v):
         return self._function(key, ())(T, v)
@@ -57,17 +57,28 @@ class OpaqueProperties:
             def _latex(fn, printer):
                 marks = "".join(r"_{%s}" % q for q in suffix)
                 return r"\mathrm{%s}^{\mathrm{eos}}%s(%s)" % (
-                    key.replace("_", r"\_"), marks, ", ".join(printer._print(a) for a in fn.args))
+                    key.replace("_", r"\_"),
+                    marks,
+                    ", ".join(printer._print(a) for a in fn.args),
+                )
 
             def c_expression():
                 # the symbolic body, for native code (bondsim.native prints it as a C function)
                 return factory.expression(key, suffix), factory._args
 
             name = f"{self._tag}_{key}" + "".join(f"__d{q}" for q in suffix)
-            self._classes[key, suffix] = type(name, (sp.Function,),
-                                              {"nargs": 2, "_imp_": staticmethod(numeric), "fdiff": fdiff,
-                                               "_latex": _latex, "is_real": True,
-                                               "c_expression": staticmethod(c_expression)})
+            self._classes[key, suffix] = type(
+                name,
+                (sp.Function,),
+                {
+                    "nargs": 2,
+                    "_imp_": staticmethod(numeric),
+                    "fdiff": fdiff,
+                    "_latex": _latex,
+                    "is_real": True,
+                    "c_expression": staticmethod(c_expression),
+                },
+            )
         return self._classes[key, suffix]
 
     def _group(self, key, suffix):
@@ -88,7 +99,7 @@ class _Group:
 
     def value(self, key, T, v):
         lastT, lastv, values = self.last
-        if T != lastT or v != lastv:
+        if lastT != T or v != lastv:
             values = self.body(T, v)
             self.last = (T, v, values)
         return values[self.index[key]]

@@ -45,12 +45,12 @@ def residual_alpha(terms: list[dict], delta: sp.Expr, tau: sp.Expr) -> sp.Expr:
     for term in terms:
         kind = term["type"]
         if kind == "ResidualHelmholtzPower":
-            for n, d, t, l in zip(term["n"], term["d"], term["t"], term["l"]):
+            for n, d, t, l in zip(term["n"], term["d"], term["t"], term["l"], strict=False):
                 part = n * delta**d * tau**t
                 total += part * sp.exp(-(delta**l)) if l > 0 else part
         elif kind == "ResidualHelmholtzGaussian":
             for n, d, t, eta, eps, beta, gamma in zip(
-                term["n"], term["d"], term["t"], term["eta"], term["epsilon"], term["beta"], term["gamma"]
+                term["n"], term["d"], term["t"], term["eta"], term["epsilon"], term["beta"], term["gamma"], strict=False
             ):
                 total += n * delta**d * tau**t * sp.exp(-eta * (delta - eps) ** 2 - beta * (tau - gamma) ** 2)
         else:
@@ -76,9 +76,12 @@ def ideal_alpha(terms: list[dict], delta: sp.Expr, tau: sp.Expr) -> sp.Expr:
         elif kind == "IdealGasHelmholtzLogTau":
             total += term["a"] * sp.log(tau)
         elif kind == "IdealGasHelmholtzPower":
-            total += sum(n * tau**t for n, t in zip(term["n"], term["t"]))
+            total += sum(n * tau**t for n, t in zip(term["n"], term["t"], strict=False))
         elif kind == "IdealGasHelmholtzPlanckEinsteinFunctionT":
-            total += sum(n * sp.log(1 - sp.exp(-theta / term["Tcrit"] * tau)) for n, theta in zip(term["n"], term["v"]))
+            total += sum(
+                n * sp.log(1 - sp.exp(-theta / term["Tcrit"] * tau))
+                for n, theta in zip(term["n"], term["v"], strict=False)
+            )
         else:
             raise ParameterError(f"SpanNitrogen: unsupported ideal-gas term type {kind!r}")
     return total
@@ -155,7 +158,7 @@ class SpanNitrogen(HelmholtzEOS):
 
     def _check_temperature(self, T: np.ndarray) -> None:
         super()._check_temperature(T)
-        bad = (T < self.T_min) | (T > self.T_max)
+        bad = (self.T_min > T) | (self.T_max < T)
         if bad.any():
             raise MediumRangeError(
                 f"{self.name}: T = {_first_bad(T, bad)!r} K outside the range "

@@ -1,15 +1,16 @@
 """Nonlinear algebraic loops: tearing, IDA, consistent initialisation."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy
+from bondsim.components.mechanical import Damper, Fixed, Mass
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
 import bondsim as bs
 from bondsim import der
-from bondsim.components.mechanical import Damper, Fixed, Mass
 from bondsim.structure import TornBlock
 
 
@@ -23,8 +24,7 @@ class Implicit(bs.Component):
         self.q = self.variable("q", "s", "integral of x", start=0.0)
 
     def equations(self):
-        return [sympy.Eq(self.x + sympy.exp(self.x), 2 + sympy.sin(self.w * bs.t)),
-                sympy.Eq(der(self.q), self.x)]
+        return [sympy.Eq(self.x + sympy.exp(self.x), 2 + sympy.sin(self.w * bs.t)), sympy.Eq(der(self.q), self.x)]
 
 
 def _x_ref(tt, w=3.0):

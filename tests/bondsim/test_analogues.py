@@ -1,5 +1,6 @@
 """User-defined thermal and hydraulic components: first- and second-order analogues of the
 mechanical oscillator, checked against closed forms."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,8 +34,11 @@ class ThermalConductor(bs.Component):
         self.port_b = self.port("port_b", bs.Thermal)
 
     def equations(self):
-        return [sympy.Eq(self.Q, self.G * (self.port_a.T - self.port_b.T)),
-                sympy.Eq(self.port_a.Q_flow, self.Q), sympy.Eq(self.port_b.Q_flow, -self.Q)]
+        return [
+            sympy.Eq(self.Q, self.G * (self.port_a.T - self.port_b.T)),
+            sympy.Eq(self.port_a.Q_flow, self.Q),
+            sympy.Eq(self.port_b.Q_flow, -self.Q),
+        ]
 
 
 class FixedTemperature(bs.Component):
@@ -87,8 +91,11 @@ class HydraulicInertance(bs.Component):
         self.port_b = self.port("port_b", bs.Hydraulic)
 
     def equations(self):
-        return [sympy.Eq(self.I * der(self.m_flow), self.port_a.p - self.port_b.p - self.R * self.m_flow),
-                sympy.Eq(self.port_a.m_flow, self.m_flow), sympy.Eq(self.port_b.m_flow, -self.m_flow)]
+        return [
+            sympy.Eq(self.I * der(self.m_flow), self.port_a.p - self.port_b.p - self.R * self.m_flow),
+            sympy.Eq(self.port_a.m_flow, self.m_flow),
+            sympy.Eq(self.port_b.m_flow, -self.m_flow),
+        ]
 
 
 class Tank(bs.Component):

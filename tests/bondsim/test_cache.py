@@ -1,5 +1,6 @@
 """The code cache: a second compile() of the same model in a new process reuses
 the generated code and gives identical results."""
+
 import json
 import os
 import subprocess

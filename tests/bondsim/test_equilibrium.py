@@ -1,9 +1,10 @@
 """Static-equilibrium initialisation against hand calculations."""
+
 import numpy as np
 import pytest
+from bondsim.components import Damper, Fixed, Force, Mass, Spring
 
 import bondsim as bs
-from bondsim.components import Damper, Fixed, Force, Mass, Spring
 
 
 def _hanging_mass(F=0.0):

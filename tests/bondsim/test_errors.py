@@ -1,16 +1,16 @@
 """Typed errors: structure, units, connections, parameters, simulation ranges.  Each must
 name the exact equations, components, ports, parameters or variables at fault."""
+
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 import sympy
-
-import bondsim as bs
 from bondsim.components.mechanical import Fixed, Mass, Spring
 from bondsim.components.sources import Force, Position
+
+import bondsim as bs
 
 
 class Slack(bs.Component):

@@ -1,12 +1,13 @@
 """Event-generating relations: a bouncing ball on an elastic contact."""
+
 from __future__ import annotations
 
 import numpy as np
 import sympy
+from bondsim.components.mechanical import Mass
 
 import bondsim as bs
 from bondsim import der
-from bondsim.components.mechanical import Mass
 
 
 class Contact(bs.Component):

@@ -1,14 +1,15 @@
 """Property: random networks of library components either compile and simulate, or fail
 with a typed bondsim error — never anything else."""
+
 from __future__ import annotations
 
 import sympy
+from bondsim.components.mechanical import Damper, Fixed, Mass, RigidLink, Spring
+from bondsim.components.sources import Force, Position
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import bondsim as bs
-from bondsim.components.mechanical import Damper, Fixed, Mass, RigidLink, Spring
-from bondsim.components.sources import Force, Position
 
 KINDS = ("Mass", "Spring", "Damper", "Fixed", "Force", "Position", "RigidLink")
 
@@ -29,14 +30,14 @@ def _make(kind, name, draw_value):
     return RigidLink(name, length=draw_value)
 
 
-network = st.lists(
-    st.tuples(st.sampled_from(KINDS), st.floats(0.5, 2.0)), min_size=1, max_size=6
-).flatmap(lambda comps: st.tuples(
-    st.just(comps),
-    # each port goes to one of a few nodes, or stays unconnected (-1)
-    st.lists(st.integers(-1, 3), min_size=2 * len(comps), max_size=2 * len(comps)),
-    st.booleans(),
-))
+network = st.lists(st.tuples(st.sampled_from(KINDS), st.floats(0.5, 2.0)), min_size=1, max_size=6).flatmap(
+    lambda comps: st.tuples(
+        st.just(comps),
+        # each port goes to one of a few nodes, or stays unconnected (-1)
+        st.lists(st.integers(-1, 3), min_size=2 * len(comps), max_size=2 * len(comps)),
+        st.booleans(),
+    )
+)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -49,7 +50,7 @@ def test_random_networks_fail_only_with_typed_errors(case):
         c = sys.add(_make(kind, f"{kind.lower()}{k}", value))
         ports += list(c.ports.values())
     nodes = {}
-    for p, n in zip(ports, node_of):
+    for p, n in zip(ports, node_of, strict=False):
         if n >= 0:
             nodes.setdefault(n, []).append(p)
     for members in nodes.values():

@@ -1,9 +1,10 @@
 """Input signals: set per simulation without recompiling, against closed forms."""
+
 import numpy as np
 import pytest
+from bondsim.components import Force, Mass, Position
 
 import bondsim as bs
-from bondsim.components import Force, Mass, Position
 
 
 def _pushed_mass():

@@ -1,4 +1,5 @@
 """LaTeX export (bondsim.latex): readable names, grouping, tables, and a pdflatex build."""
+
 import re
 import shutil
 import subprocess
@@ -6,11 +7,11 @@ import subprocess
 import numpy as np
 import pytest
 import sympy
+from bondsim.components.mechanical import Damper, Fixed, Mass, Spring
+from bondsim.components.sources import Position
 
 import bondsim as bs
 from bondsim import Component, Translational, der
-from bondsim.components.mechanical import Damper, Fixed, Mass, Spring
-from bondsim.components.sources import Position
 from bondsim.latex import LatexNamer, escape_text, latex_names, to_latex, unit_latex
 
 
@@ -47,12 +48,14 @@ class Awkward(Component):
 
     def equations(self):
         f, s, x, y, a = self.flange.f, self.flange.s, self.x, self.y, self.alpha
-        return [sympy.Eq(der(self.m), self.m_flow),
-                sympy.Eq(self.m_flow, -1e3 * a * self.m),
-                sympy.Eq(x + 0.1 * sympy.sin(x) + 1e-2 * y ** 3, s),
-                sympy.Eq(y + 0.1 * sympy.cos(y), 0.5 * x),
-                sympy.Eq(self.rho_l, 1000 * self.m + sum(a * x ** n for n in range(2, 16))),
-                sympy.Eq(f, -sympy.Piecewise((self.k3 * s ** 3, s > 0), (0, True)))]
+        return [
+            sympy.Eq(der(self.m), self.m_flow),
+            sympy.Eq(self.m_flow, -1e3 * a * self.m),
+            sympy.Eq(x + 0.1 * sympy.sin(x) + 1e-2 * y**3, s),
+            sympy.Eq(y + 0.1 * sympy.cos(y), 0.5 * x),
+            sympy.Eq(self.rho_l, 1000 * self.m + sum(a * x**n for n in range(2, 16))),
+            sympy.Eq(f, -sympy.Piecewise((self.k3 * s**3, s > 0), (0, True))),
+        ]
 
 
 def awkward():
@@ -93,26 +96,40 @@ def test_msd_reduced_has_dots_and_readable_names():
     assert "body.s" not in "".join(math_regions(tex))
     assert_clean_math(tex)
     # eliminated aliases are listed compactly: the three positions of the moving connection set
-    assert (r"s_{\mathrm{body,flange}} = s_{\mathrm{damper,flange\_b}} = s_{\mathrm{spring,flange\_b}} "
-            r"&= s_{\mathrm{body}}") in tex
+    assert (
+        r"s_{\mathrm{body,flange}} = s_{\mathrm{damper,flange\_b}} = s_{\mathrm{spring,flange\_b}} "
+        r"&= s_{\mathrm{body}}"
+    ) in tex
 
 
 def test_naming_rule():
     names = latex_names(msd())
     assert names["body.s"] == r"s_{\mathrm{body}}"
     assert names["der(body.s)"] == r"\dot{s}_{\mathrm{body}}"
-    assert names["body.flange.s"] == r"s_{\mathrm{body,flange}}"            # ports keep their owner
+    assert names["body.flange.s"] == r"s_{\mathrm{body,flange}}"  # ports keep their owner
     assert names["spring.flange_a.f"] == r"f_{\mathrm{spring,flange\_a}}"
     assert names["ground.s0"] == r"s_{0,\mathrm{ground}}"
     assert names["spring.s_rel0"] == r"s_{\mathrm{rel0},\mathrm{spring}}"
     assert len(set(names.values())) == len(names)
 
-    n = LatexNamer(["strut.primary.p", "strut.secondary.p", "strut.primary.gas.T",
-                    "a.gas.T", "q.m", "q.m_flow", "p.Q_flow", "h.alpha", "h.Omega", "x"],
-                   der_orders={"q.m": 1, "x": 2, "strut.primary.p": 1})
-    assert n.name("strut.primary.p") == r"p_{\mathrm{primary}}"           # last component name
+    n = LatexNamer(
+        [
+            "strut.primary.p",
+            "strut.secondary.p",
+            "strut.primary.gas.T",
+            "a.gas.T",
+            "q.m",
+            "q.m_flow",
+            "p.Q_flow",
+            "h.alpha",
+            "h.Omega",
+            "x",
+        ],
+        der_orders={"q.m": 1, "x": 2, "strut.primary.p": 1},
+    )
+    assert n.name("strut.primary.p") == r"p_{\mathrm{primary}}"  # last component name
     assert n.name("der(strut.primary.p)") == r"\dot{p}_{\mathrm{primary}}"
-    assert n.name("strut.primary.gas.T") == r"T_{\mathrm{primary,gas}}"   # lengthened: gas.T twice
+    assert n.name("strut.primary.gas.T") == r"T_{\mathrm{primary,gas}}"  # lengthened: gas.T twice
     assert n.name("a.gas.T") == r"T_{\mathrm{a,gas}}"
     assert n.name("p.Q_flow") == r"\dot{Q}_{\mathrm{p}}"
     assert n.name("h.alpha") == r"\alpha_{\mathrm{h}}" and n.name("h.Omega") == r"\Omega_{\mathrm{h}}"
@@ -146,8 +163,7 @@ def test_flat_grouped_by_component_with_every_equation():
     assert r"\subsection*{Connections}" in tex
     assert len(re.findall(r"(?<!\\)&=", tex)) == len(model.flat.equations) == 16
     assert r"m_{\mathrm{body}} \dot{v}_{\mathrm{body}} &= " in tex
-    assert (r"f_{\mathrm{body,flange}} + f_{\mathrm{damper,flange\_b}} + f_{\mathrm{spring,flange\_b}} &= 0"
-            in tex)
+    assert r"f_{\mathrm{body,flange}} + f_{\mathrm{damper,flange\_b}} + f_{\mathrm{spring,flange\_b}} &= 0" in tex
     assert_clean_math(tex)
     # the flat export also works on the FlatModel alone
     assert to_latex(model.flat, flat=True) == tex
@@ -156,7 +172,7 @@ def test_flat_grouped_by_component_with_every_equation():
 def test_parameter_table_has_values_and_units():
     model = msd()
     for tex in (model.latex(), model.latex(flat=True)):
-        table = tex[tex.index(r"\subsection*{Parameters}"):]
+        table = tex[tex.index(r"\subsection*{Parameters}") :]
         assert r"$k_{\mathrm{spring}}$ & $40000$ & $\mathrm{N/m}$ & stiffness" in table
         assert r"$d_{\mathrm{damper}}$ & $200$ & $\mathrm{N\cdot s/m}$" in table
         assert r"$m_{\mathrm{body}}$ & $10$ & $\mathrm{kg}$ & mass" in table
@@ -180,7 +196,7 @@ def test_position_source_expression_and_table():
     assert_clean_math(tex)
 
     tt = np.linspace(0, 1, 50)
-    model = driven_mass((tt, 0.1 * tt ** 3))
+    model = driven_mass((tt, 0.1 * tt**3))
     tex = model.latex()
     assert r"s_{\mathrm{body}} &= \mathrm{drive\_s\_value}\left(t\right)" in tex
     assert r"\ddot{s}_{\mathrm{body}} &= \mathrm{drive\_s\_value}''\left(t\right)" in tex
@@ -214,19 +230,27 @@ def test_document_wrapper():
     assert r"\documentclass" not in body and body in tex
 
 
-@pytest.mark.skipif(shutil.which("pdflatex") is None,
-                    reason="pdflatex not on PATH (Debian: apt-get install texlive-latex-base)")
+@pytest.mark.skipif(
+    shutil.which("pdflatex") is None, reason="pdflatex not on PATH (Debian: apt-get install texlive-latex-base)"
+)
 @pytest.mark.parametrize("case", ["msd", "msd-flat", "position-table", "awkward", "awkward-flat"])
 def test_document_compiles_with_pdflatex(case, tmp_path):
     tt = np.linspace(0, 1, 50)
-    tex = {"msd": lambda: msd().latex(document=True),
-           "msd-flat": lambda: msd().latex(flat=True, document=True),
-           "position-table": lambda: driven_mass((tt, 0.1 * tt ** 3)).latex(document=True),
-           "awkward": lambda: awkward().latex(document=True),
-           "awkward-flat": lambda: awkward().latex(flat=True, document=True)}[case]()
+    tex = {
+        "msd": lambda: msd().latex(document=True),
+        "msd-flat": lambda: msd().latex(flat=True, document=True),
+        "position-table": lambda: driven_mass((tt, 0.1 * tt**3)).latex(document=True),
+        "awkward": lambda: awkward().latex(document=True),
+        "awkward-flat": lambda: awkward().latex(flat=True, document=True),
+    }[case]()
     (tmp_path / "model.tex").write_text(tex, encoding="utf-8")
-    run = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "model.tex"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "model.tex"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stdout[-3000:]
     assert (tmp_path / "model.pdf").stat().st_size > 0
     log = (tmp_path / "model.log").read_text(errors="replace")

@@ -1,21 +1,21 @@
 """Translational mechanics against closed forms: oscillator, prescribed motion, rigid links,
 energy conservation."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy
+from bondsim.components.mechanical import Fixed, Mass, RigidLink, Spring
+from bondsim.components.sources import Force, Position
 from scipy.interpolate import CubicSpline
 
 import bondsim as bs
-from bondsim.components.mechanical import Fixed, Mass, RigidLink, Spring
-from bondsim.components.sources import Force, Position
 from bondsim.structure import Assign
 
 
 # 1. mass–spring–damper --------------------------------------------------------------------------
-@pytest.mark.parametrize("solver, tol", [("auto", 1e-6), ("cvode", 1e-6), ("scipy-radau", 1e-5),
-                                         ("scipy-lsoda", 1e-5)])
+@pytest.mark.parametrize("solver, tol", [("auto", 1e-6), ("cvode", 1e-6), ("scipy-radau", 1e-5), ("scipy-lsoda", 1e-5)])
 def test_msd_closed_form(msd, msd_closed_form, solver, tol):
     model, p = msd
     x0 = 0.01
@@ -46,12 +46,15 @@ def test_msd_reduced_equations_are_hand_derived(build_msd):
     for item in model.reduced.sequence:
         assert isinstance(item, Assign)
         values[item.var] = item.expr.xreplace(values)
-    sym = {n: model.flat.symbol(n) for n in ("spring.k", "damper.d", "body.m", "body.g", "ground.s0",
-                                             "spring.s_rel0", "body.s", "body.v")}
+    sym = {
+        n: model.flat.symbol(n)
+        for n in ("spring.k", "damper.d", "body.m", "body.g", "ground.s0", "spring.s_rel0", "body.s", "body.v")
+    }
     dv = values[model.reduced.derivatives[sym["body.v"]]]
     ds = values[model.reduced.derivatives[sym["body.s"]]]
-    k, d, m, g, s0, l0, s, v = (sym[n] for n in ("spring.k", "damper.d", "body.m", "body.g", "ground.s0",
-                                                 "spring.s_rel0", "body.s", "body.v"))
+    k, d, m, g, s0, l0, s, v = (
+        sym[n] for n in ("spring.k", "damper.d", "body.m", "body.g", "ground.s0", "spring.s_rel0", "body.s", "body.v")
+    )
     assert sympy.simplify(dv - (-k * (s - s0 - l0) - d * v - m * g) / m) == 0
     assert sympy.simplify(ds - v) == 0
 

@@ -3,17 +3,18 @@ same numbers for rhs, Jacobian and indicators (opaque Span EOS functions and
 event relations included), Python call-backs for functions without a symbolic
 body, errors of such call-backs raised rather than turned into numbers, and
 the fallback to Python when no compiler is there."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy
+from bondsim.components import EndStop, Fixed, Force, GasChamber, KarnoppFriction, Mass, Position
+from bondsim.components.media import SpanNitrogen
 
 import bondsim as bs
 import bondsim.native as native
 from bondsim.native_cvode import cvode_driver
-from bondsim.components import EndStop, Fixed, Force, GasChamber, KarnoppFriction, Mass, Position
-from bondsim.components.media import SpanNitrogen
 
 pytestmark = pytest.mark.skipif(native.compiler() is None, reason="no C compiler (or cffi) on this machine")
 
@@ -78,8 +79,7 @@ def test_native_code_equals_python_code(build):
     assert model.code.native is not None
     rng = np.random.default_rng(7)
     y0 = model.initial_vector({})
-    states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0))
-              for _ in range(8)]
+    states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0)) for _ in range(8)]
     worst = _compare(model, states)
     assert worst <= 1e-11, worst  # rounding only (measured about 1e-14 .. 3e-12)
 

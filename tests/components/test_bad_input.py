@@ -1,17 +1,32 @@
 """Bad input to components and media raises the typed error, naming component and parameter."""
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pytest
+from bondsim.components import (
+    Damper,
+    EndStop,
+    FixedTemperature,
+    Force,
+    GasChamber,
+    HeatCapacitor,
+    HeatTransfer,
+    KarnoppFriction,
+    Mass,
+    MeteringPin,
+    OilChamber,
+    Orifice,
+    PolytropicGasChamber,
+    Position,
+    Spring,
+)
+from bondsim.components.media import HydraulicOil, IdealGas, PengRobinson, SpanNitrogen
 
 import bondsim as bs
 from bondsim import MediumRangeError, ParameterError
-from bondsim.components import (Damper, EndStop, FixedTemperature, GasChamber, HeatCapacitor, HeatTransfer,
-                                KarnoppFriction, Mass, MeteringPin, OilChamber, Orifice, PolytropicGasChamber,
-                                Position, Spring, Force)
-from bondsim.components.media import HydraulicOil, IdealGas, PengRobinson, SpanNitrogen
 
 NAN, INF = math.nan, math.inf
 
@@ -26,7 +41,7 @@ PARAMETER_CASES = [
     (lambda: GasChamber("gas", p0=NAN), "gas.p0"),
     (lambda: GasChamber("gas", V0=INF), "gas.V0"),
     (lambda: GasChamber("gas", area=1e-3, liquid=True, liquid_density=0.0), "gas.liquid_density"),
-    (lambda: GasChamber("gas", V0=1e-3, area=1e-3, wall_s0=2.0), "gas"),          # V(s0) < 0
+    (lambda: GasChamber("gas", V0=1e-3, area=1e-3, wall_s0=2.0), "gas"),  # V(s0) < 0
     (lambda: PolytropicGasChamber("poly", V0=0.0), "poly.V0"),
     (lambda: PolytropicGasChamber("poly", n=-1.0), "poly.n"),
     (lambda: OilChamber("oil", area=-1), "oil.area"),
@@ -109,7 +124,7 @@ def test_medium_out_of_range(eos):
 
 def test_peng_robinson_below_covolume():
     eos = PengRobinson()
-    for v in (eos.b, 0.9 * eos.b):                     # 1/rho <= b
+    for v in (eos.b, 0.9 * eos.b):  # 1/rho <= b
         with pytest.raises(MediumRangeError, match="co-volume") as info:
             eos.pressure(300.0, 1.0 / v)
         assert eos.name in str(info.value)

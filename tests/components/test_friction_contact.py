@@ -1,14 +1,15 @@
 """Karnopp stick–slip friction (seed eq. 38) and elastic end-stops (eq. 42–43) against
 closed forms: break-away time, the slip-force law, friction power, free fall and the
 energy balance of an undamped contact."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy
+from bondsim.components import EndStop, Fixed, Force, KarnoppFriction, Mass
 
 import bondsim as bs
-from bondsim.components import EndStop, Fixed, Force, KarnoppFriction, Mass
 
 M = 10.0
 F_S, F_C, F_V, V_S = 500.0, 300.0, 50.0, 0.05
@@ -38,7 +39,7 @@ def _slip_force(v):
 
 
 def test_karnopp_ramp_break_away_and_slip_law():
-    k = 1000.0                                                     # F = k t
+    k = 1000.0  # F = k t
     res = _block(k * bs.t).simulate(1.0, rtol=1e-10, atol=1e-12, output=1001)
     events = _component_events(res)
     assert [e.name for e in events] == ["break away (+)"]
@@ -47,7 +48,7 @@ def test_karnopp_ramp_break_away_and_slip_law():
     stuck = res.t < t_b
     # while stuck the block does not move and friction balances the applied force
     assert np.all(res["fric.stuck"][stuck] == 1)
-    assert np.max(np.abs(res["body.v"][stuck])) <= 1e-15            # measured 1.9e-21 (see report)
+    assert np.max(np.abs(res["body.v"][stuck])) <= 1e-15  # measured 1.9e-21 (see report)
     assert np.max(np.abs(res["body.s"][stuck])) <= 1e-15
     assert np.allclose(res["fric.f"][stuck], res["push.F"][stuck], rtol=1e-12, atol=1e-10)
     # slipping: m a = F(t) − F_slip(v), F_slip from the output velocity
@@ -61,7 +62,7 @@ def test_karnopp_ramp_break_away_and_slip_law():
     # the velocity is the integral of that acceleration (trapezoid on the 1 ms grid)
     a = res["der(fric.v)"]
     i0 = np.flatnonzero(res.t == t_b)[-1]
-    v_int = np.concatenate([[0.0], np.cumsum(0.5 * (a[i0 + 1:] + a[i0:-1]) * np.diff(res.t[i0:]))])
+    v_int = np.concatenate([[0.0], np.cumsum(0.5 * (a[i0 + 1 :] + a[i0:-1]) * np.diff(res.t[i0:]))])
     assert np.max(np.abs(v_int - res["body.v"][i0:])) <= 1e-4 * np.max(res["body.v"])
     # friction never adds energy (while stuck v is 0 to round-off, ~1e-21 m/s: see report)
     assert np.min(res["fric.f"] * res["body.v"]) >= -1e-15 * F_S
@@ -78,20 +79,20 @@ def test_karnopp_sinusoid_stick_slip():
     # first break-away when F reaches F_S
     assert abs(events[0].time - np.arcsin(F_S / F0) / w) <= 1e-8
     for e in events:
-        i = np.flatnonzero(res.t == e.time)        # left and right limits
+        i = np.flatnonzero(res.t == e.time)  # left and right limits
         assert len(i) == 2
         if e.name.startswith("break away"):
             assert abs(abs(F(e.time)) - F_S) <= 1e-6
             assert res["fric.stuck"][i[1]] == 0
             assert res["fric.direction"][i[1]] == np.sign(F(e.time))
-        else:                                      # velocity back at 0
+        else:  # velocity back at 0
             assert e.name == "velocity reversal"
             assert abs(res["body.v"][i[0]]) <= 1e-9
             # |F| < F_S at that instant, so the block sticks again
             assert abs(F(e.time)) < F_S
             assert res["fric.stuck"][i[1]] == 1
     stuck = res["fric.stuck"] == 1
-    assert np.max(np.abs(res["body.v"][stuck])) <= 1e-9            # measured 2e-12 (located zero)
+    assert np.max(np.abs(res["body.v"][stuck])) <= 1e-9  # measured 2e-12 (located zero)
     assert np.allclose(res["fric.f"][stuck], F(res.t[stuck]), rtol=0, atol=1e-8)
     # friction power f·v ≥ 0 (up to the located velocity zero, |v| ≤ 2e-12 m/s while stuck)
     power = res["fric.f"] * res["body.v"]

@@ -1,18 +1,19 @@
 """Gas chambers against independent references: the ideal-gas adiabat p·V^γ, CoolProp's
 isentrope for the Span (2000) nitrogen EOS, the EOS's own entropy for Peng–Robinson,
 energy conservation of a gas spring, and the closed-form thermal relaxation."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy
-
-import bondsim as bs
-from bondsim.components import FixedTemperature, GasChamber, Fixed, HeatTransfer, Mass, Position
+from bondsim.components import Fixed, FixedTemperature, GasChamber, HeatTransfer, Mass, Position
 from bondsim.components.media import IdealGas, PengRobinson, SpanNitrogen
 
-V0, AREA = 1e-3, 1e-3           # 1 L chamber, 10 cm² wall
-STROKE = 0.75 * V0 / AREA       # to a quarter of the volume
+import bondsim as bs
+
+V0, AREA = 1e-3, 1e-3  # 1 L chamber, 10 cm² wall
+STROKE = 0.75 * V0 / AREA  # to a quarter of the volume
 
 
 def _compressed(eos, p0, T0=293.15):
@@ -35,7 +36,7 @@ def test_ideal_gas_adiabat_pV_gamma():
     assert res["gas.V"][-1] == pytest.approx(V0 / 4, rel=1e-12)
     pv = res["gas.p"] * res["gas.V"] ** gamma
     err = np.max(np.abs(pv / pv[0] - 1.0))
-    assert err <= 1e-7, err          # measured 5.6e-9
+    assert err <= 1e-7, err  # measured 5.6e-9
     # the same adiabat in closed form: T = T0 (V0/V)^(γ-1), force on the source = p·A
     assert res["gas.T"][-1] == pytest.approx(293.15 * 4 ** (gamma - 1), rel=1e-7)
     assert np.allclose(res["piston.F"], res["gas.p"] * AREA, rtol=1e-12, atol=0)
@@ -52,7 +53,7 @@ def test_span_nitrogen_isentrope_matches_coolprop():
     assert T_ref == pytest.approx(647.7, abs=0.1) and p_ref == pytest.approx(164.5e6, rel=1e-3)
     T_err = abs(res["gas.T"][-1] / T_ref - 1)
     p_err = abs(res["gas.p"][-1] / p_ref - 1)
-    assert T_err <= 1e-3 and p_err <= 1e-3, (T_err, p_err)   # measured 5.4e-9, 5.9e-9
+    assert T_err <= 1e-3 and p_err <= 1e-3, (T_err, p_err)  # measured 5.4e-9, 5.9e-9
 
 
 def test_peng_robinson_entropy_constant():
@@ -61,7 +62,7 @@ def test_peng_robinson_entropy_constant():
     res = _compressed(PengRobinson(), p0=10e6).simulate(1.0, rtol=1e-11, atol=1e-13, output=101)
     s = res["gas.s_gas"]
     err = np.max(np.abs(s - s[0])) / abs(s[0])
-    assert err <= 1e-8, err          # measured 5.4e-10 (|s0| = 1452 J/(kg K))
+    assert err <= 1e-8, err  # measured 5.4e-10 (|s0| = 1452 J/(kg K))
     assert res["gas.p"][-1] > 13 * 10e6  # a genuinely real-gas state (≈ 136 MPa, ≈ 613 K)
 
 
@@ -79,13 +80,13 @@ def test_gas_spring_energy_conserved_20_periods():
     res = model.simulate(37.0, rtol=1e-11, atol=1e-13, output=3701)
     v = res["body.v"]
     periods = np.count_nonzero((v[1:] < 0) & (v[:-1] >= 0))
-    assert periods >= 20, periods    # period ≈ 1.83 s
+    assert periods >= 20, periods  # period ≈ 1.83 s
     m_gas = res.info["params"]["gas.m"]
     E = 0.5 * m * v**2 + m * g * res["body.s"] + m_gas * res["gas.u"]
     KE_max = np.max(0.5 * m * v**2)
     # relative to the energy that sloshes between the forms (u has an arbitrary reference)
     err = np.max(np.abs(E - E[0])) / KE_max
-    assert err <= 1e-7, err          # measured 5e-8
+    assert err <= 1e-7, err  # measured 5e-8
 
 
 @pytest.mark.parametrize("G", [0.5, 5.0])
@@ -94,7 +95,7 @@ def test_constant_volume_thermal_relaxation(G):
     eos = IdealGas()
     p0, T0, Tw = 5e6, 373.15, 293.15
     sys = bs.System("relax")
-    gas = sys.add(GasChamber("gas", eos=eos, V0=1e-3, p0=p0, T0=T0))   # no wall: V = V0
+    gas = sys.add(GasChamber("gas", eos=eos, V0=1e-3, p0=p0, T0=T0))  # no wall: V = V0
     wall = sys.add(FixedTemperature("wall", T=Tw))
     ht = sys.add(HeatTransfer("ht", G=G))
     sys.connect(gas.heat, ht.port_a)

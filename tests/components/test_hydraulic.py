@@ -1,16 +1,17 @@
 """Oil chambers and orifices against the steady orifice law (seed eq. 44)."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import sympy
-
-import bondsim as bs
 from bondsim.components import Fixed, MeteringPin, OilChamber, Orifice, Position
 from bondsim.components.media import HydraulicOil
 
-A, V_PISTON, AO, CD = 2e-3, 0.2, 2e-5, 0.7   # piston area, speed, orifice area, discharge coefficient
-T_RAMP = 0.01                                 # s = v (t − τ (1 − e^{−t/τ})): velocity v (1 − e^{−t/τ})
+import bondsim as bs
+
+A, V_PISTON, AO, CD = 2e-3, 0.2, 2e-5, 0.7  # piston area, speed, orifice area, discharge coefficient
+T_RAMP = 0.01  # s = v (t − τ (1 − e^{−t/τ})): velocity v (1 − e^{−t/τ})
 
 
 def _pushed_through_orifice(dp_transition=1e3):
@@ -18,9 +19,8 @@ def _pushed_through_orifice(dp_transition=1e3):
     rho = float(oil.density(1e5, 293.15))
     sys = bs.System("orifice_rig")
     pushed = sys.add(OilChamber("pushed", oil=oil, V0=1e-3, area=A))
-    sink = sys.add(OilChamber("sink", oil=oil, V0=100.0))          # large: its pressure barely moves
-    orifice = sys.add(Orifice("orifice", pin=MeteringPin.constant(AO), Cd=CD, rho=rho,
-                              dp_transition=dp_transition))
+    sink = sys.add(OilChamber("sink", oil=oil, V0=100.0))  # large: its pressure barely moves
+    orifice = sys.add(Orifice("orifice", pin=MeteringPin.constant(AO), Cd=CD, rho=rho, dp_transition=dp_transition))
     ground = sys.add(Fixed("ground"))
     piston = sys.add(Position("piston", s=V_PISTON * (bs.t - T_RAMP * (1 - sympy.exp(-bs.t / T_RAMP)))))
     sys.connect(pushed.housing, ground.flange)
@@ -33,14 +33,14 @@ def _pushed_through_orifice(dp_transition=1e3):
 def test_orifice_force_on_piston_steady_state():
     model, rho = _pushed_through_orifice()
     res = model.simulate(0.3, rtol=1e-9, atol=1e-9, output=301)
-    late = res.t >= 0.1                                      # the oil transient (ms) has died out
+    late = res.t >= 0.1  # the oil transient (ms) has died out
     speed = V_PISTON * (1 - np.exp(-res.t[late] / T_RAMP))
     p_sink = res["sink.p"][late]
     # independent reference: F = ρ A³ v² / (2 (Cd Ao)²) + p_downstream·A
     F_ref = rho * A**3 * speed**2 / (2 * (CD * AO) ** 2) + p_sink * A
     F = res["piston.F"][late]
     err = np.max(np.abs(F / F_ref - 1))
-    assert err <= 5e-3, err                                  # measured 2e-5
+    assert err <= 5e-3, err  # measured 2e-5
     # Δp ≈ 3.5e5 Pa ≫ dp_transition = 1e3 Pa: the regularisation costs (Δp_t/Δp)²/4 ≈ 2e-6
     dp = res["orifice.dp"][late]
     assert np.min(dp) > 300 * 1e3
@@ -55,7 +55,7 @@ def test_orifice_regularised_law_exact_inverse():
     model, rho = _pushed_through_orifice(dp_transition=dpt)
     res = model.simulate(0.2, rtol=1e-10, atol=1e-10, output=21)
     mdot, dp = res["orifice.m_flow"][-1], res["orifice.dp"][-1]
-    K = (mdot / (CD * AO * np.sqrt(2 * rho))) ** 4          # Δp⁴ = K (Δp² + Δp_t²)
+    K = (mdot / (CD * AO * np.sqrt(2 * rho))) ** 4  # Δp⁴ = K (Δp² + Δp_t²)
     dp_exact = np.sqrt((K + np.sqrt(K**2 + 4 * K * dpt**2)) / 2)
     assert dp == pytest.approx(dp_exact, rel=1e-9)
     # deviation from eq. 44 with ε = (Δp_t/Δp)²: at a given Δp the flow is (1 + ε)^(-1/4) of
@@ -77,7 +77,7 @@ def test_closed_oil_chamber_adiabatic_bulk_modulus():
     sys = bs.System("closed")
     ch = sys.add(OilChamber("oil", oil=oil, V0=1e-3, area=1e-3))
     ground = sys.add(Fixed("ground"))
-    piston = sys.add(Position("piston", s=1e-3 * bs.t))      # 0.1 % volume change in 1 s
+    piston = sys.add(Position("piston", s=1e-3 * bs.t))  # 0.1 % volume change in 1 s
     sys.connect(ch.housing, ground.flange)
     sys.connect(ch.wall, piston.flange)
     res = sys.compile().simulate(1.0, rtol=1e-10, atol=1e-6, output=11)

@@ -6,24 +6,24 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
 from bondsim.components.media import (
     AIR,
     EOS_BY_NAME,
     NITROGEN,
-    R,
     Fluid,
     HelmholtzEOS,
     IdealGas,
     PengRobinson,
+    R,
     RedlichKwongSoave,
     SpanNitrogen,
     VanDerWaals,
     make_eos,
 )
 from bondsim.components.media.base import SYMBOLIC_KEYS
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from bondsim.errors import MediumRangeError, ParameterError
 
 CUBICS = [VanDerWaals, RedlichKwongSoave, PengRobinson]
@@ -31,6 +31,7 @@ STATES = [(150.0, 50.0), (250.0, 10.0), (293.15, 115.0), (293.15, 450.0), (400.0
 
 
 # -- independent closed forms (written from the seed paper, eq. 26-37) ---------------
+
 
 def closed_form_pressure(cls, fluid, T, v):
     r, Tc, pc, w = R / fluid.molar_mass, fluid.Tc, fluid.pc, fluid.omega
@@ -86,8 +87,8 @@ def _central(f, x, h):
 @pytest.mark.parametrize("T, rho", STATES)
 def test_thermodynamic_consistency_by_finite_differences(gas, T, rho):
     v, hv, hT = 1 / rho, 1e-5 / rho, 1e-3 * T
-    at_v = lambda f: (lambda vv: f(T, 1 / vv))
-    at_T = lambda f: (lambda TT: f(TT, rho))
+    at_v = lambda f: lambda vv: f(T, 1 / vv)
+    at_T = lambda f: lambda TT: f(TT, rho)
     p = gas.pressure(T, rho)
     # energy equation (du/dv)_T = T (dp/dT)_v - p
     dudv = _central(at_v(gas.internal_energy), v, hv)
@@ -141,6 +142,7 @@ def test_cv0_override_changes_only_the_caloric_part():
 
 
 # -- density(p, T) --------------------------------------------------------------------
+
 
 def test_density_inverts_pressure(gas):
     p = np.array([1e4, 1e5, 1e6, 1e7, 5e7, 1e8, 1.5e8, 3e8])[:, None]
@@ -203,6 +205,7 @@ def test_out_of_range_states_raise():
 
 # -- fluid constants ------------------------------------------------------------------
 
+
 def test_fluid_constants_and_validation():
     assert NITROGEN.r == pytest.approx(296.8030, rel=1e-6)
     assert NITROGEN.cv0 == pytest.approx(2.5 * R / 0.0280134)
@@ -220,6 +223,7 @@ def test_fluid_constants_and_validation():
 
 
 # -- registry -------------------------------------------------------------------------
+
 
 def test_make_eos_names_and_passthrough():
     assert set(EOS_BY_NAME) == {"ideal", "vdw", "rks", "pr", "span"}
@@ -241,6 +245,7 @@ def test_make_eos_names_and_passthrough():
 
 
 # -- symbolic interface ---------------------------------------------------------------
+
 
 def test_symbolic_interface_in_caller_symbols(gas):
     T, V, m = sp.symbols("T V m", positive=True)

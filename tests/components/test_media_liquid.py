@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 import sympy as sp
-
 from bondsim.components.media import HydraulicOil
+
 from bondsim.errors import MediumRangeError, ParameterError
 
 STATES = [(101325.0, 293.15), (5e6, 320.0), (40e6, 350.0), (150e6, 280.0)]

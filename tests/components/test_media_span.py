@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 import sympy as sp
-from scipy.optimize import brentq
-
 from bondsim.components.media import AIR, SpanNitrogen
 from bondsim.components.media.span import DATA_FILE
+from scipy.optimize import brentq
+
 from bondsim.errors import MediumRangeError, ParameterError
 
 CP = pytest.importorskip("CoolProp.CoolProp")
@@ -20,7 +20,9 @@ T_GRID, P_GRID = (a.ravel() for a in np.meshgrid(TEMPERATURES, PRESSURES, indexi
 
 
 def coolprop(output, name1, value1, name2, value2):
-    return np.array([CP.PropsSI(output, name1, a, name2, b, "HEOS::Nitrogen") for a, b in zip(value1, value2)])
+    return np.array(
+        [CP.PropsSI(output, name1, a, name2, b, "HEOS::Nitrogen") for a, b in zip(value1, value2, strict=False)]
+    )
 
 
 @pytest.fixture(scope="module")
@@ -84,9 +86,9 @@ def test_isentropic_compression_to_quarter_volume(span):
     s0_ref = CP.PropsSI("Smass", "P", 10e6, "T", 293.15, "HEOS::Nitrogen")
     T1_ref = CP.PropsSI("T", "Dmass", 4 * rho0_ref, "Smass", s0_ref, "HEOS::Nitrogen")
     p1_ref = CP.PropsSI("P", "Dmass", 4 * rho0_ref, "Smass", s0_ref, "HEOS::Nitrogen")
-    assert T1 == pytest.approx(T1_ref, rel=1e-6)
+    assert pytest.approx(T1_ref, rel=1e-6) == T1
     assert p1 == pytest.approx(p1_ref, rel=1e-6)
-    assert T1 == pytest.approx(647.7, abs=0.05) and p1 == pytest.approx(164.5e6, rel=1e-3)
+    assert pytest.approx(647.7, abs=0.05) == T1 and p1 == pytest.approx(164.5e6, rel=1e-3)
 
 
 def test_symbolic_interface(span):

@@ -8,6 +8,7 @@ process, two LaTeX exports; the quasi-static rig and the full EOS study are not
 run here (minutes) — the study is covered by ``--help`` and a check of its
 table/figure writer on stub results.
 """
+
 from __future__ import annotations
 
 import csv
@@ -17,7 +18,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from bondsim.models import SCHEMA, drop_test, load_strut
 
 NO_FP_FRICTION = ["--set", "friction.floating_piston.stiction=0", "--set", "friction.floating_piston.coulomb=0"]
@@ -26,8 +26,9 @@ CHANNELS = ["stroke", "stroke_rate", "force", "p_primary", "p_secondary", "T_pri
 
 def bondsim(*args, cwd, timeout=300):
     """Run ``python -m bondsim.cli ARGS`` in ``cwd``; returns the CompletedProcess."""
-    return subprocess.run([sys.executable, "-m", "bondsim.cli", *map(str, args)], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "bondsim.cli", *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def read_csv(path):
@@ -65,8 +66,9 @@ def test_info_lists_every_parameter_with_its_unit_and_the_equation_count(tmp_pat
 def drop_run(tmp_path_factory):
     """``bondsim simulate --rig drop`` (ideal gas, floating-piston friction off) once for the module."""
     cwd = tmp_path_factory.mktemp("simulate")
-    run = bondsim("simulate", "naval_two_stage", "--rig", "drop", "--eos", "ideal", *NO_FP_FRICTION,
-                  "--out", "out", cwd=cwd)
+    run = bondsim(
+        "simulate", "naval_two_stage", "--rig", "drop", "--eos", "ideal", *NO_FP_FRICTION, "--out", "out", cwd=cwd
+    )
     return cwd, run
 
 
@@ -85,8 +87,15 @@ def test_simulate_drop_writes_csv_with_channels_and_png(drop_run):
     assert len(t) > 100 and np.all(np.diff(t) >= 0) and t[-1] == pytest.approx(0.6)
     for name in cols:
         assert np.all(np.isfinite(cols[name])), name
-    assert header[1:] == ["stroke [m]", "stroke_rate [m/s]", "force [N]", "p_primary [Pa]", "p_secondary [Pa]",
-                          "T_primary [K]", "T_secondary [K]"]
+    assert header[1:] == [
+        "stroke [m]",
+        "stroke_rate [m/s]",
+        "force [N]",
+        "p_primary [Pa]",
+        "p_secondary [Pa]",
+        "T_primary [K]",
+        "T_secondary [K]",
+    ]
     assert "max_stroke" in run.stdout
 
 
@@ -119,8 +128,13 @@ def test_latex_writes_a_document_that_compiles(tmp_path, flat):
         assert "reduced system" in tex and "States" in tex
     if shutil.which("pdflatex") is None:
         pytest.skip("pdflatex not installed")
-    pdf = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "strut.tex"], cwd=tmp_path,
-                         capture_output=True, text=True, timeout=120)
+    pdf = subprocess.run(
+        ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "strut.tex"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert pdf.returncode == 0, pdf.stdout[-3000:]
     assert (tmp_path / "strut.pdf").stat().st_size > 1000
 
@@ -128,21 +142,25 @@ def test_latex_writes_a_document_that_compiles(tmp_path, flat):
 # -------------------------------------------------------------------- bad arguments
 
 
-@pytest.mark.parametrize("args,message", [
-    (["info", "no_such_strut"], "no strut parameter file 'no_such_strut'"),
-    (["simulate", "no_such_strut"], "no strut parameter file"),
-    (["simulate", "naval_two_stage", "--set", "geometry.strok=0.4"], "unknown key 'geometry.strok'"),
-    (["simulate", "naval_two_stage", "--set", "geometry.stroke"], "--set expects KEY=VALUE"),
-    (["simulate", "naval_two_stage", "--set", "=0.4"], "--set expects KEY=VALUE"),
-    (["simulate", "naval_two_stage", "--set", "geometry.stroke=long"], "geometry.stroke must be a number"),
-    (["simulate", "naval_two_stage", "--set", "geometry.stroke=-1"], "unphysical"),
-    (["simulate", "naval_two_stage", "--rig", "wind-tunnel"], "invalid choice: 'wind-tunnel'"),
-    (["simulate", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
-    (["latex", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
-    (["study", "nonsense"], "invalid choice: 'nonsense'"),
-    (["frobnicate"], "invalid choice: 'frobnicate'"),
-    ([], "required"),
-], ids=lambda v: "_".join(v) if isinstance(v, list) else None)
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["info", "no_such_strut"], "no strut parameter file 'no_such_strut'"),
+        (["simulate", "no_such_strut"], "no strut parameter file"),
+        (["simulate", "naval_two_stage", "--set", "geometry.strok=0.4"], "unknown key 'geometry.strok'"),
+        (["simulate", "naval_two_stage", "--set", "geometry.stroke"], "--set expects KEY=VALUE"),
+        (["simulate", "naval_two_stage", "--set", "=0.4"], "--set expects KEY=VALUE"),
+        (["simulate", "naval_two_stage", "--set", "geometry.stroke=long"], "geometry.stroke must be a number"),
+        (["simulate", "naval_two_stage", "--set", "geometry.stroke=-1"], "unphysical"),
+        (["simulate", "naval_two_stage", "--rig", "wind-tunnel"], "invalid choice: 'wind-tunnel'"),
+        (["simulate", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
+        (["latex", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
+        (["study", "nonsense"], "invalid choice: 'nonsense'"),
+        (["frobnicate"], "invalid choice: 'frobnicate'"),
+        ([], "required"),
+    ],
+    ids=lambda v: "_".join(v) if isinstance(v, list) else None,
+)
 def test_bad_arguments_give_a_clear_message_and_nonzero_exit(tmp_path, args, message):
     run = bondsim(*args, cwd=tmp_path)
     assert run.returncode != 0
@@ -159,6 +177,7 @@ def test_bad_files_give_a_clear_message_and_nonzero_exit(tmp_path):
     assert "invalid TOML" in run.stderr
     missing = tmp_path / "missing.toml"
     from bondsim.models.params import DATA
+
     missing.write_text((DATA / "naval_two_stage.toml").read_text().replace("travel = 0.20", ""))
     run = bondsim("info", missing, cwd=tmp_path)
     assert run.returncode != 0 and "Traceback" not in run.stderr
@@ -184,9 +203,13 @@ def test_help(tmp_path, sub):
     run = bondsim(*sub, "--help", cwd=tmp_path, timeout=60)
     assert run.returncode == 0, run.stderr
     assert run.stdout.startswith("usage: bondsim")
-    expected = {"": ["study", "simulate", "latex", "info"], "study": ["eos", "--out"],
-                "simulate": ["--rig", "--eos", "--set", "--out", "quasi-static", "drop"],
-                "latex": ["--flat", "--output", "--eos"], "info": ["--eos"]}[sub[0] if sub else ""]
+    expected = {
+        "": ["study", "simulate", "latex", "info"],
+        "study": ["eos", "--out"],
+        "simulate": ["--rig", "--eos", "--set", "--out", "quasi-static", "drop"],
+        "latex": ["--flat", "--output", "--eos"],
+        "info": ["--eos"],
+    }[sub[0] if sub else ""]
     for word in expected:
         assert word in run.stdout
 
@@ -198,6 +221,7 @@ def test_study_writes_table_and_figures_from_stub_results(tmp_path, monkeypatch)
     """run_study's table and figures on a reduced EOS list, with the three rigs
     replaced by cheap stubs (the real study takes minutes; see benchmarks/eos_study.py)."""
     from bondsim.models import study
+
     from bondsim.result import Result
 
     def fake(kind):
@@ -205,13 +229,21 @@ def test_study_writes_table_and_figures_from_stub_results(tmp_path, monkeypatch)
             stiff = 1.0 if "ideal" in type(strut.primary.eos).__name__.lower() else 1.1
             t = np.linspace(0.0, 0.6, 61)
             x = 0.44 * np.sin(np.pi * t / 1.2)
-            series = {"stroke": x, "stroke_rate": np.gradient(x, t), "force": stiff * 1e6 * x,
-                      "p_primary": stiff * 1e7 * x + 2.5e6, "p_secondary": stiff * 1e7 * x + 15e6,
-                      "T_primary": 293.15 + 100 * x, "T_secondary": 293.15 + 50 * x}
+            series = {
+                "stroke": x,
+                "stroke_rate": np.gradient(x, t),
+                "force": stiff * 1e6 * x,
+                "p_primary": stiff * 1e7 * x + 2.5e6,
+                "p_secondary": stiff * 1e7 * x + 15e6,
+                "T_primary": 293.15 + 100 * x,
+                "T_secondary": 293.15 + 50 * x,
+            }
             res = Result(t, series)
-            res.info.update(max_stroke=float(x.max()), max_force=float(stiff * 1e6 * x.max()), efficiency=0.8,
-                            t_max_stroke=0.6)
+            res.info.update(
+                max_stroke=float(x.max()), max_force=float(stiff * 1e6 * x.max()), efficiency=0.8, t_max_stroke=0.6
+            )
             return res
+
         return rig
 
     for kind in ("quasi_static_test", "dynamic_test", "drop_test"):
@@ -221,8 +253,14 @@ def test_study_writes_table_and_figures_from_stub_results(tmp_path, monkeypatch)
     rows = study.run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=1.0, workers=1)
     assert [r["eos"] for r in rows] == ["Ideal gas", "Span et al. (reference)"]
     assert rows[1]["drop stroke vs Span [%]"] == pytest.approx(0.0)
-    for name in ("fig4_force_stroke.png", "fig6_stroke.png", "fig7_stroke_rate.png", "drop_test.png",
-                 "eos_table.csv", "eos_table.md"):
+    for name in (
+        "fig4_force_stroke.png",
+        "fig6_stroke.png",
+        "fig7_stroke_rate.png",
+        "drop_test.png",
+        "eos_table.csv",
+        "eos_table.md",
+    ):
         assert (tmp_path / name).stat().st_size > 0, name
     assert study.STUDY_OVERRIDES == {}  # the study runs the shipped parameters, friction included
 
@@ -235,8 +273,14 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
     eos_list = (("ideal", "Ideal gas"), ("pr", "Peng-Robinson"))
     rows = run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=10.0)
     ideal, pr = rows
-    for name in ("fig4_force_stroke.png", "fig6_stroke.png", "fig7_stroke_rate.png", "drop_test.png",
-                 "eos_table.csv", "eos_table.md"):
+    for name in (
+        "fig4_force_stroke.png",
+        "fig6_stroke.png",
+        "fig7_stroke_rate.png",
+        "drop_test.png",
+        "eos_table.csv",
+        "eos_table.md",
+    ):
         assert (tmp_path / name).stat().st_size > 0, name
     # the ideal gas is the softer spring in the second stage: more stroke, less force and pressure
     assert ideal["drop max stroke [m]"] > pr["drop max stroke [m]"]

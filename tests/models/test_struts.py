@@ -1,19 +1,23 @@
 """Strut models, parameter files and rigs against independent references."""
+
 import numpy as np
 import pytest
-
-from bondsim import ParameterError
-from bondsim.flatten import flatten
 from bondsim.models import drop_test, load_strut, quasi_static_test
 from bondsim.models.params import DATA
 
+from bondsim import ParameterError
+from bondsim.flatten import flatten
 
-@pytest.mark.parametrize("key,value,match", [
-    ("geometry.stroke", -0.1, "unphysical"),
-    ("primary.pressure", "high", "must be a number"),
-    ("orifice.discharge_coefficient", 1.5, "unphysical"),
-    ("nonsense.key", 1.0, "unknown key"),
-])
+
+@pytest.mark.parametrize(
+    "key,value,match",
+    [
+        ("geometry.stroke", -0.1, "unphysical"),
+        ("primary.pressure", "high", "must be a number"),
+        ("orifice.discharge_coefficient", 1.5, "unphysical"),
+        ("nonsense.key", 1.0, "unknown key"),
+    ],
+)
 def test_load_strut_rejects_bad_values(key, value, match):
     with pytest.raises(ParameterError, match=match):
         load_strut("naval_two_stage", overrides={key: value})
@@ -40,7 +44,7 @@ def test_load_strut_rejects_bad_files(tmp_path):
 def test_swapping_eos_changes_only_gas_equations():
     flat = {eos: flatten(load_strut("naval_two_stage", eos=eos)) for eos in ("ideal", "pr")}
     gas = ("primary", "secondary")
-    other = {eos: [str(e) for e in f.equations if not e.origin.split(".")[-1] in gas] for eos, f in flat.items()}
+    other = {eos: [str(e) for e in f.equations if e.origin.split(".")[-1] not in gas] for eos, f in flat.items()}
     assert other["ideal"] == other["pr"]
     gas_eqs = {eos: [str(e) for e in f.equations if e.origin.split(".")[-1] in gas] for eos, f in flat.items()}
     assert gas_eqs["ideal"] != gas_eqs["pr"]
@@ -50,9 +54,14 @@ def test_quasi_static_force_is_gas_pressure_times_area_and_secondary_engages_at_
     """Friction off, adiabatic walls, shipped oil (1.5 GPa; slow stroke so p_lower ≈ p_gas): F = p_gas·A_p; the floating
     piston leaves its stop where the primary pressure reaches the secondary
     precharge; the secondary pressure then follows the isentrope of its own EOS."""
-    ov = {"friction.seals.stiction": 0.0, "friction.seals.coulomb": 0.0,
-          "friction.floating_piston.stiction": 0.0, "friction.floating_piston.coulomb": 0.0,
-          "primary.heat_conductance": 0.0, "secondary.heat_conductance": 0.0}
+    ov = {
+        "friction.seals.stiction": 0.0,
+        "friction.seals.coulomb": 0.0,
+        "friction.floating_piston.stiction": 0.0,
+        "friction.floating_piston.coulomb": 0.0,
+        "primary.heat_conductance": 0.0,
+        "secondary.heat_conductance": 0.0,
+    }
     strut = load_strut("naval_two_stage", eos="ideal", overrides=ov)
     res = quasi_static_test(strut, duration=60.0, output=300)
     A = 0.0100
@@ -91,9 +100,9 @@ def test_single_stage_strut_from_a_parameter_file(tmp_path):
     """kind = "single_stage" needs no secondary keys; a drop closes its energy balance."""
     text = (DATA / "naval_two_stage.toml").read_text().replace('kind = "two_stage"', 'kind = "single_stage"')
     cut = text.index("[secondary]"), text.index("[orifice]")
-    text = text[:cut[0]] + text[cut[1]:]
+    text = text[: cut[0]] + text[cut[1] :]
     cut = text.index("[friction.floating_piston]"), text.index("[end_stops]")
-    text = text[:cut[0]] + text[cut[1]:]
+    text = text[: cut[0]] + text[cut[1] :]
     path = tmp_path / "single.toml"
     path.write_text(text)
     from bondsim.models import SingleStageStrut
