@@ -76,20 +76,26 @@ def draw(system: Component, path: str | Path) -> Path:
     return _save(fig, path)
 
 
-def word_graph(system: Component) -> nx.MultiGraph:
-    """Components as nodes, one edge per connected pair of ports labelled with its power variables."""
-    graph = nx.MultiGraph()
+def word_graph(system: Component) -> nx.Graph:
+    """Components as nodes (``kind="component"``); a connection of two ports is one edge, a
+    connection of more ports a small junction node (``kind="junction"``) with an edge to each;
+    edges are labelled with the power variables of their domain."""
+    graph = nx.Graph()
     sets = connection_sets(system)
     members: dict[int, list] = {}
     for leaf in leaves(system):
-        graph.add_node(leaf.path or leaf.name)
+        graph.add_node(leaf.path or leaf.name, kind="component")
         for port in leaf.ports.values():
             members.setdefault(sets.get(id(port), id(port)), []).append(port)
     for ports in members.values():
-        hub = ports[0]
-        for port in ports[1:]:
-            label = POWER_VARIABLES.get(port.domain, "e, f")
-            graph.add_edge(hub.owner.path or hub.owner.name, port.owner.path or port.owner.name, label=label)
+        names = [p.owner.path or p.owner.name for p in ports]
+        label = POWER_VARIABLES.get(ports[0].domain, "e, f")
+        if len(ports) == 2:
+            graph.add_edge(*names, label=label)
+        elif len(ports) > 2:
+            hub = f"node {ports[0].path}"
+            graph.add_node(hub, kind="junction")
+            graph.add_edges_from(((hub, n) for n in names), label=label)
     return graph
 
 
@@ -97,13 +103,15 @@ def draw_word(system: Component, path: str | Path) -> Path:
     """Draw the word bond graph of ``system`` (components and their power connections)."""
     graph = word_graph(system)
     pos = _layout(graph)
-    fig, ax = plt.subplots(figsize=(10, 7))
-    nx.draw_networkx_nodes(graph, pos, ax=ax, node_color="#dde8f6", node_size=1800)
-    nx.draw_networkx_labels(graph, pos, ax=ax, font_size=7)
-    simple = nx.Graph(graph)
-    nx.draw_networkx_edges(simple, pos, ax=ax)
+    components = [n for n, kind in graph.nodes(data="kind") if kind == "component"]
+    junctions = [n for n in graph if n not in components]
+    fig, ax = plt.subplots(figsize=(11, 8))
+    nx.draw_networkx_nodes(graph, pos, nodelist=components, ax=ax, node_color="#dde8f6", node_size=2200)
+    nx.draw_networkx_nodes(graph, pos, nodelist=junctions, ax=ax, node_color="k", node_size=30)
+    nx.draw_networkx_labels(graph, pos, labels={n: n.split(".")[-1] for n in components}, ax=ax, font_size=8)
+    nx.draw_networkx_edges(graph, pos, ax=ax)
     labels = {(u, v): d["label"] for u, v, d in graph.edges(data=True)}
-    nx.draw_networkx_edge_labels(simple, pos, edge_labels=labels, ax=ax, font_size=6)
+    nx.draw_networkx_edge_labels(graph, pos, edge_labels=labels, ax=ax, font_size=6)
     ax.set_axis_off()
-    ax.set_title(f"word bond graph of {system.name}")
+    ax.set_title(f"word bond graph of {system.name}  (dots: connection nodes)")
     return _save(fig, path)

@@ -210,3 +210,23 @@ def test_nonlinear_capacitor_and_resistor_follow_their_laws():
     res = s.compile().simulate(1.0, rtol=1e-10, atol=1e-13)
     assert np.allclose(res["hard.p.e"], a * (F * res.t) ** 3, rtol=1e-8, atol=1e-12)
     assert np.allclose(res["quad.p.e"], b * F * F, rtol=1e-12)
+
+
+def test_word_bond_graph_and_causality_of_the_two_stage_strut(tmp_path):
+    from bondsim.models import load_strut
+
+    from bondsim.bondgraph.draw import word_graph
+    from bondsim.bondgraph.graph import leaves
+
+    system = bs.System("naval_two_stage")
+    system.add(load_strut("naval_two_stage", eos="ideal"))
+    graph = word_graph(system)
+    components = {n for n, kind in graph.nodes(data="kind") if kind == "component"}
+    assert components == {leaf.path for leaf in leaves(system)}
+    assert {d["label"] for _, _, d in graph.edges(data=True)} == {"F, v", "p, Q", "T, Q̇"}
+    assert draw_word(system, tmp_path / "strut.png").stat().st_size > 20000
+    # SCAP and index reduction are independent: no storage element of the strut is in derivative
+    # causality, and index reduction chose no dummy derivative
+    table = causality(system)
+    assert set(table["causality"]) == {"integral"} and {"strut.primary", "strut.lower"} <= set(table["element"])
+    assert system.compile().reduced.dummies == []
