@@ -71,6 +71,7 @@ def draw(system: Component, path: str | Path) -> Path:
             fontsize=8,
             bbox={"boxstyle": "round", "fc": "white", "ec": "0.6"},
         )
+    ax.margins(0.08)
     ax.set_axis_off()
     ax.set_title(f"bond graph of {system.name}  (red stroke: the end that receives the effort)")
     return _save(fig, path)
