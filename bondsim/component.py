@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from . import units
 from .domains import Domain
-from .errors import ConnectionError, ParameterError
+from .errors import ConnectionError, EquationError, ParameterError, UnitError, did_you_mean
 from .symbols import ParamInfo, VarInfo
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -43,6 +44,11 @@ class Equation:
     check_units: bool = True
     origin: str = ""
 
+    def __post_init__(self) -> None:
+        self.lhs, self.rhs = (
+            _side(side, which, self.label) for side, which in ((self.lhs, "left"), (self.rhs, "right"))
+        )
+
     @property
     def residual(self):
         return self.lhs - self.rhs
@@ -56,14 +62,32 @@ class Equation:
         return f"{self.lhs} = {self.rhs}"
 
 
-def as_equation(item, origin="") -> Equation:
+def _side(value: object, which: str, label: str) -> sympy.Expr:
+    """A number or sympy expression as a sympy expression; EquationError for anything else."""
+    try:
+        expr = sympy.sympify(value, strict=True)
+    except (sympy.SympifyError, TypeError, ValueError):
+        expr = None
+    if not isinstance(expr, sympy.Expr):
+        where = f" of equation {label!r}" if label else ""
+        raise EquationError(
+            f"the {which} side{where} must be a number or a sympy expression, got {type(value).__name__} {value!r}"
+        )
+    return expr
+
+
+def as_equation(item: object, origin: str = "") -> Equation:
+    """``item`` (an Equation, a sympy.Eq, or an expression meaning ``expr = 0``) as an Equation with its origin."""
     if isinstance(item, Equation):
         return item if item.origin else Equation(item.lhs, item.rhs, item.label, item.check_units, origin)
     if isinstance(item, sympy.Equality):
         return Equation(item.lhs, item.rhs, origin=origin)
     if isinstance(item, sympy.Expr):
         return Equation(item, sympy.Integer(0), origin=origin)
-    raise TypeError(f"{origin}: an equation must be sympy.Eq, a sympy expression or Equation, got {item!r}")
+    raise EquationError(
+        f"{origin}: an equation must be a sympy.Eq, a sympy expression or an Equation, "
+        f"got {type(item).__name__} {item!r}"
+    )
 
 
 @dataclass
@@ -97,6 +121,10 @@ class Event:
     active: sympy.Expr | None = None
     origin: str = ""
     at_start: bool = False  # run the affect once at the start instead (consistent initial modes)
+
+
+def _si_bound(bound: float | None, unit: str, where: str) -> float | None:
+    return None if bound is None else float(units.to_si(bound, unit, where))
 
 
 class Port:
@@ -144,29 +172,101 @@ class Component:
         self.connections: list[tuple[Port, ...]] = []
 
     # -- declarations -----------------------------------------------------
-    def parameter(self, name, value, unit, description="", *, min=None, max=None, positive=False, nonnegative=False):
-        """Declare a parameter and return its symbol.  ``positive`` means > 0."""
+    def parameter(
+        self,
+        name: str,
+        value: object,
+        unit: str,
+        description: str = "",
+        *,
+        min: float | None = None,
+        max: float | None = None,
+        positive: bool = False,
+        nonnegative: bool = False,
+    ) -> sympy.Symbol:
+        """Declare a parameter and return its symbol.  ``positive`` means > 0.
+
+        ``value`` is a number in ``unit`` or a pint Quantity.  A non-coherent unit
+        (``"kN/mm"``, ``"bar"``, ``"L"``) is converted: the parameter holds the SI value
+        in the coherent SI unit (10 kN/mm becomes 1e7 N/m), and so do ``min``/``max``.
+        """
         _check_name(name, "parameter")
-        if name in self.parameters or name in self.variables:
-            raise ParameterError(f"{self.name}: duplicate declaration {name!r}")
-        info = ParamInfo(name, 0.0, unit, description, min=min, max=max)
+        self._check_new(name)
+        where = f"{self.name}.{name}"
+        si = self._unit(unit, where).si
+        info = ParamInfo(name, 0.0, si, description, min=_si_bound(min, unit, where), max=_si_bound(max, unit, where))
         if positive:
             info.min, info.min_inclusive = 0.0, False
         elif nonnegative:
             info.min = 0.0
-        info.value = info.check(value, self.name)
+        info.value = info.check(units.to_si(value, unit, where), self.name)
         info.symbol = sympy.Dummy(name, real=True)
         self.parameters[name] = info
         return info.symbol
 
-    def variable(self, name, unit, description="", *, start=None, min=None, max=None, state_priority=0):
-        """Declare a variable (an unknown function of time) and return its symbol."""
-        if name in self.variables or name in self.parameters:
-            raise ParameterError(f"{self.name}: duplicate declaration {name!r}")
+    def variable(
+        self,
+        name: str,
+        unit: str,
+        description: str = "",
+        *,
+        start: object = None,
+        min: float | None = None,
+        max: float | None = None,
+        positive: bool = False,
+        state_priority: int = 0,
+    ) -> sympy.Symbol:
+        """Declare a variable (an unknown function of time) and return its symbol.
+
+        ``unit`` must be SI-coherent (``"m"``, ``"Pa"``, not ``"mm"``, ``"bar"``): the symbol
+        stands for the SI value in the equations and in results, so a scaled unit is refused
+        with a UnitError.  ``start`` (a number in ``unit`` or a pint Quantity) is the initial
+        value or guess; it is validated here, under the name ``<name>_start``: finite, within
+        ``min``/``max``, and > 0 with ``positive=True`` (which also sets the bound ``min = 0``).
+        """
+        self._check_new(name)
+        where = f"{self.name}.{name}"
+        parsed = self._unit(unit, where)
+        if not parsed.coherent:
+            raise UnitError(
+                f"{where}: variable unit {unit!r} is not SI-coherent (1 {unit} = {parsed.scale:g} {parsed.si}); "
+                f"declare the variable in {parsed.si}: variables hold SI values in equations and results"
+            )
+        if positive:
+            min = 0.0 if min is None else min
+        if start is not None:
+            start = self.check_start(name, units.to_si(start, unit, where), unit, min=min, max=max, positive=positive)
         info = VarInfo(name, unit, description, start, min, max, state_priority)
         info.symbol = sympy.Dummy(name.replace(".", "_"), real=True)
         self.variables[name] = info
         return info.symbol
+
+    def check_start(
+        self,
+        name: str,
+        value: object,
+        unit: str,
+        *,
+        min: float | None = None,
+        max: float | None = None,
+        positive: bool = False,
+    ) -> float:
+        """Validated start value of variable ``name``; ParameterError naming ``<component>.<name>_start``."""
+        rule = ParamInfo(f"{name}_start", 0.0, unit, f"start value of {name}", min=min, max=max)
+        if positive and (min is None or min <= 0.0):
+            rule.min, rule.min_inclusive = 0.0, False
+        return rule.check(value, self.name)
+
+    def _check_new(self, name: str) -> None:
+        if name in self.variables or name in self.parameters:
+            raise ParameterError(f"{self.name}: duplicate declaration {name!r}")
+
+    @staticmethod
+    def _unit(unit: str, where: str) -> units.Unit:
+        try:
+            return units.parse(unit)
+        except UnitError as exc:
+            raise UnitError(f"{where}: {exc}") from None
 
     def mode(self, name, initial, description="", values=(0.0, 1.0)):
         """Declare a discrete mode variable switched by this component's events;
@@ -193,10 +293,14 @@ class Component:
         self.children[child.name] = child
         return child
 
-    def connect(self, *ports: Port):
-        """Connect two or more ports into one connection set."""
+    def connect(self, *ports: Port | str) -> None:
+        """Connect two or more ports into one connection set.
+
+        A port is a Port object or its path relative to this component (``"spring.flange_a"``).
+        """
         if len(ports) < 2:
             raise ConnectionError("connect() needs at least two ports")
+        ports = tuple(self.find_port(p) if isinstance(p, str) else p for p in ports)
         for p in ports:
             if not isinstance(p, Port):
                 raise ConnectionError(f"connect(): {p!r} is not a port")
@@ -230,13 +334,39 @@ class Component:
         up = self.parent.path
         return f"{up}.{self.name}" if up else self.name
 
-    def __getitem__(self, name):
+    def find(self, path: str) -> Component:
+        """The subcomponent at a dotted path (``"strut.primary"``); ConnectionError with a hint if none."""
+        comp: Component = self
+        for part in path.split("."):
+            if part not in comp.children:
+                owner = comp.path or comp.name
+                raise ConnectionError(
+                    f"{owner!r} has no component {part!r}" + did_you_mean(part, comp.children)
+                    if comp.children
+                    else f"{owner!r} has no subcomponents (looking for {part!r})"
+                )
+            comp = comp.children[part]
+        return comp
+
+    def find_port(self, path: str) -> Port:
+        """The port at a dotted path: ``"flange"`` (own port) or ``"spring.flange_a"``; hints if unknown."""
+        head, _, port = path.rpartition(".")
+        comp = self.find(head) if head else self
+        if port not in comp.ports:
+            owner = comp.path or comp.name
+            raise ConnectionError(f"component {owner!r} has no port {port!r}" + did_you_mean(port, comp.ports))
+        return comp.ports[port]
+
+    def __getitem__(self, name: str) -> sympy.Symbol:
         """Symbol of a local parameter or variable by name."""
         if name in self.parameters:
             return self.parameters[name].symbol
         if name in self.variables:
             return self.variables[name].symbol
-        raise KeyError(f"{self.name} has no parameter or variable {name!r}")
+        raise KeyError(
+            f"{self.name} has no parameter or variable {name!r}"
+            + did_you_mean(name, [*self.parameters, *self.variables])
+        )
 
     def __repr__(self):
         return f"<{type(self).__name__} {self.path or self.name}>"

@@ -4,6 +4,17 @@ Every error raised on bad input or a failed simulation is one of these, and its
 message names the component, port, parameter, equation or variable at fault.
 """
 
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+    """A hint naming the candidates closest to ``name`` (difflib), e.g. ``"; did you mean 'k'?"``, or ``""``."""
+    close = difflib.get_close_matches(name, [str(c) for c in candidates], n=3, cutoff=0.6)
+    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+
 
 class BondsimError(Exception):
     """Base class of every error bondsim raises on purpose."""
@@ -31,7 +42,12 @@ class StructureError(BondsimError):
 
 
 class UnitError(BondsimError):
-    """An equation whose terms disagree in physical dimension."""
+    """A unit that cannot be parsed, a value in the wrong unit, or an equation whose terms
+    disagree in physical dimension."""
+
+
+class EquationError(BondsimError, TypeError):
+    """An equation that is not one: a side that is neither a number nor a sympy expression."""
 
 
 class ParameterError(BondsimError, ValueError):

@@ -15,8 +15,7 @@ import networkx as nx
 import sympy
 
 from .component import Component, Equation, Event, Mode, as_equation
-from .symbols import ParamInfo, VarInfo, der
-from .units import UnitError
+from .symbols import ParamInfo, VarInfo
 
 
 @dataclass
@@ -143,30 +142,6 @@ def _bind_affect(affect, mapping):
 
 def check_units(flat: FlatModel):
     """Dimension check of every equation; raises UnitError naming equation and component."""
-    from .units import DimensionMismatch, dimension_of, parse_unit
+    from .units import check_model
 
-    dims = {}
-    for v in flat.variables.values():
-        dims[v.symbol] = parse_unit(v.unit)
-        dims[der(v.symbol)] = dims[v.symbol] / parse_unit("s")
-    for p in flat.parameters.values():
-        dims[p.symbol] = parse_unit(p.unit)
-    for m in flat.modes.values():
-        dims[m.symbol] = parse_unit("1")
-    from .symbols import t
-
-    dims[t] = parse_unit("s")
-    for eq in flat.equations + flat.initial_equations:
-        if not eq.check_units:
-            continue
-        try:
-            dl, dr = dimension_of(eq.lhs, dims), dimension_of(eq.rhs, dims)
-            from .units import _common
-
-            _common([dl, dr], eq)
-        except DimensionMismatch as exc:
-            raise UnitError(
-                f"unit mismatch in equation '{eq}' of component {eq.origin}: {exc.left} vs {exc.right} (in {exc.where})"
-            ) from None
-        except UnitError as exc:
-            raise UnitError(f"equation '{eq}' of component {eq.origin}: {exc}") from None
+    check_model(flat)

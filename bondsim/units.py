@@ -1,123 +1,192 @@
-"""Physical dimensions of units and the dimension check of equations.
+"""Units: pint parses unit strings (dimension and scale); the dimension check of equations.
 
-A dimension is a vector of rational exponents over the SI base quantities
-(mass, length, time, temperature, amount).  Unit strings are products and
-quotients of known units with integer or rational powers: ``"N/m"``,
-``"kg/(m^2*s)"``, ``"J/(kg*K)"``, ``"m^3/kg"``, ``"1"``.
+A unit string is anything pint reads: ``"N/m"``, ``"kg/(m^2*s)"``, ``"J/(kg*K)"``,
+``"kN/mm"``, ``"bar"``, ``"L"``, ``"ms"``; ``"1"``, ``""`` and ``"-"`` mean dimensionless.
+:func:`parse` gives its dimension over the SI base quantities (mass, length, time,
+temperature, amount) *and* its scale, the SI value of one unit (1 kN/mm = 1e6 N/m).
+Inside bondsim every value is SI: a parameter declared in a non-coherent unit has its
+value converted at declaration (:func:`to_si`); a variable must be declared in a
+coherent unit (its symbol stands for an SI value in equations and results).
 
-The check walks each equation's expression tree: terms of a sum and both sides
-of a relation must share one dimension; transcendental functions take and give
-dimensionless quantities.  A literal zero fits any dimension.
+The check (:func:`check_model`) walks each equation's expression tree: terms of a sum
+and both sides of a relation share one dimension; transcendental functions take and
+give dimensionless quantities; a literal zero fits any dimension.  An equation that
+switches its law with discrete modes (``stuck·dv/dt + (1 − stuck)·(f − F_slip) = 0``)
+is checked once per combination of its modes' values, so each branch must be
+consistent on its own.  An opaque function declares its result unit as
+``bondsim_unit`` and its argument units as ``bondsim_arg_units`` (one per argument) or
+``bondsim_arg_unit`` (one argument, default time).
 """
 
 from __future__ import annotations
 
-import re
+import functools
+import itertools
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
+import pint
 import sympy
 
 from .errors import UnitError
 
 BASE = ("M", "L", "T", "Θ", "N")
+_PINT_BASE = ("[mass]", "[length]", "[time]", "[temperature]", "[substance]")
+_DIMENSIONLESS = ("", "1", "-")
+
+#: Coherent SI symbols preferred when a non-coherent unit is rewritten in SI (bar -> Pa).
+_NAMED_SI = ("N", "Pa", "J", "W", "m^3", "kg", "m", "s", "K", "mol")
+
+#: Most mode combinations an equation may switch between (2^6); more is refused as unclear.
+MAX_MODE_COMBINATIONS = 64
 
 
 class Dimension(tuple):
     """Exponents over (M, L, T, Θ, N)."""
 
-    def __new__(cls, exps=(0, 0, 0, 0, 0)):
+    def __new__(cls, exps: Iterable = (0, 0, 0, 0, 0)) -> Dimension:
         return super().__new__(cls, tuple(Fraction(e) for e in exps))
 
-    def __mul__(self, other):
-        return Dimension(a + b for a, b in zip(self, other, strict=False))
+    def __mul__(self, other: Dimension) -> Dimension:  # type: ignore[override]
+        return Dimension(a + b for a, b in zip(self, other, strict=True))
 
-    def __truediv__(self, other):
-        return Dimension(a - b for a, b in zip(self, other, strict=False))
+    def __truediv__(self, other: Dimension) -> Dimension:
+        return Dimension(a - b for a, b in zip(self, other, strict=True))
 
-    def __pow__(self, k):
+    def __pow__(self, k: Any) -> Dimension:
         return Dimension(a * Fraction(k) for a in self)
 
     @property
-    def dimensionless(self):
+    def dimensionless(self) -> bool:
         return all(e == 0 for e in self)
 
-    def __str__(self):
+    def __str__(self) -> str:
         if self.dimensionless:
             return "1"
-        return "·".join(f"{b}^{e}" if e != 1 else b for b, e in zip(BASE, self, strict=False) if e != 0)
+        return "·".join(f"{b}^{e}" if e != 1 else b for b, e in zip(BASE, self, strict=True) if e != 0)
 
 
 ONE = Dimension()
-_M, _L, _T, _K, _N = (Dimension([int(i == j) for j in range(5)]) for i in range(5))
 
-UNITS = {
-    "1": ONE,
-    "": ONE,
-    "-": ONE,
-    "rad": ONE,
-    "kg": _M,
-    "g": _M,
-    "m": _L,
-    "mm": _L,
-    "s": _T,
-    "ms": _T,
-    "K": _K,
-    "mol": _N,
-    "N": _M * _L / _T**2,
-    "kN": _M * _L / _T**2,
-    "Pa": _M / _L / _T**2,
-    "kPa": _M / _L / _T**2,
-    "MPa": _M / _L / _T**2,
-    "bar": _M / _L / _T**2,
-    "J": _M * _L**2 / _T**2,
-    "W": _M * _L**2 / _T**3,
-    "L": _L**3,
-}
 
-_TOKEN = re.compile(r"\s*(\(|\)|\*|/|\^|\*\*|[A-Za-zΘ_]+|-?\d+(?:\.\d+)?(?:/\d+)?)")
+@dataclass(frozen=True)
+class Unit:
+    """A parsed unit: its text, dimension, scale (SI value of one unit) and the coherent SI unit."""
+
+    text: str
+    dimension: Dimension
+    scale: float
+    si: str
+
+    @property
+    def coherent(self) -> bool:
+        """True when one of this unit is one of its SI unit (N/m, Pa, J/(kg*K); not kN, bar, L)."""
+        return self.scale == 1.0
+
+
+@functools.cache
+def registry() -> pint.UnitRegistry:
+    """The process's pint registry (built on first use; its parsed definitions are cached on disk)."""
+    from .cache import cache_dir
+
+    folder = cache_dir()
+    return pint.UnitRegistry(cache_folder=None if folder is None else folder / "pint")
+
+
+def _normalised(text: str) -> str:
+    return text.strip().replace("·", "*").replace("⋅", "*")
+
+
+def _dimension(quantity: pint.Quantity, text: str) -> Dimension:
+    dims = dict(quantity.dimensionality)
+    extra = sorted(set(dims) - set(_PINT_BASE))
+    if extra:
+        raise UnitError(f"unit {text!r} has dimension {', '.join(extra)}, which bondsim does not model")
+    return Dimension(Fraction(dims.get(b, 0)).limit_denominator(1000) for b in _PINT_BASE)
+
+
+def _named_si(dimension: Dimension) -> str | None:
+    return next((name for name in _NAMED_SI if parse(name).dimension == dimension), None)
+
+
+def _si_text(unit: pint.Unit, dimension: Dimension) -> str:
+    """The coherent SI unit of ``unit``: a named SI unit of its dimension, else factor by factor
+    (prefixes stripped, each non-coherent factor by its named SI unit: bar/mm -> Pa/m)."""
+    named = _named_si(dimension)
+    if named:
+        return named
+    ureg, factors = registry(), []
+    for name, exp in pint.util.to_units_container(unit, ureg).items():
+        _, base, _ = ureg.parse_unit_name(name)[0]
+        one = ureg.Quantity(1, base).to_base_units()
+        si = base if one.magnitude == 1 else _named_si(_dimension(one, base)) or f"{one.units}"
+        factors.append(f"({si})**({exp})")
+    return f"{ureg.parse_units('*'.join(factors)):~C}".replace("**", "^")
+
+
+def _clean_scale(magnitude: float) -> float:
+    """The scale with pint's rounding noise removed (1 L = 1e-3 m^3, not 1.0000000000000002e-3)."""
+    rounded = float(f"{magnitude:.12g}")
+    return rounded if abs(rounded - magnitude) <= 4e-16 * abs(magnitude) else float(magnitude)
+
+
+@functools.cache
+def parse(text: str) -> Unit:
+    """Dimension and scale of a unit string; raises UnitError for an unknown or offset unit."""
+    if not isinstance(text, str):
+        raise UnitError(f"a unit must be a string, got {text!r}")
+    clean = _normalised(text)
+    if clean in _DIMENSIONLESS:
+        return Unit(text, ONE, 1.0, "1")
+    ureg = registry()
+    try:
+        unit = ureg.parse_units(clean)
+        one, zero = ureg.Quantity(1.0, unit).to_base_units(), ureg.Quantity(0.0, unit).to_base_units()
+    except Exception as exc:  # pint's parser fails in many ways (AssertionError on "kg/"): all mean "not a unit"
+        raise UnitError(f"cannot parse unit {text!r}: {exc}") from None
+    if zero.magnitude != 0.0:
+        raise UnitError(f"unit {text!r} has an offset (like °C); declare the value in K")
+    dimension = _dimension(one, text)
+    scale = _clean_scale(one.magnitude)
+    return Unit(text, dimension, scale, text if scale == 1.0 else _si_text(unit, dimension))
 
 
 def parse_unit(text: str) -> Dimension:
     """Dimension of a unit string; raises UnitError for an unknown unit."""
-    text = text.strip().replace("**", "^").replace("·", "*")
-    if text in UNITS:
-        return UNITS[text]
-    tokens = [tok for tok in _TOKEN.findall(text)]
-    if "".join(tokens).replace(" ", "") != text.replace(" ", ""):
-        raise UnitError(f"cannot parse unit {text!r}")
-    pos = 0
+    return parse(text).dimension
 
-    def atom():
-        nonlocal pos
-        tok = tokens[pos]
-        pos += 1
-        if tok == "(":
-            d = product()
-            pos += 1  # ")"
-        elif tok in UNITS:
-            d = UNITS[tok]
-        elif tok == "1":
-            d = ONE
-        else:
-            raise UnitError(f"unknown unit {tok!r} in {text!r}")
-        if pos < len(tokens) and tokens[pos] == "^":
-            d = d ** Fraction(tokens[pos + 1])
-            pos += 2
-        return d
 
-    def product():
-        nonlocal pos
-        d = atom()
-        while pos < len(tokens) and tokens[pos] in "*/":
-            op = tokens[pos]
-            pos += 1
-            d = d * atom() if op == "*" else d / atom()
-        return d
+def is_quantity(value: object) -> bool:
+    """True for a pint Quantity (a number with its own unit)."""
+    return isinstance(value, pint.Quantity)
 
+
+def to_si(value: Any, unit: str, where: str) -> Any:
+    """``value`` (a number in ``unit``, or a pint Quantity) in SI.
+
+    A number is multiplied by the unit's scale; a Quantity is converted from its own
+    unit (``Quantity(20, "degC")`` gives 293.15) and must have the unit's dimension,
+    else a UnitError names ``where``.  Anything else is returned unchanged (the caller
+    reports it as not a number).
+    """
+    target = parse(unit)
+    if is_quantity(value):
+        base = value.to_base_units()
+        got = _dimension(base, f"{value.units}")
+        if got != target.dimension:
+            raise UnitError(f"{where}: {value} has dimension {got}, but {unit!r} is {target.dimension}")
+        return float(base.magnitude)
+    if target.coherent or isinstance(value, bool):
+        return value
     try:
-        return product()
-    except IndexError:
-        raise UnitError(f"cannot parse unit {text!r}") from None
+        return float(value) * target.scale
+    except (TypeError, ValueError):
+        return value
+
+
+# -- the dimension check of equations --------------------------------------------------------
 
 
 class _Wild:
@@ -128,12 +197,14 @@ WILD = _Wild()
 
 
 class DimensionMismatch(Exception):
-    def __init__(self, left, right, where):
+    """Two parts of an expression that must share a dimension do not."""
+
+    def __init__(self, left: object, right: object, where: str):
         self.left, self.right, self.where = left, right, where
         super().__init__(f"{left} vs {right} in {where}")
 
 
-def dimension_of(expr, dims: dict) -> Dimension | _Wild:
+def dimension_of(expr: sympy.Basic, dims: Mapping) -> Dimension | _Wild:
     """Dimension of a sympy expression given the dimensions of its symbols.
 
     ``dims`` maps symbols (and derivative symbols) to Dimension.  Raises
@@ -148,26 +219,38 @@ def dimension_of(expr, dims: dict) -> Dimension | _Wild:
     if expr.is_Symbol:
         raise UnitError(f"symbol {expr} has no declared unit")
     if isinstance(expr, (sympy.Add, sympy.Max, sympy.Min)):
-        return _common([dimension_of(a, dims) for a in expr.args], expr)
+        return common([dimension_of(a, dims) for a in expr.args], expr)
     if isinstance(expr, sympy.Mul):
-        d = ONE
-        for a in expr.args:
-            da = dimension_of(a, dims)
-            if da is WILD:
-                return WILD
-            d = d * da
-        return d
+        return _product(expr, dims)
     if isinstance(expr, sympy.Pow):
-        base, exp = expr.args
-        db = dimension_of(base, dims)
-        if db is WILD:
+        return _power(expr, dims)
+    return _function_dimension(expr, dims)
+
+
+def _product(expr: sympy.Mul, dims: Mapping) -> Dimension | _Wild:
+    d = ONE
+    for a in expr.args:
+        da = dimension_of(a, dims)
+        if da is WILD:
             return WILD
-        if db.dimensionless:
-            _require_dimensionless(dimension_of(exp, dims), exp)
-            return ONE
-        if not exp.is_Rational:
-            raise DimensionMismatch(db, ONE, f"non-rational power of a dimensional base: {expr}")
-        return db ** Fraction(int(exp.p), int(exp.q))
+        d = d * da
+    return d
+
+
+def _power(expr: sympy.Pow, dims: Mapping) -> Dimension | _Wild:
+    base, exp = expr.args
+    db = dimension_of(base, dims)
+    if db is WILD:
+        return WILD
+    if db.dimensionless:
+        _require_dimensionless(dimension_of(exp, dims), exp)
+        return ONE
+    if not exp.is_Rational:
+        raise DimensionMismatch(db, ONE, f"non-rational power of a dimensional base: {expr}")
+    return db ** Fraction(int(exp.p), int(exp.q))
+
+
+def _function_dimension(expr: sympy.Basic, dims: Mapping) -> Dimension | _Wild:  # noqa: C901 - one case per kind
     if isinstance(expr, sympy.Abs) or expr.func.__name__ in ("re", "im"):
         return dimension_of(expr.args[0], dims)
     if isinstance(expr, sympy.sign):
@@ -178,20 +261,16 @@ def dimension_of(expr, dims: dict) -> Dimension | _Wild:
         for value, cond in expr.args:
             dimension_of(cond, dims)
             branches.append(dimension_of(value, dims))
-        return _common(branches, expr)
+        return common(branches, expr)
     if isinstance(expr, sympy.core.relational.Relational):
-        _common([dimension_of(expr.lhs, dims), dimension_of(expr.rhs, dims)], expr)
+        common([dimension_of(expr.lhs, dims), dimension_of(expr.rhs, dims)], expr)
         return ONE
     if isinstance(expr, (sympy.And, sympy.Or, sympy.Not)):
         for a in expr.args:
             dimension_of(a, dims)
         return ONE
-    if hasattr(expr.func, "bondsim_unit"):  # signals and tables: declared result and argument units
-        want = parse_unit(getattr(expr.func, "bondsim_arg_unit", "s"))
-        got = dimension_of(expr.args[0], dims)
-        if got is not WILD and got != want:
-            raise DimensionMismatch(got, want, f"argument of signal {expr.func.__name__}")
-        return parse_unit(expr.func.bondsim_unit)
+    if hasattr(expr.func, "bondsim_unit"):  # signals, tables, opaque properties: declared units
+        return _declared_function(expr, dims)
     if isinstance(expr, sympy.Function):
         for a in expr.args:
             _require_dimensionless(dimension_of(a, dims), expr)
@@ -199,7 +278,20 @@ def dimension_of(expr, dims: dict) -> Dimension | _Wild:
     raise UnitError(f"cannot determine the dimension of {expr}")
 
 
-def _common(ds, expr):
+def _declared_function(expr: sympy.Function, dims: Mapping) -> Dimension:
+    func = expr.func
+    wanted = getattr(func, "bondsim_arg_units", None) or (getattr(func, "bondsim_arg_unit", "s"),) * len(expr.args)
+    if len(wanted) != len(expr.args):
+        raise UnitError(f"{func.__name__} declares {len(wanted)} argument units for {len(expr.args)} arguments")
+    for i, (arg, unit) in enumerate(zip(expr.args, wanted, strict=True)):
+        got, want = dimension_of(arg, dims), parse_unit(unit)
+        if got is not WILD and got != want:
+            raise DimensionMismatch(got, want, f"argument {i + 1} of {func.__name__}")
+    return parse_unit(func.bondsim_unit)
+
+
+def common(ds: list, expr: object) -> Dimension | _Wild:
+    """The one dimension of ``ds`` (WILD entries fit any); DimensionMismatch if they differ."""
     ref = next((d for d in ds if d is not WILD), WILD)
     for d in ds:
         if d is not WILD and d != ref:
@@ -207,6 +299,78 @@ def _common(ds, expr):
     return ref
 
 
-def _require_dimensionless(d, expr):
+_common = common  # the name bondsim.flatten imported before check_model moved here
+
+
+def _require_dimensionless(d: Dimension | _Wild, expr: object) -> None:
     if d is not WILD and not d.dimensionless:
         raise DimensionMismatch(d, ONE, f"argument of {expr}")
+
+
+def symbol_dimensions(flat: Any) -> dict:
+    """Dimensions of a flat model's variables (and their derivatives), parameters, modes and t."""
+    from .symbols import der, t
+
+    per_second = parse_unit("1/s")
+    dims: dict = {t: parse_unit("s")}
+    for v in flat.variables.values():
+        dims[v.symbol] = parse_unit(v.unit)
+        dims[der(v.symbol)] = dims[v.symbol] * per_second
+    for p in flat.parameters.values():
+        dims[p.symbol] = parse_unit(p.unit)
+    for m in flat.modes.values():
+        dims[m.symbol] = ONE
+    return dims
+
+
+def _sides_agree(lhs: sympy.Basic, rhs: sympy.Basic, dims: Mapping, where: object) -> None:
+    common([dimension_of(lhs, dims), dimension_of(rhs, dims)], where)
+
+
+def _check_per_mode(eq: Any, dims: Mapping, modes: Mapping) -> bool:
+    """Check ``eq`` once per combination of the values of the modes it uses; False if it uses none."""
+    used = [m for m in modes if eq.lhs.has(m) or eq.rhs.has(m)]
+    combinations = list(itertools.product(*(modes[m] for m in used)))
+    if not used or len(combinations) > MAX_MODE_COMBINATIONS:
+        return False
+    for values in combinations:
+        case = {m: sympy.Float(v) if v % 1 else sympy.Integer(int(v)) for m, v in zip(used, values, strict=True)}
+        try:
+            _sides_agree(eq.lhs.xreplace(case), eq.rhs.xreplace(case), dims, eq)
+        except DimensionMismatch as exc:
+            modes_text = ", ".join(f"{m} = {v}" for m, v in case.items())
+            raise DimensionMismatch(exc.left, exc.right, f"{exc.where}, with {modes_text}") from None
+    return True
+
+
+def check_equation(eq: Any, dims: Mapping, modes: Mapping | None = None) -> None:
+    """Dimension check of one equation (``lhs``, ``rhs``, ``origin``); UnitError naming it.
+
+    ``modes`` maps mode symbols to the values they take: an equation that fails as a
+    whole passes if it is consistent for every combination of its modes' values.
+    """
+    try:
+        try:
+            _sides_agree(eq.lhs, eq.rhs, dims, eq)
+        except DimensionMismatch:
+            if not _check_per_mode(eq, dims, modes or {}):
+                raise
+    except DimensionMismatch as exc:
+        raise UnitError(
+            f"unit mismatch in equation '{eq}' of component {eq.origin}: {exc.left} vs {exc.right} (in {exc.where})"
+        ) from None
+    except UnitError as exc:
+        raise UnitError(f"equation '{eq}' of component {eq.origin}: {exc}") from None
+
+
+def check_model(flat: Any) -> None:
+    """Dimension check of every equation and initial equation of a flat model.
+
+    Equations marked ``check_units=False`` are skipped (a legacy exemption: declare the
+    units of opaque functions instead, and write mode-switched laws branch by branch).
+    """
+    dims = symbol_dimensions(flat)
+    modes = {m.symbol: tuple(m.values) for m in flat.modes.values()}
+    for eq in [*flat.equations, *flat.initial_equations]:
+        if eq.check_units:
+            check_equation(eq, dims, modes)
