@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy
+from bondsim.components.interfaces import PartialCompliant
 from bondsim.components.mechanical import Damper, Fixed, Mass
 from scipy.integrate import quad
 from scipy.optimize import brentq
@@ -51,19 +52,15 @@ def test_implicit_equation_is_torn_and_solved_by_ida():
         model.simulate(1.0, solver="scipy-radau")
 
 
-class CubicDamper(Damper):
+class CubicDamper(PartialCompliant):
     """f = c·v³ (nonlinear; c in N·s³/m³)."""
 
     def __init__(self, name, c=1.0):
-        bs.Component.__init__(self, name)
-        self.flange_a = self.port("flange_a", bs.Translational)
-        self.flange_b = self.port("flange_b", bs.Translational)
-        self.f = self.variable("f", "N", "force in the element")
+        super().__init__(name)
         self.c = self.parameter("c", c, "N*s^3/m^3", "cubic damping coefficient", nonnegative=True)
 
     def equations(self):
-        v = der(self.flange_b.s) - der(self.flange_a.s)
-        return [sympy.Eq(self.f, self.c * v**3)] + self._balance()
+        return super().equations() + [sympy.Eq(self.f, self.c * self.relative_velocity() ** 3)]
 
 
 def test_nonlinear_loop_between_components():

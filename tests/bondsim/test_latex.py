@@ -161,7 +161,9 @@ def test_flat_grouped_by_component_with_every_equation():
     for comp in ("ground", "spring", "damper", "body"):
         assert r"\subsection*{Component \texttt{%s}}" % comp in tex
     assert r"\subsection*{Connections}" in tex
-    assert len(re.findall(r"(?<!\\)&=", tex)) == len(model.flat.equations) == 16
+    # 18 = 12 component equations (ground 1, spring 4, damper 4, body 3; a compliant element has
+    # x = s_b - s_a, its law for f and the two flange forces) + 6 of the two connection sets
+    assert len(re.findall(r"(?<!\\)&=", tex)) == len(model.flat.equations) == 18
     assert r"m_{\mathrm{body}} \dot{v}_{\mathrm{body}} &= " in tex
     assert r"f_{\mathrm{body,flange}} + f_{\mathrm{damper,flange\_b}} + f_{\mathrm{spring,flange\_b}} &= 0" in tex
     assert_clean_math(tex)
