@@ -13,20 +13,14 @@ from bondsim import Component, Equation, Translational
 from bondsim.signals import as_signal
 
 
-# Unevaluated equations: sympy.Eq would try to decide each equation with assumption
-# queries (~2 ms apiece), which dominated flattening of large models.
-def _Eq(lhs, rhs):
-    return sympy.Eq(lhs, rhs, evaluate=False)
-
-
-def _prescribed(comp, value, pname, unit, description):
+def _prescribed(comp: Component, value: object, pname: str, unit: str, description: str) -> sympy.Expr:
     """A constant becomes a tunable parameter; anything else a signal of t."""
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return comp.parameter(pname, value, unit, description)
     return as_signal(value, unit, f"{comp.name}_{pname}")
 
 
-def _value_equation(var, value, label):
+def _value_equation(var: sympy.Symbol, value: sympy.Expr, label: str) -> Equation:
     # literal numbers in a user's time expression carry no units: they are
     # taken in the source's unit, so this one equation skips the dimension check
     return Equation(
@@ -40,38 +34,68 @@ def _value_equation(var, value, label):
 
 
 class Force(Component):
-    """Force source: pushes the connected flange with F(t) [N] in +s direction.
+    """Force source: pushes the connected flange with F(t) in +s direction.
 
-    Ports: flange.  Variables: F [N].
+    ``F`` is a number (then the tunable parameter ``F_value``), a sympy expression of
+    ``bondsim.t``, a callable of time or a ``(times, values)`` table, in N.
+
+    Parameters
+    ----------
+    F_value [N]: constant applied force (when F is a number)
+
+    Variables
+    ---------
+    F [N]: applied force
+
+    Ports
+    -----
+    flange (Translational): the driven flange (flange.f = −F)
     """
 
-    def __init__(self, name, F=0.0):
+    def __init__(self, name: str, F: object = 0.0):
         super().__init__(name)
         self.flange = self.port("flange", Translational)
         self.F = self.variable("F", "N", "applied force")
-        self._value = _prescribed(self, F, "F_value", "N", "constant applied force")
+        self.F_value = _prescribed(self, F, "F_value", "N", "constant applied force")
 
-    def equations(self):
-        return [_value_equation(self.F, self._value, "prescribed force"), _Eq(self.flange.f, -self.F)]
+    def equations(self) -> list:
+        return [
+            _value_equation(self.F, self.F_value, "prescribed force"),
+            Equation(self.flange.f, -self.F, "the source pushes the flange"),
+        ]
 
 
 class Position(Component):
-    """Position source: the flange follows s(t) [m] exactly (index reduction
+    """Position source: the flange follows s(t) exactly (index reduction
     differentiates s(t) to get velocity and acceleration).
 
-    Ports: flange.  Variables: s_ref [m], F [N] (force the source exerts).
+    ``s`` is a number (then the tunable parameter ``s_value``), a sympy expression of
+    ``bondsim.t``, a callable of time or a ``(times, values)`` table, in m.
+
+    Parameters
+    ----------
+    s_value [m]: constant prescribed position (when s is a number)
+
+    Variables
+    ---------
+    s_ref [m]: prescribed position
+    F [N]: force the source exerts on the flange
+
+    Ports
+    -----
+    flange (Translational): the driven flange (flange.s = s_ref)
     """
 
-    def __init__(self, name, s=0.0):
+    def __init__(self, name: str, s: object = 0.0):
         super().__init__(name)
         self.flange = self.port("flange", Translational)
         self.s_ref = self.variable("s_ref", "m", "prescribed position")
         self.F = self.variable("F", "N", "force the source exerts on the flange")
-        self._value = _prescribed(self, s, "s_value", "m", "constant prescribed position")
+        self.s_value = _prescribed(self, s, "s_value", "m", "constant prescribed position")
 
-    def equations(self):
+    def equations(self) -> list:
         return [
-            _value_equation(self.s_ref, self._value, "prescribed position"),
-            _Eq(self.flange.s, self.s_ref),
-            _Eq(self.flange.f, -self.F),
+            _value_equation(self.s_ref, self.s_value, "prescribed position"),
+            Equation(self.flange.s, self.s_ref, "the flange follows the prescribed position"),
+            Equation(self.flange.f, -self.F, "force of the source on the flange"),
         ]
