@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy
 
-from bondsim import Component, Translational, der
+from bondsim import Component, ParameterError, Translational, der
 
 
 class EndStop(Component):
@@ -24,6 +24,8 @@ class EndStop(Component):
         super().__init__(name)
         self.x_min = self.parameter("x_min", x_min, "m", "lower limit")
         self.x_max = self.parameter("x_max", x_max, "m", "upper limit")
+        if self.parameters["x_min"].value > self.parameters["x_max"].value:
+            raise ParameterError(f"{name}: lower limit x_min = {x_min} m is above the upper limit x_max = {x_max} m")
         self.Kb = self.parameter("Kb", Kb, "N/m", "contact stiffness", nonnegative=True)
         self.Db = self.parameter("Db", Db, "N*s/m", "contact damping", nonnegative=True)
         self.Pd = self.parameter("Pd", Pd, "m", "penetration for full damping", positive=True)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+import sympy
 from bondsim.components import (
     Damper,
     EndStop,
@@ -26,7 +27,8 @@ from bondsim.components import (
 from bondsim.components.media import HydraulicOil, IdealGas, PengRobinson, SpanNitrogen
 
 import bondsim as bs
-from bondsim import MediumRangeError, ParameterError
+from bondsim import ConnectionError, MediumRangeError, ParameterError
+from bondsim.errors import EquationError
 
 NAN, INF = math.nan, math.inf
 
@@ -70,6 +72,7 @@ PARAMETER_CASES = [
     (lambda: EndStop("stop", Pd=0.0), "stop.Pd"),
     (lambda: EndStop("stop", Kb=-1.0), "stop.Kb"),
     (lambda: EndStop("stop", Db=NAN), "stop.Db"),
+    (lambda: EndStop("stop", x_min=0.2, x_max=0.1), "stop: lower limit x_min = 0.2"),
     (lambda: KarnoppFriction("fric", V_S=0.0), "fric.V_S"),
     (lambda: KarnoppFriction("fric", F_S=INF), "fric.F_S"),
     (lambda: KarnoppFriction("fric", F_S=100.0, F_C=200.0), "fric"),
@@ -77,6 +80,9 @@ PARAMETER_CASES = [
     (lambda: HeatTransfer("ht", G=-1.0), "ht.G"),
     (lambda: HeatCapacitor("cap", C=0.0), "cap.C"),
     (lambda: HeatCapacitor("cap", T_start=-5.0), "cap.T_start"),
+    (lambda: HeatCapacitor("cap", T_start=0.0), "cap.T_start"),
+    (lambda: HeatCapacitor("cap", T_start="warm"), "cap.T_start"),
+    (lambda: KarnoppFriction("fric", free_range=(0.2, 0.1)), "fric: free_range"),
     (lambda: Force("push", F=NAN), "push.F_value"),
     (lambda: Position("pos", s=INF), "pos.s_value"),
 ]
@@ -159,3 +165,44 @@ def test_gas_chamber_impossible_precharge_names_chamber(kwargs, what):
         GasChamber("primary_gas", eos=SpanNitrogen(), **kwargs)
     msg = str(info.value)
     assert msg.startswith("primary_gas:") and what in msg and "Span" in msg
+
+
+def test_equation_sides_are_numbers_or_expressions():
+    """Equation(x, 1) is the equation x = 1; a side that is no expression is an EquationError."""
+    x = sympy.Symbol("x", real=True)
+    eq = bs.Equation(x, 1)
+    assert eq.rhs == sympy.Integer(1) and eq.residual == x - 1
+    for bad in ("abc", [1.0], None, {"a": 1}):
+        with pytest.raises(EquationError, match="right side of equation 'law'"):
+            bs.Equation(x, bad, "law")
+    with pytest.raises(EquationError, match="left side"):
+        bs.Equation("x", x)
+
+
+def test_component_returning_a_non_equation_names_it():
+    class Broken(bs.Component):
+        def __init__(self, name):
+            super().__init__(name)
+            self.x = self.variable("x", "m")
+
+        def equations(self):
+            return [(self.x, 1.0)]  # a tuple is not an equation
+
+    sys = bs.System("s")
+    sys.add(Broken("broken"))
+    with pytest.raises(EquationError, match="broken: an equation must be"):
+        sys.compile()
+
+
+def test_unknown_component_and_port_names_get_difflib_hints():
+    sys = bs.System("msd")
+    sys.add(Spring("spring"))
+    sys.add(Mass("body"))
+    with pytest.raises(ConnectionError, match="no component 'sprin'; did you mean 'spring'"):
+        sys.connect("sprin.flange_a", "body.flange")
+    with pytest.raises(ConnectionError, match="no port 'flange_c'; did you mean 'flange_[ab]' or 'flange_[ab]'"):
+        sys.connect("spring.flange_c", "body.flange")
+    sys.connect("spring.flange_b", "body.flange")  # paths resolve to the ports
+    assert sys.connections[-1] == (sys.children["spring"].flange_b, sys.children["body"].flange)
+    with pytest.raises(KeyError, match="did you mean 'k'"):
+        sys.children["spring"]["kk"]
