@@ -92,7 +92,12 @@ def registry() -> pint.UnitRegistry:
     from .cache import cache_dir
 
     folder = cache_dir()
-    return pint.UnitRegistry(cache_folder=None if folder is None else folder / "pint")
+    if folder is not None:
+        try:
+            return pint.UnitRegistry(cache_folder=folder / "pint")
+        except OSError:  # an unwritable cache only costs the definitions' parse time
+            pass
+    return pint.UnitRegistry()
 
 
 def _normalised(text: str) -> str:

@@ -4,6 +4,7 @@ from .contact import EndStop
 from .friction import KarnoppFriction
 from .gas import GasChamber, PolytropicGasChamber
 from .hydraulic import MeteringPin, OilChamber, Orifice
+from .interfaces import PartialCompliant, PartialTwoFlanges
 from .mechanical import Damper, Fixed, Mass, RigidLink, Spring
 from .sources import Force, Position
 from .thermal import FixedTemperature, HeatCapacitor, HeatTransfer
@@ -16,6 +17,8 @@ __all__ = [
     "MeteringPin",
     "OilChamber",
     "Orifice",
+    "PartialCompliant",
+    "PartialTwoFlanges",
     "Damper",
     "Fixed",
     "Mass",

@@ -174,3 +174,19 @@ def test_dampers_in_series_solved_symbolically():
     assert np.max(np.abs(res["body.s"] - v0 * tau * (1 - np.exp(-res.t / tau)))) <= 1e-8
     # node moves at v_body * d2/(d1+d2)
     assert np.max(np.abs(res["d1.flange_b.s"] - d2 / (d1 + d2) * res["body.s"])) <= 1e-8
+
+
+# 11. compliant elements: x = s_b - s_a, flange_b.f = f, flange_a.f = -f -----------------------
+def test_compliant_elements_relative_position_and_flange_forces(build_msd):
+    """Spring and Damper share the PartialCompliant equations: their x is the flange distance and
+    their flange forces are ±f; with s_rel0 the spring's law is f = k (x − s_rel0)."""
+    k, d, s0, l0 = 4e4, 200.0, 0.1, 0.2
+    sys, _ = build_msd(k=k, d=d, s0=s0, s_rel0=l0)
+    res = sys.compile().simulate(0.2, initial={"body.s": s0 + l0 + 0.01}, rtol=1e-10, atol=1e-13)
+    s, v = res["body.s"], res["body.v"]
+    for name in ("spring", "damper"):
+        assert np.max(np.abs(res[f"{name}.x"] - (s - s0))) <= 1e-12
+        assert np.max(np.abs(res[f"{name}.flange_b.f"] - res[f"{name}.f"])) <= 1e-9
+        assert np.max(np.abs(res[f"{name}.flange_a.f"] + res[f"{name}.f"])) <= 1e-9
+    assert np.max(np.abs(res["spring.f"] - k * (s - s0 - l0))) <= 1e-6
+    assert np.max(np.abs(res["damper.f"] - d * v)) <= 1e-6
