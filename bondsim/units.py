@@ -20,17 +20,21 @@ consistent on its own.  An opaque function declares its result unit as
 
 from __future__ import annotations
 
+import collections
 import functools
 import itertools
+import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pint
 import sympy
 
 from .errors import UnitError
+
+if TYPE_CHECKING:
+    import pint
 
 BASE = ("M", "L", "T", "Θ", "N")
 _PINT_BASE = ("[mass]", "[length]", "[time]", "[temperature]", "[substance]")
@@ -50,13 +54,13 @@ class Dimension(tuple):
         return super().__new__(cls, tuple(Fraction(e) for e in exps))
 
     def __mul__(self, other: Dimension) -> Dimension:  # type: ignore[override]
-        return Dimension(a + b for a, b in zip(self, other, strict=True))
+        return _product_of(self, other)
 
     def __truediv__(self, other: Dimension) -> Dimension:
-        return Dimension(a - b for a, b in zip(self, other, strict=True))
+        return _product_of(self, other**-1)
 
     def __pow__(self, k: Any) -> Dimension:
-        return Dimension(a * Fraction(k) for a in self)
+        return _power_of(self, Fraction(k))
 
     @property
     def dimensionless(self) -> bool:
@@ -66,6 +70,17 @@ class Dimension(tuple):
         if self.dimensionless:
             return "1"
         return "·".join(f"{b}^{e}" if e != 1 else b for b, e in zip(BASE, self, strict=True) if e != 0)
+
+
+# memoised: a model has few distinct dimensions, and Fraction arithmetic dominated the check
+@functools.cache
+def _product_of(a: Dimension, b: Dimension) -> Dimension:
+    return tuple.__new__(Dimension, (x + y for x, y in zip(a, b, strict=True)))
+
+
+@functools.cache
+def _power_of(a: Dimension, k: Fraction) -> Dimension:
+    return tuple.__new__(Dimension, (x * k for x in a))
 
 
 ONE = Dimension()
@@ -88,7 +103,10 @@ class Unit:
 
 @functools.cache
 def registry() -> pint.UnitRegistry:
-    """The process's pint registry (built on first use; its parsed definitions are cached on disk)."""
+    """The process's pint registry (pint is imported and the registry built on first use; its
+    parsed definitions are cached on disk)."""
+    import pint
+
     from .cache import cache_dir
 
     folder = cache_dir()
@@ -122,8 +140,10 @@ def _si_text(unit: pint.Unit, dimension: Dimension) -> str:
     named = _named_si(dimension)
     if named:
         return named
+    from pint.util import to_units_container
+
     ureg, factors = registry(), []
-    for name, exp in pint.util.to_units_container(unit, ureg).items():
+    for name, exp in to_units_container(unit, ureg).items():
         _, base, _ = ureg.parse_unit_name(name)[0]
         one = ureg.Quantity(1, base).to_base_units()
         si = base if one.magnitude == 1 else _named_si(_dimension(one, base)) or f"{one.units}"
@@ -165,7 +185,8 @@ def parse_unit(text: str) -> Dimension:
 
 def is_quantity(value: object) -> bool:
     """True for a pint Quantity (a number with its own unit)."""
-    return isinstance(value, pint.Quantity)
+    pint = sys.modules.get("pint")  # a Quantity exists only once pint is imported
+    return pint is not None and isinstance(value, pint.Quantity)
 
 
 def to_si(value: Any, unit: str, where: str) -> Any:
@@ -332,16 +353,37 @@ def _sides_agree(lhs: sympy.Basic, rhs: sympy.Basic, dims: Mapping, where: objec
     common([dimension_of(lhs, dims), dimension_of(rhs, dims)], where)
 
 
+def _mode_only(expr: sympy.Basic, modes: Mapping, found: set) -> bool:
+    """True if ``expr`` is built of modes and numbers only; collects such subexpressions with a mode."""
+    if expr in modes:
+        found.add(expr)
+        return True
+    if not expr.args:
+        return bool(expr.is_Number)
+    flags = [_mode_only(a, modes, found) for a in expr.args]  # every argument visited
+    if all(flags) and any(a in found for a in expr.args):
+        found.add(expr)
+        return True
+    return False
+
+
 def _check_per_mode(eq: Any, dims: Mapping, modes: Mapping) -> bool:
-    """Check ``eq`` once per combination of the values of the modes it uses; False if it uses none."""
-    used = [m for m in modes if eq.lhs.has(m) or eq.rhs.has(m)]
+    """Check ``eq`` once per combination of the values of the modes it uses; False if it uses none.
+
+    A mode factor that vanishes for a combination (``1 − stuck`` at stuck = 1) makes its
+    term a zero, which fits any dimension; the other terms must agree."""
+    weights: set = set()
+    _mode_only(eq.lhs, modes, weights)
+    _mode_only(eq.rhs, modes, weights)
+    used = [m for m in modes if m in weights]
     combinations = list(itertools.product(*(modes[m] for m in used)))
     if not used or len(combinations) > MAX_MODE_COMBINATIONS:
         return False
     for values in combinations:
-        case = {m: sympy.Float(v) if v % 1 else sympy.Integer(int(v)) for m, v in zip(used, values, strict=True)}
+        case = {m: sympy.Integer(int(v)) if v == int(v) else sympy.Float(v) for m, v in zip(used, values, strict=True)}
+        overlay = {w: WILD if w.xreplace(case) == 0 else ONE for w in weights}
         try:
-            _sides_agree(eq.lhs.xreplace(case), eq.rhs.xreplace(case), dims, eq)
+            _sides_agree(eq.lhs, eq.rhs, collections.ChainMap(overlay, dims), eq)
         except DimensionMismatch as exc:
             modes_text = ", ".join(f"{m} = {v}" for m, v in case.items())
             raise DimensionMismatch(exc.left, exc.right, f"{exc.where}, with {modes_text}") from None
