@@ -24,7 +24,7 @@ from .symbols import ParamInfo, VarInfo
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
-def _check_name(name, what):
+def _check_name(name: object, what: str) -> str:
     if not isinstance(name, str) or not _NAME.match(name) or keyword.iskeyword(name):
         raise ParameterError(f"{what} name {name!r} must be a Python identifier")
     return name
@@ -50,15 +50,15 @@ class Equation:
         )
 
     @property
-    def residual(self):
+    def residual(self) -> sympy.Expr:
         return self.lhs - self.rhs
 
-    def xreplace(self, mapping):
+    def xreplace(self, mapping: dict) -> Equation:
         return Equation(
             self.lhs.xreplace(mapping), self.rhs.xreplace(mapping), self.label, self.check_units, self.origin
         )
 
-    def __str__(self):
+    def __str__(self) -> str:
         return f"{self.lhs} = {self.rhs}"
 
 
@@ -134,7 +134,7 @@ class Port:
     names, e.g. ``flange.s`` and ``flange.f`` for translational ports.
     """
 
-    def __init__(self, owner: Component, name: str, domain: Domain, description=""):
+    def __init__(self, owner: Component, name: str, domain: Domain, description: str = ""):
         self.owner, self.name, self.domain, self.description = owner, name, domain, description
         self.across = owner.variable(
             f"{name}.{domain.across}", domain.across_unit, f"{domain.across_description} at {name}"
@@ -145,11 +145,22 @@ class Port:
         setattr(self, domain.across, self.across)
         setattr(self, domain.through, self.through)
 
+    def __getattr__(self, name: str) -> sympy.Symbol:
+        # only reached for a missing attribute: the domain's variables are set in __init__
+        if name.startswith("__") or "domain" not in self.__dict__:
+            raise AttributeError(name)
+        names = (self.domain.across, self.domain.through)
+        raise AttributeError(
+            f"{self.domain.name} port {self.name!r} has no variable {name!r}"
+            + did_you_mean(name, names)
+            + f" (it has {names[0]!r} and {names[1]!r})"
+        )
+
     @property
-    def path(self):
+    def path(self) -> str:
         return f"{self.owner.path}.{self.name}" if self.owner.path else self.name
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"<{self.domain.name} port {self.path}>"
 
 
@@ -268,14 +279,16 @@ class Component:
         except UnitError as exc:
             raise UnitError(f"{where}: {exc}") from None
 
-    def mode(self, name, initial, description="", values=(0.0, 1.0)):
+    def mode(
+        self, name: str, initial: float, description: str = "", values: tuple[float, ...] = (0.0, 1.0)
+    ) -> sympy.Symbol:
         """Declare a discrete mode variable switched by this component's events;
         ``values`` lists the values it can take."""
         m = Mode(name, float(initial), description, sympy.Dummy(name, real=True), tuple(values))
         self.modes[name] = m
         return m.symbol
 
-    def port(self, name, domain: Domain, description=""):
+    def port(self, name: str, domain: Domain, description: str = "") -> Port:
         _check_name(name, "port")
         p = Port(self, name, domain, description)
         self.ports[name] = p
@@ -300,21 +313,23 @@ class Component:
         """
         if len(ports) < 2:
             raise ConnectionError("connect() needs at least two ports")
-        ports = tuple(self.find_port(p) if isinstance(p, str) else p for p in ports)
-        for p in ports:
+        resolved: list[Port] = []
+        for item in ports:
+            p = self.find_port(item) if isinstance(item, str) else item
             if not isinstance(p, Port):
                 raise ConnectionError(f"connect(): {p!r} is not a port")
             if p.owner is not self and p.owner.parent is not self:
                 raise ConnectionError(
                     f"port {p.path} is neither a port of {self.name!r} nor of one of its direct subcomponents"
                 )
-        first = ports[0]
-        for p in ports[1:]:
+            resolved.append(p)
+        first = resolved[0]
+        for p in resolved[1:]:
             if p.domain is not first.domain:
                 raise ConnectionError(
                     f"cannot connect {first.path} ({first.domain.name}) to {p.path} ({p.domain.name})"
                 )
-        self.connections.append(tuple(ports))
+        self.connections.append(tuple(resolved))
 
     # -- behaviour (override) ---------------------------------------------
     def equations(self) -> list:
@@ -368,5 +383,5 @@ class Component:
             + did_you_mean(name, [*self.parameters, *self.variables])
         )
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.path or self.name}>"
