@@ -122,12 +122,12 @@ def _normalised(text: str) -> str:
     return text.strip().replace("·", "*").replace("⋅", "*")
 
 
-def _dimension(quantity: pint.Quantity, text: str) -> Dimension:
+def _dimension(quantity: Any, text: str) -> Dimension:
     dims = dict(quantity.dimensionality)
     extra = sorted(set(dims) - set(_PINT_BASE))
     if extra:
         raise UnitError(f"unit {text!r} has dimension {', '.join(extra)}, which bondsim does not model")
-    return Dimension(Fraction(dims.get(b, 0)).limit_denominator(1000) for b in _PINT_BASE)
+    return Dimension(Fraction(float(dims.get(b, 0))).limit_denominator(1000) for b in _PINT_BASE)
 
 
 def _named_si(dimension: Dimension) -> str | None:
@@ -257,7 +257,7 @@ def _product(expr: sympy.Mul, dims: Mapping) -> Dimension | _Wild:
     d = ONE
     for a in expr.args:
         da = dimension_of(a, dims)
-        if da is WILD:
+        if isinstance(da, _Wild):
             return WILD
         d = d * da
     return d
@@ -266,7 +266,7 @@ def _product(expr: sympy.Mul, dims: Mapping) -> Dimension | _Wild:
 def _power(expr: sympy.Pow, dims: Mapping) -> Dimension | _Wild:
     base, exp = expr.args
     db = dimension_of(base, dims)
-    if db is WILD:
+    if isinstance(db, _Wild):
         return WILD
     if db.dimensionless:
         _require_dimensionless(dimension_of(exp, dims), exp)
@@ -311,16 +311,16 @@ def _declared_function(expr: sympy.Function, dims: Mapping) -> Dimension:
         raise UnitError(f"{func.__name__} declares {len(wanted)} argument units for {len(expr.args)} arguments")
     for i, (arg, unit) in enumerate(zip(expr.args, wanted, strict=True)):
         got, want = dimension_of(arg, dims), parse_unit(unit)
-        if got is not WILD and got != want:
+        if not isinstance(got, _Wild) and got != want:
             raise DimensionMismatch(got, want, f"argument {i + 1} of {func.__name__}")
     return parse_unit(func.bondsim_unit)
 
 
 def common(ds: list, expr: object) -> Dimension | _Wild:
     """The one dimension of ``ds`` (WILD entries fit any); DimensionMismatch if they differ."""
-    ref = next((d for d in ds if d is not WILD), WILD)
+    ref = next((d for d in ds if not isinstance(d, _Wild)), WILD)
     for d in ds:
-        if d is not WILD and d != ref:
+        if not isinstance(d, _Wild) and d != ref:
             raise DimensionMismatch(ref, d, str(expr))
     return ref
 
@@ -329,7 +329,7 @@ _common = common  # the name bondsim.flatten imported before check_model moved h
 
 
 def _require_dimensionless(d: Dimension | _Wild, expr: object) -> None:
-    if d is not WILD and not d.dimensionless:
+    if not isinstance(d, _Wild) and not d.dimensionless:
         raise DimensionMismatch(d, ONE, f"argument of {expr}")
 
 
@@ -379,11 +379,12 @@ def _check_per_mode(eq: Any, dims: Mapping, modes: Mapping) -> bool:
     combinations = list(itertools.product(*(modes[m] for m in used)))
     if not used or len(combinations) > MAX_MODE_COMBINATIONS:
         return False
+    base = dict(dims)
     for values in combinations:
         case = {m: sympy.Integer(int(v)) if v == int(v) else sympy.Float(v) for m, v in zip(used, values, strict=True)}
         overlay = {w: WILD if w.xreplace(case) == 0 else ONE for w in weights}
         try:
-            _sides_agree(eq.lhs, eq.rhs, collections.ChainMap(overlay, dims), eq)
+            _sides_agree(eq.lhs, eq.rhs, collections.ChainMap(overlay, base), eq)
         except DimensionMismatch as exc:
             modes_text = ", ".join(f"{m} = {v}" for m, v in case.items())
             raise DimensionMismatch(exc.left, exc.right, f"{exc.where}, with {modes_text}") from None
