@@ -17,6 +17,13 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Domain:
+    """A physical domain: the names, units (SI-coherent) and descriptions of its port variables.
+
+    A port of the domain has the attributes ``across`` and ``through`` under these names
+    (``flange.s``, ``flange.f``); connection sets equate the across variables and sum the
+    through variables to zero.
+    """
+
     name: str
     across: str
     across_unit: str
