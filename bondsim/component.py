@@ -9,6 +9,7 @@ connections; a ``System`` is simply the top-level component.
 
 from __future__ import annotations
 
+import dataclasses
 import keyword
 import re
 from collections.abc import Callable
@@ -34,8 +35,11 @@ def _check_name(name: object, what: str) -> str:
 class Equation:
     """One equation ``lhs = rhs`` with its provenance.
 
-    ``check_units=False`` marks equations whose dimension is fixed by an API
-    rather than by symbols (medium property functions with baked constants).
+    Both sides are numbers or sympy expressions.  The unit check derives each side's
+    dimension from its symbols; ``rhs_unit`` declares the right side's unit instead, for a
+    right side whose unit an API fixes rather than its symbols (a medium property with
+    baked numeric constants: ``Equation(p, eos_p, rhs_unit="Pa")``), and the left side is
+    checked against it.  ``check_units=False`` skips the check (a legacy exemption).
     """
 
     lhs: sympy.Expr
@@ -43,20 +47,21 @@ class Equation:
     label: str = ""
     check_units: bool = True
     origin: str = ""
+    rhs_unit: str | None = None
 
     def __post_init__(self) -> None:
         self.lhs, self.rhs = (
             _side(side, which, self.label) for side, which in ((self.lhs, "left"), (self.rhs, "right"))
         )
+        if self.rhs_unit is not None:
+            units.parse(self.rhs_unit)  # an unknown unit fails here, where the equation is written
 
     @property
     def residual(self) -> sympy.Expr:
         return self.lhs - self.rhs
 
     def xreplace(self, mapping: dict) -> Equation:
-        return Equation(
-            self.lhs.xreplace(mapping), self.rhs.xreplace(mapping), self.label, self.check_units, self.origin
-        )
+        return dataclasses.replace(self, lhs=self.lhs.xreplace(mapping), rhs=self.rhs.xreplace(mapping))
 
     def __str__(self) -> str:
         return f"{self.lhs} = {self.rhs}"
@@ -79,7 +84,7 @@ def _side(value: object, which: str, label: str) -> sympy.Expr:
 def as_equation(item: object, origin: str = "") -> Equation:
     """``item`` (an Equation, a sympy.Eq, or an expression meaning ``expr = 0``) as an Equation with its origin."""
     if isinstance(item, Equation):
-        return item if item.origin else Equation(item.lhs, item.rhs, item.label, item.check_units, origin)
+        return item if item.origin else dataclasses.replace(item, origin=origin)
     if isinstance(item, sympy.Equality):
         return Equation(item.lhs, item.rhs, origin=origin)
     if isinstance(item, sympy.Expr):

@@ -15,7 +15,10 @@ switches its law with discrete modes (``stuck·dv/dt + (1 − stuck)·(f − F_s
 is checked once per combination of its modes' values, so each branch must be
 consistent on its own.  An opaque function declares its result unit as
 ``bondsim_unit`` and its argument units as ``bondsim_arg_units`` (one per argument) or
-``bondsim_arg_unit`` (one argument, default time).
+``bondsim_arg_unit`` (one argument, default time).  An equation whose right side's unit
+is fixed by an API rather than by its symbols (a medium property with baked numeric
+constants) declares it, ``Equation(p, eos_p, rhs_unit="Pa")``, and its left side is
+checked against it.
 """
 
 from __future__ import annotations
@@ -349,8 +352,11 @@ def symbol_dimensions(flat: Any) -> dict:
     return dims
 
 
-def _sides_agree(lhs: sympy.Basic, rhs: sympy.Basic, dims: Mapping, where: object) -> None:
-    common([dimension_of(lhs, dims), dimension_of(rhs, dims)], where)
+def _sides_agree(eq: Any, dims: Mapping) -> None:
+    """Both sides of ``eq`` share one dimension; a declared ``rhs_unit`` stands for the right side's."""
+    declared = getattr(eq, "rhs_unit", None)
+    right = parse_unit(declared) if declared is not None else dimension_of(eq.rhs, dims)
+    common([dimension_of(eq.lhs, dims), right], eq)
 
 
 def _mode_only(expr: sympy.Basic, modes: Mapping, found: set) -> bool:
@@ -384,7 +390,7 @@ def _check_per_mode(eq: Any, dims: Mapping, modes: Mapping) -> bool:
         case = {m: sympy.Integer(int(v)) if v == int(v) else sympy.Float(v) for m, v in zip(used, values, strict=True)}
         overlay = {w: WILD if w.xreplace(case) == 0 else ONE for w in weights}
         try:
-            _sides_agree(eq.lhs, eq.rhs, collections.ChainMap(overlay, base), eq)
+            _sides_agree(eq, collections.ChainMap(overlay, base))
         except DimensionMismatch as exc:
             modes_text = ", ".join(f"{m} = {v}" for m, v in case.items())
             raise DimensionMismatch(exc.left, exc.right, f"{exc.where}, with {modes_text}") from None
@@ -399,7 +405,7 @@ def check_equation(eq: Any, dims: Mapping, modes: Mapping | None = None) -> None
     """
     try:
         try:
-            _sides_agree(eq.lhs, eq.rhs, dims, eq)
+            _sides_agree(eq, dims)
         except DimensionMismatch:
             if not _check_per_mode(eq, dims, modes or {}):
                 raise

@@ -176,3 +176,35 @@ def test_declared_argument_units_of_an_opaque_function():
 def test_registry_is_pint():
     assert isinstance(units.registry(), pint.UnitRegistry)
     assert units.parse("N*s/m").dimension == units.parse("kg/s").dimension
+
+
+class Declared(Component):
+    """p = r·T/(v − b) with r, b baked in as numbers: the right side's unit is declared."""
+
+    def __init__(self, name, p_unit="Pa"):
+        super().__init__(name)
+        self.T = self.parameter("T", 300.0, "K")
+        self.v = self.parameter("v", 0.01, "m^3/kg")
+        self.p = self.variable("p", p_unit)
+
+    def equations(self):
+        return [Equation(self.p, 296.8 * self.T / (self.v - 0.0013), "ideal-ish gas", rhs_unit="Pa")]
+
+
+def test_declared_right_side_unit():
+    # without the declaration the baked co-volume 0.0013 (a bare number) cannot be subtracted from v
+    with pytest.raises(UnitError):
+        units.check_model(_flat(_undeclared(Declared("gas"))))
+    flat = _flat(Declared("gas"))
+    assert flat.equations[0].rhs_unit == "Pa"  # kept through flattening
+    units.check_model(flat)
+    with pytest.raises(UnitError, match="gas"):
+        units.check_model(_flat(Declared("gas", p_unit="m")))  # the left side is still checked
+    with pytest.raises(UnitError, match="parsecs_per_fortnight"):
+        Equation(sympy.Symbol("p"), 1.0, rhs_unit="parsecs_per_fortnight")
+
+
+def _undeclared(comp):
+    original = comp.equations
+    comp.equations = lambda: [Equation(eq.lhs, eq.rhs, eq.label) for eq in original()]
+    return comp
