@@ -115,6 +115,7 @@ def registry() -> pint.UnitRegistry:
     folder = cache_dir()
     if folder is not None:
         try:
+            folder.mkdir(mode=0o700, parents=True, exist_ok=True)  # private, as the code cache is
             return pint.UnitRegistry(cache_folder=folder / "pint")
         except OSError:  # an unwritable cache only costs the definitions' parse time
             pass
