@@ -92,12 +92,14 @@ class GasChamber(Component):
             ) from exc
         self.m = self.parameter("m", rho0 * V_init, "kg", "gas mass (from the precharge state)", positive=True)
         self.heat = self.port("heat", Thermal, "wall heat exchange")
+        bounds = self.eos.validity.bounds()  # the EOS's declared range: a simulation leaving it stops
+        T_min, T_max = bounds["T"]
         self.T = self.variable(
-            "T", "K", "gas temperature", start=self.parameters["T0"].value, min=0.0, state_priority=1
+            "T", "K", "gas temperature", start=self.parameters["T0"].value, min=T_min, max=T_max, state_priority=1
         )
         self.V = self.variable("V", "m^3", "gas volume", min=0.0)
         self.v = self.variable("v", "m^3/kg", "specific volume", min=self.eos.v_min)
-        self.p = self.variable("p", "Pa", "gas pressure")
+        self.p = self.variable("p", "Pa", "gas pressure", max=bounds["p"][1])
         self.u = self.variable("u", "J/kg", "specific internal energy")
         self.s_gas = self.variable("s_gas", "J/(kg*K)", "specific entropy (EOS reference)")
         self.has_liquid = liquid

@@ -13,7 +13,9 @@ sympy derives the expressions once per instance; numpy evaluates them.
 from __future__ import annotations
 
 import abc
-from collections.abc import Mapping
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -35,8 +37,86 @@ P_REF = 101325.0  # Pa
 SYMBOLIC_KEYS = ("p", "u", "h", "s", "cv", "cp", "dpdT_v", "dpdv_T")
 
 
+#: Units of the property expressions and functions (keys of :meth:`HelmholtzEOS.symbolic`).
+PROPERTY_UNITS = {
+    "a": "J/kg",
+    "p": "Pa",
+    "u": "J/kg",
+    "h": "J/kg",
+    "s": "J/(kg*K)",
+    "cv": "J/(kg*K)",
+    "cp": "J/(kg*K)",
+    "dpdT_v": "Pa/K",
+    "dpdv_T": "Pa*kg/m^3",
+    "w": "m/s",
+}
+
+#: Units of the arguments (T, v) of every property function.
+ARGUMENT_UNITS = ("K", "m^3/kg")
+
+
 def _first_bad(values: np.ndarray, bad: np.ndarray) -> float:
     return float(np.asarray(values)[bad].flat[0])
+
+
+@dataclass(frozen=True)
+class ValidityRange:
+    """Range of validity an equation of state declares: the states it may be evaluated at.
+
+    A direct property call outside it raises MediumRangeError; a gas chamber
+    turns it into bounds on its temperature and pressure (see :meth:`bounds`).
+
+    Parameters
+    ----------
+    T_min [K]: lowest temperature (0: any positive temperature)
+    T_max [K]: highest temperature
+    p_max [Pa]: highest pressure
+    v_min [m^3/kg]: specific volumes must lie above it (co-volume of a cubic EOS)
+    """
+
+    T_min: float = 0.0
+    T_max: float = math.inf
+    p_max: float = math.inf
+    v_min: float = 0.0
+
+    def bounds(self) -> dict[str, tuple[float | None, float | None]]:
+        """{variable: (min, max)} of a gas state: "T" [K], "p" [Pa], "v" [m^3/kg]; None where unbounded."""
+
+        def finite(x: float) -> float | None:
+            return x if math.isfinite(x) else None
+
+        return {"T": (self.T_min, finite(self.T_max)), "p": (None, finite(self.p_max)), "v": (self.v_min, None)}
+
+    def check_temperature(self, owner: str, T: np.ndarray) -> None:
+        """MediumRangeError naming ``owner`` unless every T [K] is positive, finite and in range."""
+        require_positive_state(owner, "temperature", "T", "K", T)
+        bad = (self.T_min > T) | (self.T_max < T)
+        if bad.any():
+            raise MediumRangeError(
+                f"{owner}: T = {_first_bad(T, bad)!r} K outside the range "
+                f"[{self.T_min}, {self.T_max}] K of the equation of state"
+            )
+
+    def check_pressure(self, owner: str, p: np.ndarray, T: np.ndarray | None = None, rho: np.ndarray | None = None):
+        """MediumRangeError naming ``owner`` for a pressure p [Pa] above ``p_max`` (and the state
+        T [K], rho [kg/m^3] it was computed from, if given)."""
+        bad = p > self.p_max
+        if bad.any():
+            state = "" if T is None else f" at T = {_first_bad(T, bad)!r} K, rho = {_first_bad(rho, bad)!r} kg/m^3"
+            raise MediumRangeError(
+                f"{owner}: p = {_first_bad(p, bad):.6g} Pa{state} above the range limit {self.p_max!r} Pa "
+                "of the equation of state"
+            )
+
+    def check_volume(self, owner: str, rho: np.ndarray) -> None:
+        """MediumRangeError naming ``owner`` unless every density rho [kg/m^3] gives v above ``v_min``."""
+        require_positive_state(owner, "density", "rho", "kg/m^3", rho)
+        bad = 1.0 / rho <= self.v_min
+        if bad.any():
+            raise MediumRangeError(
+                f"{owner}: specific volume v = {1.0 / _first_bad(rho, bad)!r} m^3/kg is not above "
+                f"the co-volume b = {self.v_min!r} m^3/kg"
+            )
 
 
 def require_positive_state(owner: str, quantity: str, symbol: str, unit: str, values: np.ndarray) -> None:
@@ -77,7 +157,9 @@ class _PropertyExpressions(Mapping):
         if key == "s":
             return -sp.diff(self["a"], T)
         if key == "u":  # Gibbs-Helmholtz form: avoids T*ln(T) terms that only cancel numerically
-            return sp.expand(-(T**2) * sp.diff(self["a"] / T, T))
+            # (deep=False: an expanded exponent would split exp(-beta (tau - gamma)^2) into factors
+            # that overflow below 120 K)
+            return sp.expand(-(T**2) * sp.diff(self["a"] / T, T), deep=False)
         if key == "h":
             return self["u"] + self["p"] * v
         if key == "cv":
@@ -142,6 +224,11 @@ class HelmholtzEOS(abc.ABC):
         """Smallest admissible specific volume [m^3/kg] (co-volume b for cubics)."""
         return 0.0
 
+    @property
+    def validity(self) -> ValidityRange:
+        """The declared range of validity (default: T > 0, v > v_min, any pressure)."""
+        return ValidityRange(v_min=self.v_min)
+
     @abc.abstractmethod
     def helmholtz(self, T: sp.Expr, v: sp.Expr) -> sp.Expr:
         """Specific Helmholtz energy a(T, v) [J/kg] as a sympy expression."""
@@ -201,30 +288,42 @@ class HelmholtzEOS(abc.ABC):
         from .opaque import OpaqueProperties
 
         if "_opaque" not in self.__dict__:
-            self.__dict__["_opaque"] = OpaqueProperties(self._expressions, T_SYM, V_SYM, type(self).__name__)
+            self.__dict__["_opaque"] = OpaqueProperties(
+                self._expressions, T_SYM, V_SYM, type(self).__name__, self.numeric_properties()
+            )
         return {key: self.__dict__["_opaque"](key, T, v) for key in SYMBOLIC_KEYS}
 
     # -- numeric layer -----------------------------------------------------------------
 
-    def _check_temperature(self, T: np.ndarray) -> None:
-        require_positive_state(self.name, "temperature", "T", "K", T)
+    def numeric_properties(self) -> Callable[[np.ndarray, np.ndarray], dict[str, np.ndarray]] | None:
+        """numpy function (T [K], v [m^3/kg]) -> {key: value} of every property at once (units:
+        :data:`PROPERTY_UNITS`), with no range check, for an EOS that evaluates its properties
+        directly (the reduced Helmholtz form of :mod:`.reduced`); None: each property is its
+        own lambdified sympy expression."""
+        return None
+
+    def property_function(self, key: str) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """numpy function f(T [K], v [m^3/kg]) of one property, with no range check."""
+        direct = self.numeric_properties()
+        if direct is None:
+            return self._numeric[key]
+        return lambda T, v: direct(T, v)[key]
 
     def _check_state(self, T: np.ndarray, rho: np.ndarray) -> None:
-        """Raise MediumRangeError outside the EOS's domain; subclasses may narrow it."""
-        self._check_temperature(T)
-        require_positive_state(self.name, "density", "rho", "kg/m^3", rho)
-        bad = 1.0 / rho <= self.v_min
-        if bad.any():
-            raise MediumRangeError(
-                f"{self.name}: specific volume v = {1.0 / _first_bad(rho, bad)!r} m^3/kg is not above "
-                f"the co-volume b = {self.v_min!r} m^3/kg"
-            )
+        """Raise MediumRangeError for a (T, rho) outside the declared range (pressure: see _evaluate)."""
+        self.validity.check_temperature(self.name, T)
+        self.validity.check_volume(self.name, rho)
 
     def _evaluate(self, key: str, T, rho):
         T, rho = np.broadcast_arrays(np.asarray(T, dtype=float), np.asarray(rho, dtype=float))
         self._check_state(T, rho)
-        value = self._numeric[key](T, 1.0 / rho)
-        out = np.array(np.broadcast_to(value, T.shape), dtype=float)
+        v = 1.0 / rho
+        direct = self.numeric_properties()
+        values = direct(T, v) if direct is not None else {key: self._numeric[key](T, v)}
+        if math.isfinite(self.validity.p_max):
+            p = values["p"] if "p" in values else self._numeric["p"](T, v)
+            self.validity.check_pressure(self.name, np.broadcast_to(p, T.shape), T, rho)
+        out = np.array(np.broadcast_to(values[key], T.shape), dtype=float)
         return out[()]
 
     def pressure(self, T, rho):
@@ -279,8 +378,9 @@ class HelmholtzEOS(abc.ABC):
         return np.full_like(T, np.inf)
 
     def _check_pressure_state(self, p: np.ndarray, T: np.ndarray) -> None:
-        self._check_temperature(T)
+        self.validity.check_temperature(self.name, T)
         require_positive_state(self.name, "pressure", "p", "Pa", p)
+        self.validity.check_pressure(self.name, p)
 
     def density(self, p, T):
         """Density [kg/m^3] of the gas (or supercritical) root of p(T, rho) = p.
@@ -296,7 +396,7 @@ class HelmholtzEOS(abc.ABC):
     def _gas_root(self, p: np.ndarray, T: np.ndarray) -> np.ndarray:
         """Safeguarded Newton on p(rho): bracket the lowest-density root, then
         Newton steps that fall back to bisection whenever they leave the bracket."""
-        P, DPDV = self._numeric["p"], self._numeric["dpdv_T"]
+        P, DPDV = self.property_function("p"), self.property_function("dpdv_T")
 
         def pressure(rho):
             return np.broadcast_to(P(T, 1.0 / rho), T.shape)

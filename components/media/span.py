@@ -7,9 +7,10 @@ J. Phys. Chem. Ref. Data 29 (2000) 1361.
 
 The reduced Helmholtz energy alpha = a / (R T) is written in delta = rho/rho_r
 and tau = T_r/T. The 36 coefficients of the residual part (32 power terms and
-4 Gaussian bells) and the ideal-gas part are read from
+4 Gaussian bells) and the 7 of the ideal-gas part are read from
 ``data/nitrogen_span2000.json``, extracted from CoolProp by
-``scripts/make_span_data.py``.
+``scripts/make_span_data.py``; :mod:`.reduced` turns them into the sympy
+expression and the numeric derivatives of alpha.
 """
 
 from __future__ import annotations
@@ -21,10 +22,11 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from bondsim.errors import MediumRangeError, ParameterError
+from bondsim.errors import ParameterError
 
-from .base import HelmholtzEOS, _first_bad
+from .base import P_REF, T_REF, HelmholtzEOS, ValidityRange
 from .fluid import NITROGEN, Fluid
+from .reduced import IdealTerms, ResidualTerms, properties
 
 DATA_FILE = Path(__file__).with_name("data") / "nitrogen_span2000.json"
 
@@ -35,90 +37,42 @@ def load_span_data() -> dict:
     return json.loads(DATA_FILE.read_text())
 
 
-def residual_alpha(terms: list[dict], delta: sp.Expr, tau: sp.Expr) -> sp.Expr:
-    """alpha_r(delta, tau) from CoolProp-style term lists.
-
-    ResidualHelmholtzPower:    n delta^d tau^t exp(-delta^l)   (exp factor only for l > 0)
-    ResidualHelmholtzGaussian: n delta^d tau^t exp(-eta (delta - epsilon)^2 - beta (tau - gamma)^2)
-    """
-    total = sp.Integer(0)
-    for term in terms:
-        kind = term["type"]
-        if kind == "ResidualHelmholtzPower":
-            for n, d, t, l in zip(term["n"], term["d"], term["t"], term["l"], strict=False):
-                part = n * delta**d * tau**t
-                total += part * sp.exp(-(delta**l)) if l > 0 else part
-        elif kind == "ResidualHelmholtzGaussian":
-            for n, d, t, eta, eps, beta, gamma in zip(
-                term["n"], term["d"], term["t"], term["eta"], term["epsilon"], term["beta"], term["gamma"], strict=False
-            ):
-                total += n * delta**d * tau**t * sp.exp(-eta * (delta - eps) ** 2 - beta * (tau - gamma) ** 2)
-        else:
-            raise ParameterError(f"SpanNitrogen: unsupported residual term type {kind!r}")
-    return total
-
-
-def ideal_alpha(terms: list[dict], delta: sp.Expr, tau: sp.Expr) -> sp.Expr:
-    """alpha_0(delta, tau) from CoolProp-style term lists.
-
-    IdealGasHelmholtzLead:                    ln(delta) + a1 + a2 tau
-    IdealGasHelmholtzLogTau:                  a ln(tau)
-    IdealGasHelmholtzPower:                   sum n tau^t
-    IdealGasHelmholtzPlanckEinsteinFunctionT: sum n ln(1 - exp(-v tau / Tcrit))
-                                              (v [K]: vibrational temperature; v tau / Tcrit = v / T
-                                              when Tcrit is the reducing temperature)
-    """
-    total = sp.Integer(0)
-    for term in terms:
-        kind = term["type"]
-        if kind == "IdealGasHelmholtzLead":
-            total += sp.log(delta) + term["a1"] + term["a2"] * tau
-        elif kind == "IdealGasHelmholtzLogTau":
-            total += term["a"] * sp.log(tau)
-        elif kind == "IdealGasHelmholtzPower":
-            total += sum(n * tau**t for n, t in zip(term["n"], term["t"], strict=False))
-        elif kind == "IdealGasHelmholtzPlanckEinsteinFunctionT":
-            total += sum(
-                n * sp.log(1 - sp.exp(-theta / term["Tcrit"] * tau))
-                for n, theta in zip(term["n"], term["v"], strict=False)
-            )
-        else:
-            raise ParameterError(f"SpanNitrogen: unsupported ideal-gas term type {kind!r}")
-    return total
-
-
 class SpanNitrogen(HelmholtzEOS):
-    """Span et al. (2000) reference EOS for nitrogen, a(T, v) = R_m T alpha(delta, tau) / M.
+    """Span et al. (2000) reference EOS for nitrogen, a(T, v) = r T (alpha_0 + alpha_r)(delta, tau).
 
     alpha_r = sum_{i=1}^{6} n_i delta^d_i tau^t_i + sum_{i=7}^{32} n_i delta^d_i tau^t_i exp(-delta^l_i)
             + sum_{i=33}^{36} n_i delta^d_i tau^t_i exp(-eta_i (delta - 1)^2 - beta_i (tau - gamma_i)^2)
 
-    (residual part of Span et al. 2000), with delta = 1/(v rho_r), tau = T_r / T,
-    T_r = 126.192 K, rho_r = 11.1839 mol/L. The EOS uses its own constants
-    R_m = 8.31451 J/(mol K) and M = 0.02801348 kg/mol (from the data file), so
-    ``r`` differs from ``NITROGEN.r`` by 6e-6 relative; this keeps it identical
-    to the published/CoolProp implementation.
+    alpha_0 = ln delta + a1 + a2 tau + 2.5 ln tau + sum_{k=1}^{3} n_k tau^(-k) + n_4 ln(1 - exp(-Theta/T))
+
+    (Span et al. 2000, eq. 5 and table 17), with delta = 1/(v rho_r), tau = T_r/T,
+    T_r = 126.192 K, rho_r = 11.1839 mol/L and the vibrational temperature
+    Theta = 3364.011 K. The EOS uses its own constants R_m = 8.31451 J/(mol K)
+    and M = 0.02801348 kg/mol (from the data file), so ``r`` differs from
+    ``NITROGEN.r`` by 6e-6 relative; this keeps it identical to the published
+    and CoolProp implementation. Numeric properties come from the closed-form
+    derivatives of alpha (:mod:`.reduced`); the symbolic ones, which models
+    use, from sympy.
+
+    Valid for 63.151 K <= T <= 2000 K and p <= 2200 MPa (:attr:`validity`;
+    the paper states 1000 K and allows extrapolation to 2000 K, as CoolProp does).
 
     Parameters
     ----------
-    fluid : Fluid
-        Must be nitrogen (``NITROGEN``); supplies the default cv0 [J/(kg K)].
-    cv0 : float, optional
-        Constant ideal-gas c_v [J/(kg K)] for ``ideal="constant"``.
-    ideal : {"constant", "span"}
-        ``"constant"`` (default): the constant-c_v ideal part shared by all gas
-        EOS in bondsim (c_v0 = 5/2 R/M unless overridden). ``"span"``: the
-        paper's ideal-gas part (with its vibrational Planck-Einstein term),
-        so u, s, c_v, c_p and w match the reference EOS.
-
-    Valid for 63.151 K <= T <= 1000 K and p <= 2200 MPa (the data file allows
-    extrapolation to T <= 2000 K as CoolProp does).
+    fluid [-]: must be nitrogen (``NITROGEN``); supplies the default cv0
+    cv0 [J/(kg*K)]: constant ideal-gas c_v of ``ideal="constant"`` (default 5/2 R/M)
+    ideal [-]: ``"span"`` (default): the paper's ideal-gas part, with its
+        vibrational Planck-Einstein term, so u, s, c_v, c_p and w are the
+        reference EOS's (c_v0 lies above 5/2 r by 0.1 % at 300 K, 2.3 % at
+        500 K and 8 % at 700 K); ``"constant"``: the constant-c_v ideal part the other gas
+        EOS of bondsim use (as the seed does), with u = 0, s = 0 at 298.15 K,
+        101325 Pa — a labelled simplification, make_eos name ``"span-cv0"``
     """
 
     name = "Span (2000) nitrogen"
-    IDEAL_PARTS = ("constant", "span")
+    IDEAL_PARTS = ("span", "constant")
 
-    def __init__(self, fluid: Fluid = NITROGEN, cv0: float | None = None, ideal: str = "constant"):
+    def __init__(self, fluid: Fluid = NITROGEN, cv0: float | None = None, ideal: str = "span"):
         if not isinstance(fluid, Fluid) or fluid.name.lower() != "nitrogen":
             raise ParameterError(f"SpanNitrogen: the Span (2000) EOS is for nitrogen only, got fluid {fluid!r}")
         if ideal not in self.IDEAL_PARTS:
@@ -128,50 +82,54 @@ class SpanNitrogen(HelmholtzEOS):
         super().__init__(fluid, cv0)
         data = load_span_data()
         self.ideal = ideal
+        if ideal == "constant":
+            self.name = "Span (2000) nitrogen, constant c_v0"
         self.molar_mass = float(data["molar_mass"])  # kg/mol
         self._r = float(data["gas_constant"]) / self.molar_mass
         self.T_r = float(data["reducing"]["T"])  # K
         self.rho_r = float(data["reducing"]["rhomolar"]) * self.molar_mass  # kg/m^3
         self.T_min, self.T_max = float(data["T_triple"]), float(data["T_max"])
         self.p_max = float(data["p_max"])
+        self.residual_terms = ResidualTerms.from_coolprop(data["alphar"])
+        if ideal == "span":
+            self.ideal_terms = IdealTerms.from_coolprop(data["alpha0"])
+        else:
+            v_ref = self._r * T_REF / P_REF
+            self.ideal_terms = IdealTerms.constant_cv(self.cv0 / self._r, self.T_r, self.rho_r, T_REF, v_ref)
 
     @property
     def r(self) -> float:
         return self._r
 
-    def reduced(self, T: sp.Expr, v: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
-        """(delta, tau) = (1/(v rho_r), T_r/T)."""
+    @property
+    def validity(self) -> ValidityRange:
+        """63.151 K (triple point) <= T <= 2000 K, p <= 2200 MPa."""
+        return ValidityRange(T_min=self.T_min, T_max=self.T_max, p_max=self.p_max)
+
+    def reduced(self, T, v):
+        """(delta, tau) = (1/(v rho_r), T_r/T), sympy or numpy."""
         return 1 / (self.rho_r * v), self.T_r / T
 
     def residual_helmholtz(self, T: sp.Expr, v: sp.Expr) -> sp.Expr:
         """a_r = r T alpha_r(delta, tau) [J/kg]."""
         delta, tau = self.reduced(T, v)
-        return self.r * T * residual_alpha(load_span_data()["alphar"], delta, tau)
+        return self.r * T * self.residual_terms.expression(delta, tau)
 
     def helmholtz(self, T: sp.Expr, v: sp.Expr) -> sp.Expr:
-        if self.ideal == "span":
-            delta, tau = self.reduced(T, v)
-            a0 = self.r * T * ideal_alpha(load_span_data()["alpha0"], delta, tau)
-        else:
-            a0 = self.ideal_helmholtz(T, v)
-        return a0 + self.residual_helmholtz(T, v)
+        delta, tau = self.reduced(T, v)
+        return self.r * T * self.ideal_terms.expression(delta, tau) + self.residual_helmholtz(T, v)
 
-    def _check_temperature(self, T: np.ndarray) -> None:
-        super()._check_temperature(T)
-        bad = (self.T_min > T) | (self.T_max < T)
-        if bad.any():
-            raise MediumRangeError(
-                f"{self.name}: T = {_first_bad(T, bad)!r} K outside the range "
-                f"[{self.T_min}, {self.T_max}] K of the equation of state"
-            )
+    def numeric_properties(self):
+        return self.properties_at
 
-    def _check_pressure_state(self, p: np.ndarray, T: np.ndarray) -> None:
-        super()._check_pressure_state(p, T)
-        bad = p > self.p_max
-        if bad.any():
-            raise MediumRangeError(
-                f"{self.name}: p = {_first_bad(p, bad)!r} Pa above the range limit {self.p_max!r} Pa"
-            )
+    def properties_at(self, T, v) -> dict[str, np.ndarray]:
+        """Every property at (T [K], v [m^3/kg]) from the closed-form derivatives of alpha,
+        numpy-vectorised, with no range check (keys and units: :data:`.base.PROPERTY_UNITS`)."""
+        T, v = np.asarray(T, dtype=float), np.asarray(v, dtype=float)
+        delta, tau = self.reduced(T, v)
+        a0 = self.ideal_terms.derivatives(delta, tau)
+        ar = self.residual_terms.derivatives(delta, tau)
+        return properties(self._r, T, v, a0, ar, delta, tau)
 
     def _rho_max(self, T: np.ndarray) -> np.ndarray:
         # The valid range ends near 4.2 rho_r (melting line at 2200 MPa); leave head-room for the search.

@@ -87,8 +87,13 @@ def _central(f, x, h):
 @pytest.mark.parametrize("T, rho", STATES)
 def test_thermodynamic_consistency_by_finite_differences(gas, T, rho):
     v, hv, hT = 1 / rho, 1e-5 / rho, 1e-3 * T
-    at_v = lambda f: lambda vv: f(T, 1 / vv)
-    at_T = lambda f: lambda TT: f(TT, rho)
+
+    def at_v(f):
+        return lambda vv: f(T, 1 / vv)
+
+    def at_T(f):
+        return lambda TT: f(TT, rho)
+
     p = gas.pressure(T, rho)
     # energy equation (du/dv)_T = T (dp/dT)_v - p
     dudv = _central(at_v(gas.internal_energy), v, hv)
@@ -99,8 +104,11 @@ def test_thermodynamic_consistency_by_finite_differences(gas, T, rho):
     assert _central(at_T(gas.internal_energy), T, hT) == pytest.approx(gas.cv(T, rho), rel=1e-6)
     assert _central(at_T(gas.pressure), T, hT) == pytest.approx(gas.dpdT_v(T, rho), rel=1e-6)
     assert _central(at_v(gas.pressure), v, hv) == pytest.approx(gas.dpdv_T(T, rho), rel=1e-6)
+
     # cp = (dh/dT)_p, along the isobar through (T, rho)
-    h_at_p = lambda TT: gas.enthalpy(TT, gas.density(p, TT))
+    def h_at_p(TT):
+        return gas.enthalpy(TT, gas.density(p, TT))
+
     assert _central(h_at_p, T, hT) == pytest.approx(gas.cp(T, rho), rel=1e-6)
     assert gas.enthalpy(T, rho) == pytest.approx(gas.internal_energy(T, rho) + p / rho, rel=1e-12)
 

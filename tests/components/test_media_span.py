@@ -48,7 +48,7 @@ def relative(a, b):
 
 
 def test_pressure_and_density_match_coolprop(reference):
-    eos = SpanNitrogen()  # the default constant-cv0 ideal part does not affect p(T, rho)
+    eos = SpanNitrogen(ideal="constant")  # the ideal part does not affect p(T, rho)
     assert relative(eos.pressure(T_GRID, reference["rho"]), P_GRID).max() <= 1e-6
     assert relative(eos.density(P_GRID, T_GRID), reference["rho"]).max() <= 1e-6
 
@@ -111,11 +111,11 @@ def test_data_file_provenance_and_constants():
     assert eos.rho_r == pytest.approx(11.1839 * 28.01348, rel=1e-12)
 
 
-def test_default_ideal_part_is_constant_cv():
-    eos = SpanNitrogen()
+def test_constant_cv_ideal_part():
+    eos = SpanNitrogen(ideal="constant")
     # at vanishing density only the ideal part remains: c_v -> 5/2 R/M
     assert eos.cv(300.0, 1e-6) == pytest.approx(eos.fluid.cv0, rel=1e-8)
-    assert SpanNitrogen(cv0=700.0).cv(300.0, 1e-6) == pytest.approx(700.0, rel=1e-8)
+    assert SpanNitrogen(cv0=700.0, ideal="constant").cv(300.0, 1e-6) == pytest.approx(700.0, rel=1e-8)
 
 
 def test_span_validation():
