@@ -27,7 +27,7 @@ PROVENANCE = (
     "J. Phys. Chem. Ref. Data 29(6), 1361-1433."
 )
 
-# Term types the loader in components/media/span.py implements.
+# Term types components/media/reduced.py implements (sympy expression and numeric derivatives).
 KNOWN_RESIDUAL = {"ResidualHelmholtzPower", "ResidualHelmholtzGaussian"}
 KNOWN_IDEAL = {
     "IdealGasHelmholtzLead",
