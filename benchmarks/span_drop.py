@@ -4,8 +4,9 @@ Goal (issue 11, goal 3): the Span drop simulate takes at most 3x the PR drop on 
 same strut (compile excluded); main at 120ccd6 took PR 0.06 s, Span 1.46 s (24x).
 
 Measured in the same run, for eos in ("pr", "span"):
-* first  — the simulate inside the first ``drop_test`` of the process (drop_test time minus
-  its System.compile), which pays every lazy set-up of the EOS's Python evaluation;
+* first  — the simulate inside the first ``drop_test`` of the EOS in the process (drop_test
+  time minus its System.compile, after an ideal-gas drop has paid the process-wide one-offs),
+  which pays every lazy set-up of the EOS's Python evaluation;
 * repeat — the best of REPEAT further simulates of the same compiled model with the
   arguments drop_test uses, PR and Span interleaved so both see the same machine load.
 
@@ -67,6 +68,7 @@ def first_drop(eos: str):
 
 
 def main() -> None:
+    first_drop("ideal")  # process-wide one-offs (solver driver, imports) before either EOS is timed
     runs = {eos: first_drop(eos) for eos in ("pr", "span")}
     best = {eos: float("inf") for eos in runs}
     for _ in range(REPEAT):
