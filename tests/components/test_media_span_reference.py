@@ -6,9 +6,12 @@ its constant-c_v0 variant against the closed-form ideal gas; the direct
 import numpy as np
 import pytest
 import sympy as sp
+from bondsim.components import Fixed, FixedTemperature, GasChamber, HeatTransfer, Position
 from bondsim.components.media import SpanNitrogen, make_eos
 from bondsim.components.media.base import P_REF, PROPERTY_UNITS, T_REF, T_SYM, V_SYM
 
+import bondsim as bs
+from bondsim.flatten import check_units, flatten
 from bondsim.units import dimension_of, parse_unit
 
 CP = pytest.importorskip("CoolProp.CoolProp")
@@ -153,3 +156,22 @@ def test_property_functions_declare_units_and_use_the_direct_values():
     Ta, va = np.array([300.0, 500.0]), np.array([0.01, 0.002])
     assert np.allclose(imp["p"](Ta, va), eos.pressure(Ta, 1 / va), rtol=1e-15, atol=0)
     assert np.allclose(imp["dpdT_v"](Ta, va), eos.dpdT_v(Ta, 1 / va), rtol=1e-15, atol=0)
+
+
+def test_gas_chamber_eos_equations_pass_the_unit_check_with_declared_units():
+    """With Span's opaque property functions, the chamber's EOS equations (p, u, s, first law),
+    exempt from the unit check today, are dimensionally consistent by the declared units."""
+    system = bs.System("units")
+    gas = system.add(GasChamber("gas", eos=SpanNitrogen(), V0=1e-3, p0=1e6, area=1e-3))
+    ground, piston = system.add(Fixed("ground")), system.add(Position("piston", s=0.0))
+    wall, ambient = system.add(HeatTransfer("wall", G=5.0)), system.add(FixedTemperature("ambient"))
+    system.connect(gas.housing, ground.flange)
+    system.connect(gas.wall, piston.flange)
+    system.connect(gas.heat, wall.port_a)
+    system.connect(wall.port_b, ambient.port)
+    flat = flatten(system)
+    with_eos = [eq for eq in flat.equations if any(hasattr(f, "_imp_") for f in eq.rhs.atoms(sp.Function))]
+    assert len(with_eos) == 4  # p, u, s_gas and the first law
+    for eq in with_eos:
+        eq.check_units = True
+    check_units(flat)  # raises UnitError on a mismatch
