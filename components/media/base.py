@@ -191,15 +191,13 @@ class _LazyFunctions(dict):
 class HelmholtzEOS(abc.ABC):
     """Base class of all gas equations of state.
 
+    Subclasses implement :meth:`helmholtz`; everything else is derived. Each
+    declares its range of validity, :attr:`validity`.
+
     Parameters
     ----------
-    fluid : Fluid
-        Fluid constants (molar mass [kg/mol], Tc [K], pc [Pa], omega [-], cv0 [J/(kg K)]).
-    cv0 : float, optional
-        Ideal-gas isochoric heat capacity [J/(kg K)] of the default ideal part;
-        overrides ``fluid.cv0``.
-
-    Subclasses implement :meth:`helmholtz`; everything else is derived.
+    fluid [-]: fluid constants: molar mass [kg/mol], Tc [K], pc [Pa], omega [-], cv0 [J/(kg*K)]
+    cv0 [J/(kg*K)]: ideal-gas isochoric heat capacity of the constant-c_v ideal part (default ``fluid.cv0``)
     """
 
     #: Human-readable EOS name.

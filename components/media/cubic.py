@@ -31,18 +31,13 @@ class CubicEOS(HelmholtzEOS):
 
     Parameters
     ----------
-    fluid : Fluid
-        Critical temperature Tc [K], critical pressure pc [Pa], acentric factor
-        omega [-], specific gas constant r [J/(kg K)] and default cv0 [J/(kg K)].
-    cv0 : float, optional
-        Ideal-gas isochoric heat capacity [J/(kg K)], overrides ``fluid.cv0``.
+    fluid [-]: fluid constants: Tc [K], pc [Pa], omega [-], r [J/(kg*K)] and the default cv0
+    cv0 [J/(kg*K)]: constant ideal-gas isochoric heat capacity (default ``fluid.cv0``)
 
-    Attributes
-    ----------
-    a : float
-        Attraction parameter [Pa m^6/kg^2].
-    b : float
-        Co-volume [m^3/kg]; states need v > b.
+    Variables
+    ---------
+    a [Pa*m^6/kg^2]: attraction parameter (derived)
+    b [m^3/kg]: co-volume (derived); states need v > b, the declared ``validity``
     """
 
     omega_a: float
@@ -127,7 +122,10 @@ class VanDerWaals(CubicEOS):
     (p + a/v^2)(v - b) = r T,  a = 27 r^2 Tc^2 / (64 pc),  b = r Tc / (8 pc);
     a_r = -r T ln(1 - b/v) - a/v.
 
-    Parameters: ``fluid`` (Tc [K], pc [Pa], r [J/(kg K)]), ``cv0`` [J/(kg K)].
+    Parameters
+    ----------
+    fluid [-]: fluid constants: Tc [K], pc [Pa], r [J/(kg*K)] and the default cv0
+    cv0 [J/(kg*K)]: constant ideal-gas isochoric heat capacity (default ``fluid.cv0``)
     """
 
     name = "van der Waals"
@@ -162,7 +160,10 @@ class RedlichKwongSoave(_SoaveCubic):
     alpha = (1 + m (1 - sqrt(T/Tc)))^2,  m = 0.48 + 1.574 omega - 0.176 omega^2;
     a_r = -r T ln(1 - b/v) - (a alpha / b) ln(1 + b/v).
 
-    Parameters: ``fluid`` (Tc [K], pc [Pa], omega [-], r [J/(kg K)]), ``cv0`` [J/(kg K)].
+    Parameters
+    ----------
+    fluid [-]: fluid constants: Tc [K], pc [Pa], omega [-], r [J/(kg*K)] and the default cv0
+    cv0 [J/(kg*K)]: constant ideal-gas isochoric heat capacity (default ``fluid.cv0``)
     """
 
     name = "Redlich-Kwong-Soave"
@@ -183,7 +184,10 @@ class PengRobinson(_SoaveCubic):
     alpha as RKS with m = 0.37464 + 1.54226 omega - 0.26992 omega^2;
     a_r = -r T ln(1 - b/v) - a alpha / (2 sqrt2 b) ln((v + (1+sqrt2) b) / (v + (1-sqrt2) b)).
 
-    Parameters: ``fluid`` (Tc [K], pc [Pa], omega [-], r [J/(kg K)]), ``cv0`` [J/(kg K)].
+    Parameters
+    ----------
+    fluid [-]: fluid constants: Tc [K], pc [Pa], omega [-], r [J/(kg*K)] and the default cv0
+    cv0 [J/(kg*K)]: constant ideal-gas isochoric heat capacity (default ``fluid.cv0``)
     """
 
     name = "Peng-Robinson"

@@ -27,20 +27,14 @@ class Fluid:
 
     Parameters
     ----------
-    name : str
-        Fluid name, e.g. ``"nitrogen"``.
-    molar_mass : float
-        Molar mass M [kg/mol].
-    Tc : float
-        Critical temperature [K].
-    pc : float
-        Critical pressure [Pa].
-    omega : float
-        Acentric factor [-], seed paper eq. 35. Only required to be finite:
-        quantum gases (He, H2) have a negative acentric factor.
-    cv0 : float, optional
-        Constant ideal-gas isochoric heat capacity [J/(kg K)]; defaults to the
-        rigid diatomic value 5/2 R/M (translation + rotation, vibration frozen).
+    name [-]: fluid name, e.g. ``"nitrogen"``
+    molar_mass [kg/mol]: molar mass M
+    Tc [K]: critical temperature
+    pc [Pa]: critical pressure
+    omega [-]: acentric factor, seed paper eq. 35; only required to be finite
+        (quantum gases such as He and H2 have a negative one)
+    cv0 [J/(kg*K)]: constant ideal-gas isochoric heat capacity; default the rigid
+        diatomic value 5/2 R/M (translation + rotation, vibration frozen)
     """
 
     name: str

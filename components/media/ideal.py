@@ -13,12 +13,12 @@ class IdealGas(HelmholtzEOS):
 
     a(T, v) = a0(T, v) (no residual part), so u = cv0 (T - T0) and c_p - c_v = r.
 
+    Valid for every T > 0 and v > 0 (``validity``).
+
     Parameters
     ----------
-    fluid : Fluid
-        Supplies r = R/M [J/(kg K)] and the default cv0 [J/(kg K)].
-    cv0 : float, optional
-        Isochoric heat capacity [J/(kg K)], overrides ``fluid.cv0``.
+    fluid [-]: supplies r = R/M [J/(kg*K)] and the default cv0
+    cv0 [J/(kg*K)]: constant isochoric heat capacity (default ``fluid.cv0``)
     """
 
     name = "ideal gas"

@@ -32,20 +32,13 @@ class HydraulicOil:
 
     Parameters
     ----------
-    rho0 : float
-        Density at (p0, T0) [kg/m^3].
-    T0 : float
-        Reference temperature [K].
-    p0 : float
-        Reference pressure [Pa].
-    bulk_modulus : float
-        Isothermal bulk modulus beta_T at p0 [Pa].
-    expansion : float
-        Isobaric volumetric expansion coefficient alpha_P [1/K].
-    cp : float
-        Isobaric specific heat capacity [J/(kg K)].
-    bulk_modulus_slope : float
-        d beta / d p [-]; 0 (default) for a constant bulk modulus, typically 5..12 for oils.
+    rho0 [kg/m^3]: density at (p0, T0)
+    T0 [K]: reference temperature
+    p0 [Pa]: reference pressure
+    bulk_modulus [Pa]: isothermal bulk modulus beta_T at p0
+    expansion [1/K]: isobaric volumetric expansion coefficient alpha_P
+    cp [J/(kg*K)]: isobaric specific heat capacity
+    bulk_modulus_slope [-]: d beta / d p; 0 (default) for a constant bulk modulus, typically 5..12 for oils
     """
 
     name = "hydraulic oil"
