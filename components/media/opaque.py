@@ -32,8 +32,16 @@ from .base import ARGUMENT_UNITS, PROPERTY_UNITS
 #: Properties evaluated together (what the first law and the wall force need).
 CORE = ("cv", "dpdT_v", "p")
 
+#: Version of the derivation of u, s, c_v, ... from a (bump when it changes: printed C is cached by name).
+DERIVATION = "u by Gibbs-Helmholtz, expanded at the top level only (2)"
+
 #: States kept by the memo of direct evaluations (one per gas chamber sharing the EOS, with room).
 MEMO_STATES = 8
+
+
+def group_keys(key: str) -> tuple[str, ...]:
+    """The properties evaluated together with ``key`` (its group), in a fixed order."""
+    return CORE if key in CORE else (key,)
 
 
 def derivative_unit(key: str, suffix: tuple[str, ...]) -> str:
@@ -83,7 +91,10 @@ class OpaqueProperties:
         self._expressions = expressions
         self._direct = _DirectValues(direct) if direct is not None else None
         self._args = (T_sym, v_sym)
-        digest = hashlib.sha1(repr([(k, sp.srepr(expressions[k])) for k in ("a", "p")]).encode()).hexdigest()[:8]
+        # the name (and so native code's cache of printed functions) follows the defining expressions
+        # and the way the others are derived from them
+        defining = [DERIVATION] + [(k, sp.srepr(expressions[k])) for k in ("a", "p")]
+        digest = hashlib.sha1(repr(defining).encode()).hexdigest()[:8]
         self._tag = f"{tag}_{digest}"
         self._classes = {}  # (key, derivative suffix) -> Function class
         self._groups = {}  # (keys, suffix) -> _Group, compiled on first numeric call
@@ -121,7 +132,14 @@ class OpaqueProperties:
                 # the symbolic body, for native code (bondsim.native prints it as a C function)
                 return factory.expression(key, suffix), factory._args
 
-            name = f"{self._tag}_{key}" + "".join(f"__d{q}" for q in suffix)
+            keys = group_keys(key)
+
+            def c_group_expressions():
+                # the bodies of this function's group, in c_group order (one cse serves them all)
+                return [factory.expression(k, suffix) for k in keys], factory._args
+
+            marks = "".join(f"__d{q}" for q in suffix)
+            name = f"{self._tag}_{key}{marks}"
             self._classes[key, suffix] = type(
                 name,
                 (sp.Function,),
@@ -132,6 +150,9 @@ class OpaqueProperties:
                     "_latex": _latex,
                     "is_real": True,
                     "c_expression": staticmethod(c_expression),
+                    # (group name, index, size): functions a code generator may evaluate together
+                    "c_group": (f"{self._tag}_{'_'.join(keys)}{marks}", keys.index(key), len(keys)),
+                    "c_group_expressions": staticmethod(c_group_expressions),
                     "bondsim_unit": derivative_unit(key, suffix),
                     "bondsim_arg_units": ARGUMENT_UNITS,
                     "bondsim_arg_unit": ARGUMENT_UNITS[0],
@@ -148,7 +169,7 @@ class OpaqueProperties:
         return numeric
 
     def _group(self, key, suffix):
-        keys = CORE if key in CORE else (key,)
+        keys = group_keys(key)
         if (keys, suffix) not in self._groups:
             self._groups[keys, suffix] = _Group(list(keys), [self.expression(k, suffix) for k in keys], self._args)
         return self._groups[keys, suffix]

@@ -175,3 +175,20 @@ def test_gas_chamber_eos_equations_pass_the_unit_check_with_declared_units():
     for eq in with_eos:
         eq.check_units = True
     check_units(flat)  # raises UnitError on a mismatch
+
+
+def test_property_functions_declare_their_evaluation_groups():
+    """p, c_v and (dp/dT)_v (per derivative order) form one group a code generator may evaluate
+    together; each member's body is the group's entry at its index."""
+    eos = SpanNitrogen()
+    T, v = sp.symbols("T v", positive=True)
+    funcs = eos.property_functions(T, v)
+    core = [funcs[k].func for k in ("cv", "dpdT_v", "p")]
+    assert len({f.c_group[0] for f in core}) == 1 and sorted(f.c_group[1] for f in core) == [0, 1, 2]
+    assert funcs["u"].func.c_group[2] == 1 and funcs["u"].func.c_group[0] != core[0].c_group[0]
+    dp_dT = sp.diff(funcs["p"], T).func
+    assert dp_dT.c_group[0] != core[0].c_group[0]
+    for f in (*core, dp_dT):
+        exprs, args = f.c_group_expressions()
+        body, body_args = f.c_expression()
+        assert args == body_args and exprs[f.c_group[1]] == body
