@@ -97,14 +97,17 @@ class ValidityRange:
                 f"[{self.T_min}, {self.T_max}] K of the equation of state"
             )
 
-    def check_pressure(self, owner: str, p: np.ndarray, T: np.ndarray | None = None, rho: np.ndarray | None = None):
-        """MediumRangeError naming ``owner`` for a pressure p [Pa] above ``p_max`` (and the state
-        T [K], rho [kg/m^3] it was computed from, if given)."""
+    def check_pressure(self, owner: str, p: np.ndarray, state: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """MediumRangeError naming ``owner`` for a pressure p [Pa] above ``p_max`` (and the
+        state (T [K], rho [kg/m^3]) it was computed from, if given)."""
         bad = p > self.p_max
         if bad.any():
-            state = "" if T is None else f" at T = {_first_bad(T, bad)!r} K, rho = {_first_bad(rho, bad)!r} kg/m^3"
+            where = ""
+            if state is not None:
+                T, rho = state
+                where = f" at T = {_first_bad(T, bad)!r} K, rho = {_first_bad(rho, bad)!r} kg/m^3"
             raise MediumRangeError(
-                f"{owner}: p = {_first_bad(p, bad):.6g} Pa{state} above the range limit {self.p_max!r} Pa "
+                f"{owner}: p = {_first_bad(p, bad):.6g} Pa{where} above the range limit {self.p_max!r} Pa "
                 "of the equation of state"
             )
 
@@ -178,7 +181,7 @@ class _PropertyExpressions(Mapping):
 class _LazyFunctions(dict):
     """numpy functions f(T, v) of the cached expressions, lambdified on first use."""
 
-    def __init__(self, expressions: dict[str, sp.Expr]):
+    def __init__(self, expressions: Mapping[str, sp.Expr]):
         super().__init__()
         self._expressions = expressions
 
@@ -208,7 +211,7 @@ class HelmholtzEOS(abc.ABC):
             raise ParameterError(f"{type(self).__name__}: fluid must be a Fluid, got {fluid!r}")
         self.fluid = fluid
         owner = type(self).__name__
-        self.cv0 = fluid.cv0 if cv0 is None else _require_positive(owner, "cv0", cv0)
+        self.cv0: float = _require_positive(owner, "cv0", fluid.cv0 if cv0 is None else cv0)
 
     # -- definition -------------------------------------------------------------------
 
@@ -320,7 +323,7 @@ class HelmholtzEOS(abc.ABC):
         values = direct(T, v) if direct is not None else {key: self._numeric[key](T, v)}
         if math.isfinite(self.validity.p_max):
             p = values["p"] if "p" in values else self._numeric["p"](T, v)
-            self.validity.check_pressure(self.name, np.broadcast_to(p, T.shape), T, rho)
+            self.validity.check_pressure(self.name, np.broadcast_to(p, T.shape), (T, rho))
         out = np.array(np.broadcast_to(values[key], T.shape), dtype=float)
         return out[()]
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from bondsim.errors import ParameterError
 
@@ -11,7 +12,7 @@ from bondsim.errors import ParameterError
 R = 8.314462618
 
 
-def _require_positive(owner: str, field: str, value: float) -> float:
+def _require_positive(owner: str, field: str, value: Any) -> float:
     try:
         value = float(value)
     except (TypeError, ValueError):

@@ -96,8 +96,8 @@ class OpaqueProperties:
         defining = [DERIVATION] + [(k, sp.srepr(expressions[k])) for k in ("a", "p")]
         digest = hashlib.sha1(repr(defining).encode()).hexdigest()[:8]
         self._tag = f"{tag}_{digest}"
-        self._classes = {}  # (key, derivative suffix) -> Function class
-        self._groups = {}  # (keys, suffix) -> _Group, compiled on first numeric call
+        self._classes: dict[tuple[str, tuple[str, ...]], type] = {}  # (key, derivative suffix) -> Function class
+        self._groups: dict[tuple[tuple[str, ...], tuple[str, ...]], _Group] = {}  # compiled on first numeric call
 
     def __call__(self, key, T, v):
         return self._function(key, ())(T, v)
