@@ -139,13 +139,80 @@ def _options(rng: random.Random) -> dict:
     return options
 
 
+def _tree(rng: random.Random, system: bs.System, case: Case) -> None:
+    """A physically plausible network: a mechanical tree on the ground with a mass at every new
+    node, chambers whose walls ride on it, orifices between chambers, heat paths to walls."""
+    ground = system.add(Fixed("ground")).flange
+    nodes = [ground]
+    two_ports = ("spring", "damper", "stop", "friction", "link")
+    for k in range(rng.randint(1, 4)):
+        element = _two_port(rng, rng.choice(two_ports), f"e{k}")
+        mass = system.add(
+            Mass(f"m{k}", m=_scale(rng, 1.0), g=rng.choice((0.0, 9.81)), s_start=rng.uniform(-1e-3, 1e-3))
+        )
+        system.add(element)
+        system.connect(rng.choice(nodes), element.flange_a)
+        system.connect(element.flange_b, mass.flange)
+        nodes.append(mass.flange)
+        case.description += [type(element).__name__, "Mass"]
+    if rng.random() < 0.4:
+        system.connect(rng.choice(nodes[1:]), system.add(Force("push", F=rng.uniform(-50, 50))).flange)
+    _chambers(rng, system, case, nodes)
+
+
+def _two_port(rng: random.Random, kind: str, name: str):
+    return {
+        "spring": lambda: Spring(name, k=_scale(rng, 1e3)),
+        "damper": lambda: Damper(name, d=_scale(rng, 10.0)),
+        "stop": lambda: EndStop(name, x_min=-0.01, x_max=0.01, Kb=_scale(rng, 1e5), Db=10.0),
+        "friction": lambda: KarnoppFriction(name, F_S=_scale(rng, 5.0), F_C=_scale(rng, 2.0), F_V=rng.uniform(0, 1)),
+        "link": lambda: RigidLink(name, length=rng.uniform(0, 0.1)),
+    }[kind]()
+
+
+def _chambers(rng: random.Random, system: bs.System, case: Case, nodes: list) -> None:
+    fluid = []
+    for k in range(rng.randint(0, 2)):
+        if rng.random() < 0.5:
+            chamber = OilChamber(f"oil{k}", V0=_scale(rng, 1e-3), area=_scale(rng, 1e-4), p_start=_scale(rng, 1e6))
+        else:
+            eos = rng.choice(("ideal", "vdw", "rks", "pr"))
+            chamber = GasChamber(
+                f"gas{k}",
+                eos=eos,
+                V0=_scale(rng, 1e-3),
+                p0=_scale(rng, 1e6),
+                area=_scale(rng, 1e-4),
+                liquid=rng.random() < 0.5,
+            )
+        system.add(chamber)
+        system.connect(rng.choice(nodes[1:]), chamber.wall)
+        system.connect(nodes[0], chamber.housing)
+        fluid.append(chamber)
+        case.description.append(type(chamber).__name__)
+        if rng.random() < 0.5:
+            wall, link = system.add(FixedTemperature(f"wall{k}", T=_scale(rng, 300))), system.add(HeatTransfer(f"h{k}"))
+            system.connect(chamber.heat, link.port_a)
+            system.connect(link.port_b, wall.port)
+    liquid = [c for c in fluid if "liquid" in c.ports or "port_a" in c.ports]
+    if len(liquid) == 2:
+        orifice = system.add(Orifice("orifice", Cd=rng.uniform(0.5, 0.9)))
+        ends = [c.ports.get("port_a") or c.ports["liquid"] for c in liquid]
+        system.connect(ends[0], orifice.port_a)
+        system.connect(orifice.port_b, ends[1])
+        case.description.append("Orifice")
+
+
 def random_case(rng: random.Random) -> Case:
-    """Draw one random network and its simulation options."""
+    """Draw one network — a plausible tree (60 %) or random wiring (40 %) — and its options."""
     case = Case(None, _options(rng))
     try:
         system = bs.System("fuzz")
-        _components(rng, system, case)
-        _connect(rng, system)
+        if rng.random() < 0.6:
+            _tree(rng, system, case)
+        else:
+            _components(rng, system, case)
+            _connect(rng, system)
         case.system = system
     except bs.BondsimError as exc:  # a component refused its (random) arguments
         case.build_error = exc
