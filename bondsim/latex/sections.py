@@ -1,0 +1,156 @@
+"""The sections of a LaTeX model document: headings, descriptions, tables, boundary text,
+and the bodies of the flattened and the reduced system."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..symbols import der
+from .layout import Row, seed_references
+from .names import escape_text, number_latex, split_der, texttt, unit_latex
+from .printer import Printer, tidy
+
+# ---------------------------------------------------------------------------------------------
+# text helpers
+
+
+def texttt_path(name: str) -> str:
+    """A dotted name in typewriter type that may break after its dots and underscores."""
+    return texttt(name).replace(".", r".\allowbreak{}").replace(r"\_", r"\_\allowbreak{}")
+
+
+def component_heading(flat: Any, origin: str) -> str:
+    """``\\subsection*`` of a component: its path, class, docstring summary and seed equations."""
+    if origin == "connection":
+        return "\\subsection*{Connections}\n"
+    comp = flat.components.get(origin) or (flat.components.get("") if origin == flat.name else None)
+    out = rf"\subsection*{{Component {texttt(origin or '(top level)')}}}" + "\n"
+    if comp is None:
+        return out
+    doc = (type(comp).__doc__ or "").strip()
+    summary = doc.split("\n\n", 1)[0].replace("\n", " ")
+    refs = seed_references(doc)
+    line = rf"\textit{{{escape_text(type(comp).__name__)}}}"
+    if summary:
+        line += ": " + escape_text(summary)
+    if refs:
+        line += " Seed paper: eq.~" + ", ".join(refs) + "."
+    return out + line + "\n"
+
+
+def equation_note(eq: Any, flat: Any) -> str:
+    """Description of a flat equation: its label, else what its left-hand side defines."""
+    label = eq.label or ""
+    if not label:
+        target = eq.lhs
+        rate = isinstance(target, der)
+        if rate:
+            target = target.args[0]
+        info = flat.variables.get(getattr(target, "name", ""))
+        if info is not None and info.description:
+            label = ("rate of change of " if rate else "") + info.description
+    return escape_text(label)
+
+
+def variable_note(var: Any, flat: Any, prefix: str = "") -> str:
+    """What an assignment ``var := …`` computes, from the variable's description."""
+    base, order = split_der(var.name)
+    info = flat.variables.get(base)
+    what = info.description if info is not None and info.description else base
+    if order:
+        what = ("rate of change of " if order == 1 else f"derivative {order} of ") + what
+    return prefix + escape_text(what)
+
+
+def inline_list(texs: Any) -> str:
+    return ", ".join(f"${t}$" for t in texs)
+
+
+# ---------------------------------------------------------------------------------------------
+# tables
+
+
+def _longtable(spec: str, header: str, rows: list[str]) -> str:
+    lines = [rf"\begin{{longtable}}{{{spec}}}", r"\hline", header + r" \\", r"\hline", r"\endhead"]
+    lines += [r"\hline", r"\endfoot"] + rows + [r"\end{longtable}"]
+    return "\n".join(lines) + "\n"
+
+
+def parameter_table(flat: Any, p: Printer) -> str:
+    if not flat.parameters:
+        return "No parameters.\n"
+    rows = [
+        f"${p.namer.name(name)}$ & {number_latex(info.value)} & {unit_latex(info.unit)} & "
+        f"{escape_text(info.description)} ({texttt_path(name)}) \\\\"
+        for name, info in flat.parameters.items()
+    ]
+    return _longtable(r"@{}l l l p{0.5\textwidth}@{}", "symbol & value & unit & description", rows)
+
+
+def variable_table(flat: Any, p: Printer, names: list[str] | None = None) -> str:
+    names = list(flat.variables) if names is None else names
+    if not names:
+        return ""
+    rows = []
+    for name in names:
+        info = flat.variables[name]
+        rows.append(
+            f"${p.namer.name(name)}$ & {escape_text(info.description)} ({texttt_path(name)}) & "
+            f"{unit_latex(info.unit)} \\\\"
+        )
+    return _longtable(r"@{}l p{0.6\textwidth} l@{}", "symbol & description & unit", rows)
+
+
+def mode_table(flat: Any, p: Printer) -> str:
+    rows = []
+    for name, m in flat.modes.items():
+        values = ", ".join(number_latex(v) for v in m.values)
+        rows.append(f"${p.namer.name(name)}$ & {escape_text(m.description)} ({texttt_path(name)}) & {values} \\\\")
+    return _longtable(r"@{}l p{0.6\textwidth} l@{}", "symbol & description & values", rows)
+
+
+def nomenclature(flat: Any, p: Printer) -> str:
+    """Every symbol with its description and unit (the seed's Designation / Denotation / Unit)."""
+    out = [r"\section*{Nomenclature}", r"\subsection*{Variables}", variable_table(flat, p)]
+    if flat.modes:
+        out += [r"\subsection*{Modes}", "Discrete states switched by events; 1 means the named state holds.\n"]
+        out.append(mode_table(flat, p))
+    out += [r"\subsection*{Parameters}", parameter_table(flat, p)]
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------------------------------
+# the document
+
+
+def unconnected_ports(flat: Any) -> list[str]:
+    """Ports in no connection set (their flat connection 'set' has one member)."""
+    out = []
+    for eq in flat.equations:
+        if eq.origin == "connection" and eq.label.startswith("connection {") and "," not in eq.label:
+            name = eq.label[len("connection {") : -1]
+            if name not in out:
+                out.append(name)
+    return out
+
+
+def boundary_text(flat: Any) -> str:
+    """The closing of a model documented on its own: which ports are left free."""
+    free = unconnected_ports(flat)
+    if not free:
+        return ""
+    items = []
+    for name in free:
+        owner, _, port = name.rpartition(".")
+        comp = flat.components.get(owner)
+        desc = getattr(getattr(comp, "ports", {}).get(port), "description", "") if comp is not None else ""
+        items.append(texttt_path(name) + (f" ({escape_text(desc)})" if desc else ""))
+    return (
+        "The model is documented on its own, connected to nothing: each port left unconnected "
+        "takes its default, a zero through variable (a free end that carries no force, mass flow "
+        "or heat flow). Unconnected: " + ", ".join(items) + ".\n"
+    )
+
+
+def equation_rows(eqs: list, flat: Any) -> list[Row]:
+    return [Row(tidy(eq.lhs), tidy(eq.rhs), equation_note(eq, flat)) for eq in eqs]
