@@ -54,6 +54,7 @@ def main(argv=None):
     )
     lx.add_argument("--flat", action="store_true", help="flattened equations instead of the reduced system")
     lx.add_argument("-o", "--output", default="strut.tex", help="output .tex file (default strut.tex)")
+    lx.add_argument("--pdf", action="store_true", help="also compile the .tex to PDF with pdflatex (must be installed)")
     info = sub.add_parser("info", help="parameters, states and equation count of a strut")
     info.add_argument("strut", help="strut TOML path or shipped name")
     info.add_argument(
@@ -121,22 +122,12 @@ def _run(args):
                 print(f"  {key} = {value:.6g}")
         return 0
     if args.command == "latex":
-        from . import System
+        from .latex import export_latex
 
         strut = load_strut(args.strut, eos=args.eos)
-        from .components import Fixed, Force
-
-        system = System("strut_model")
-        system.add(strut)
-        g, f = system.add(Fixed("ground")), system.add(Force("load", F=0.0))
-        system.connect(g.flange, strut.flange_a)
-        from .components import Mass
-
-        rod = system.add(Mass("rod", 50.0))
-        system.connect(f.flange, rod.flange, strut.flange_b)
-        model = system.compile()
-        Path(args.output).write_text(model.latex(flat=args.flat, document=True))
-        print(f"wrote {args.output}")
+        title = strut.params.get("name") or Path(args.strut).stem
+        written = export_latex(strut, args.output, flat=args.flat, pdf=args.pdf, title=title)
+        print(f"wrote {written}")
         return 0
     if args.command == "info":
         strut = load_strut(args.strut, eos=args.eos)

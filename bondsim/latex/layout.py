@@ -290,7 +290,7 @@ class Breaker:
                 clines = self.logic(c, cond_budget - 1.0 if side else budget - 3.0)
                 clines[0] = r"\text{if } " + clines[0]
             ctex = _stack(clines)
-            if side or c is sympy.true:
+            if side or (c is sympy.true and tex_width(vtex) + tex_width(ctex) + 2.2 <= budget):
                 rows.append(f"{vtex} & {ctex}")
             else:
                 rows.append(rf"{vtex} \\ \qquad {ctex}")

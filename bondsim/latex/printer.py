@@ -145,18 +145,26 @@ class Printer(LatexPrinter):
         return parts, r"\wedge" if kind == "And" else r"\vee"
 
     def _simplified(self, cond: Any) -> tuple[Any, dict]:
+        """The condition over named-state symbols, simplified: modes first become symbols (sympy
+        would rewrite their encodings), then logic and ranges of plain relations simplify together
+        (``x ≥ 1 ∧ x > 0`` → ``x ≥ 1``), then the plain relations become symbols too."""
         states: dict[sympy.Symbol, ModeState] = {}
-        replaced = cond.xreplace(self._atom_map(cond, states))
+        keys: dict[tuple, sympy.Symbol] = {}
+        replaced = cond.xreplace(self._atom_map(cond, states, keys, modes_only=True))
+        if len(replaced.atoms(Relational)) + len(states) <= _MAX_LOGIC_ATOMS:
+            replaced = sympy.simplify(replaced)
+        replaced = replaced.xreplace(self._atom_map(replaced, states, keys, modes_only=False))
         if len(states) <= _MAX_LOGIC_ATOMS:
             replaced = simplify_logic(replaced)
         return replaced, states
 
-    def _atom_map(self, cond: Any, states: dict) -> dict:
+    def _atom_map(self, cond: Any, states: dict, keys: dict, modes_only: bool) -> dict:
         """Relational atom → Boolean symbol (or its negation) of a named state."""
-        keys: dict[tuple, sympy.Symbol] = {}
         mapping = {}
         for rel in sorted(cond.atoms(Relational), key=sympy.default_sort_key):
             key, negated, state = self._classify(rel)
+            if modes_only and key[0] == "relational":
+                continue
             if key not in keys:
                 keys[key] = sympy.Symbol(f"_state{len(keys)}")
                 states[keys[key]] = state

@@ -1,9 +1,11 @@
-"""The sections of a LaTeX model document: headings, descriptions, tables, boundary text,
-and the bodies of the flattened and the reduced system."""
+"""The parts of a LaTeX model document: component headings, equation descriptions, the
+nomenclature tables and the text that names a model's unconnected ports."""
 
 from __future__ import annotations
 
 from typing import Any
+
+import sympy
 
 from ..symbols import der
 from .layout import Row, seed_references
@@ -39,17 +41,21 @@ def component_heading(flat: Any, origin: str) -> str:
 
 
 def equation_note(eq: Any, flat: Any) -> str:
-    """Description of a flat equation: its label, else what its left-hand side defines."""
-    label = eq.label or ""
-    if not label:
-        target = eq.lhs
-        rate = isinstance(target, der)
-        if rate:
-            target = target.args[0]
-        info = flat.variables.get(getattr(target, "name", ""))
-        if info is not None and info.description:
-            label = ("rate of change of " if rate else "") + info.description
-    return escape_text(label)
+    """Description of a flat equation: its label, else what its left-hand side defines (the
+    variable, or the one derivative it contains), else the component class it comes from."""
+    if eq.label:
+        return escape_text(eq.label)
+    target, rate = eq.lhs, isinstance(eq.lhs, der)
+    if not isinstance(target, (sympy.Symbol, der)) and isinstance(target, sympy.Basic):
+        ders = [d for d in target.atoms(der) if isinstance(d.args[0], sympy.Symbol)]
+        target, rate = (ders[0], True) if len(ders) == 1 else (target, False)
+    if isinstance(target, der):
+        target = target.args[0]
+    info = flat.variables.get(getattr(target, "name", ""))
+    if info is not None and info.description:
+        return escape_text(("rate of change of " if rate else "") + info.description)
+    comp = flat.components.get(eq.origin)
+    return escape_text(f"equation of {type(comp).__name__}" if comp is not None else "equation")
 
 
 def variable_note(var: Any, flat: Any, prefix: str = "") -> str:

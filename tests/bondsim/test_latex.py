@@ -1,5 +1,6 @@
 """LaTeX export (bondsim.latex): readable names, grouping, tables, and a pdflatex build."""
 
+import functools
 import re
 import shutil
 import subprocess
@@ -159,7 +160,7 @@ def test_flat_grouped_by_component_with_every_equation():
     model = msd()
     tex = model.latex(flat=True)
     for comp in ("ground", "spring", "damper", "body"):
-        assert r"\subsection*{Component \texttt{%s}}" % comp in tex
+        assert rf"\subsection*{{Component \texttt{{{comp}}}}}" in tex
     assert r"\subsection*{Connections}" in tex
     assert len(re.findall(r"(?<!\\)&=", tex)) == len(model.flat.equations) == 16
     assert r"m_{\mathrm{body}} \dot{v}_{\mathrm{body}} &= " in tex
@@ -255,3 +256,187 @@ def test_document_compiles_with_pdflatex(case, tmp_path):
     assert (tmp_path / "model.pdf").stat().st_size > 0
     log = (tmp_path / "model.log").read_text(errors="replace")
     assert "Missing character" not in log
+
+
+# -- issue 14: a document fit for a report ----------------------------------------------------
+
+needs_pdflatex = pytest.mark.skipif(
+    shutil.which("pdflatex") is None, reason="pdflatex not on PATH (Debian: apt-get install texlive-latex-base)"
+)
+
+
+def slider():
+    """A block pushed against stick-slip friction: its linear block is split per mode."""
+    from bondsim.components import Force
+    from bondsim.components.friction import KarnoppFriction
+
+    sys = bs.System("slider")
+    ground, seal = sys.add(Fixed("ground")), sys.add(KarnoppFriction("seal", F_S=100.0, F_C=80.0))
+    block, push = sys.add(Mass("block", m=2.0)), sys.add(Force("push", F=50.0))
+    sys.connect(ground.flange, seal.flange_a)
+    sys.connect(seal.flange_b, block.flange, push.flange)
+    return sys
+
+
+def overfull_hboxes(log):
+    """Widths [pt] of the overfull \\hbox warnings in a pdflatex log."""
+    return [float(w) for w in re.findall(r"Overfull \\hbox \(([\d.]+)pt too wide\)", log)]
+
+
+def test_mode_split_conditions_print_as_named_states():
+    from bondsim.latex.document import document_of
+
+    model = slider().compile()
+    pieces = [item.expr for item in model.reduced.sequence if isinstance(getattr(item, "expr", None), sympy.Piecewise)]
+    assert pieces, "the stick/slip block is expected to be solved per mode"
+    encoded = [c for pw in pieces for _, c in pw.args if c.has(sympy.Rational(1, 4))]
+    assert encoded, "blt encodes the mode case as (m - c)^2 < 1/4"
+    tex = model.latex()
+    assert r"\frac{1}{4}" not in tex and "^{2} <" not in tex
+    assert r"\text{if } \neg\,\mathit{stuck}_{\mathrm{seal}}" in tex  # slipping: not stuck
+    assert "explicit, per mode" in tex  # the BLT table names the mode split
+    assert model.latex(document=True) == document_of(slider())  # API and export give one document
+
+
+def test_logic_of_modes_and_relations():
+    from bondsim.latex.printer import Printer
+    from bondsim.structure import Relation
+
+    stuck, dirn, z0 = sympy.Symbol("f.stuck"), sympy.Symbol("f.direction"), sympy.Symbol("__rel0")
+    x, x_min = sympy.Symbol("s.x"), sympy.Symbol("s.x_min")
+    namer = LatexNamer(["f.stuck", "f.direction", "s.x", "s.x_min"])
+    p = Printer(
+        namer,
+        [Relation(z0, x_min - x, True, "s")],
+        {stuck: (0.0, 1.0), dirn: (-1.0, 1.0), z0: (0.0, 1.0)},
+        parameters=["s.x_min"],
+    )
+    half, quarter = sympy.Rational(1, 2), sympy.Rational(1, 4)
+    s, d, xt, xm = (namer.name(n) for n in ("f.stuck", "f.direction", "s.x", "s.x_min"))
+    assert p.logic(sympy.Lt((stuck - 1) ** 2, quarter)) == s
+    assert p.logic(sympy.Lt(stuck**2, quarter)) == rf"\neg\,{s}"
+    assert p.logic(sympy.Lt((dirn + 1) ** 2, quarter)) == f"{d} = -1"
+    assert p.logic(z0 > half) == f"{xt} < {xm}"  # x_min - x > 0 reads x < x_min
+    assert p.logic(z0 <= half) == rf"{xt} \geq {xm}"
+    both = sympy.And(sympy.Lt((stuck - 1) ** 2, quarter), sympy.Lt((dirn - 1) ** 2, quarter))
+    assert p.logic(both) in (rf"{s} \wedge {d} = 1", rf"{d} = 1 \wedge {s}")
+    # ITE of relations simplifies to plain logic
+    cond = sympy.ITE(x <= 0, sympy.false, x >= 1)
+    assert p.logic(cond) == rf"{xt} \geq 1"
+
+
+def test_numbers_print_as_integers_or_rounded():
+    m, d, y = sympy.symbols("q.m q.direction q.y", real=True)
+    expr = sympy.Float(1.0) * m - sympy.Float(1.0) * d + sympy.Float(2.0) * y**2 + 0.000355418520801335 * y
+    from bondsim.latex.printer import Printer, tidy
+
+    p = Printer(LatexNamer(["q.m", "q.direction", "q.y"]))
+    tex = p.doprint(tidy(expr + 742.007630098453))
+    assert "1.0" not in tex and r"1 \mathit" not in tex
+    assert r"- \mathit{direction}_{\mathrm{q}}" in tex and r"2 y_{\mathrm{q}}^{2}" in tex
+    assert "0.000355419 y" in tex and "742.008" in tex and "742.0076" not in tex  # 6 significant digits
+    assert p.doprint(sympy.Float(2.5e-7) * y) == r"2.5 \times 10^{-7} y_{\mathrm{q}}"
+
+
+def test_long_expressions_are_broken_within_the_budget():
+    from bondsim.latex.layout import Breaker, tex_width
+    from bondsim.latex.printer import Printer
+
+    xs = sympy.symbols("w.x0:30", real=True)
+    p = Printer(LatexNamer([s.name for s in xs]))
+    br = Breaker(p)
+    total = sum(xs[k] * xs[k + 1] for k in range(29))
+    lines = br.fit(total, 30.0)
+    assert len(lines) > 2 and all(tex_width(ln) <= 30.0 for ln in lines)
+    assert all(ln.startswith("+ ") for ln in lines[1:])  # broken at top-level +
+    long_case = sympy.Piecewise((total, xs[0] > 0), (-total, True))
+    cases = br.fit(long_case, 30.0)[0]
+    assert cases.startswith(r"\begin{cases}") and r"\begin{array}" in cases  # values stacked inside the cases
+    assert tex_width(cases) <= 30.0 + 1.5
+
+
+@functools.cache
+def strut_document(eos, flat):
+    from bondsim.models.params import load_strut
+
+    from bondsim.latex.document import document_of
+
+    return document_of(load_strut("naval_two_stage", eos=eos), flat=flat, title="naval_two_stage")
+
+
+@needs_pdflatex
+@pytest.mark.parametrize("flat", [False, True], ids=["reduced", "flat"])
+@pytest.mark.parametrize("eos", ["pr", "span"])
+def test_strut_documents_fit_the_page(tmp_path, eos, flat):
+    """PR prints inline, Span as opaque functions; neither may run off the page."""
+    from bondsim.latex import compile_pdf
+
+    tex = strut_document(eos, flat)
+    if eos == "span":
+        assert r"^{\mathrm{eos}}" in tex  # opaque property functions
+    else:
+        assert r"^{\mathrm{eos}}" not in tex and r"\log" in tex  # the Peng-Robinson terms inline
+    (tmp_path / "strut.tex").write_text(tex, encoding="utf-8")
+    pdf = compile_pdf(tmp_path / "strut.tex")
+    assert pdf.stat().st_size > 10000
+    log = (tmp_path / "strut.log").read_text(errors="replace")
+    assert max(overfull_hboxes(log), default=0.0) <= 5.0, [ln for ln in log.splitlines() if "Overfull" in ln]
+    assert "Missing character" not in log
+
+
+def test_strut_document_traceability():
+    from bondsim.models.params import load_strut
+
+    from bondsim.flatten import flatten
+    from bondsim.structure import reduce
+
+    tex = strut_document("pr", flat=True)
+    root = bs.System("naval_two_stage")
+    root.add(load_strut("naval_two_stage", eos="pr"))
+    flat = flatten(root)
+    # every equation numbered (one unnumbered-free row each) and described
+    rows = [
+        r for body in re.findall(r"\\begin\{align\}(.*?)\\end\{align\}", tex, flags=re.S) for r in body.split("\\\\\n")
+    ]
+    numbered = [r for r in rows if r"\notag" not in r]
+    n_eq = len(flat.equations) + len(flat.initial_equations) + len(flat.events)
+    assert len(numbered) == n_eq == tex.count(r"\eqdesc{")
+    assert r"\eqdesc{first law (internal energy)" in tex or r"\eqdesc{first law" in tex
+    assert "Seed paper: eq.~42\u201343" in tex  # EndStop cites the seed's end-stop equations
+    assert r"pressure dynamics (eq. 8)" in tex
+    # the nomenclature: every variable, mode and parameter with its unit
+    nomen = tex[tex.index(r"\section*{Nomenclature}") :]
+    assert nomen.count(r"\allowbreak") > 0
+    for name in list(flat.variables) + list(flat.parameters) + list(flat.modes):
+        assert texttt_path(name) in nomen, name
+    # the reduced document: states, the BLT order (one row per block), the relations
+    red = strut_document("pr", flat=False)
+    reduced = reduce(flat)
+    blt = red[red.index("Block-lower-triangular order") : red.index("Evaluation sequence")]
+    assert len(re.findall(r"^\d+ & ", blt, flags=re.M)) == len(reduced.sequence)
+    assert r"\subsection*{States}" in red and str(len(reduced.states)) + " states" in red
+    assert r"\mathit{stuck}_{\mathrm{seals}}" in red
+
+
+def texttt_path(name):
+    from bondsim.latex.sections import texttt_path as tp
+
+    return tp(name)
+
+
+def test_strut_on_its_own_has_no_hidden_rig():
+    tex = strut_document("pr", flat=True)
+    assert r"\title{Model naval\_two\_stage: flattened equations}" in tex
+    for hidden in ("rod", "load", "ground"):
+        assert rf"\subsection*{{Component \texttt{{{hidden}}}}}" not in tex
+    assert "unconnected port " + texttt_path("strut.flange_a") in tex
+    assert "Unconnected: " + texttt_path("strut.flange_a") + " (cylinder (aircraft side))" in tex
+
+
+def test_pdf_export_without_pdflatex_says_so(tmp_path, monkeypatch):
+    from bondsim.latex import PdflatexError, export_latex
+
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    with pytest.raises(PdflatexError, match="pdflatex not found on PATH"):
+        export_latex(slider(), tmp_path / "slider.tex", pdf=True)
+    assert (tmp_path / "slider.tex").read_text().startswith(r"\documentclass")

@@ -15,6 +15,7 @@ import csv
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -137,6 +138,41 @@ def test_latex_writes_a_document_that_compiles(tmp_path, flat):
     )
     assert pdf.returncode == 0, pdf.stdout[-3000:]
     assert (tmp_path / "strut.pdf").stat().st_size > 1000
+
+
+def test_latex_pdf_documents_the_strut_alone_as_the_api_does(tmp_path):
+    """--pdf compiles; the document is the API's for the strut on its own, titled by the
+    parameter set's name, with no hidden rig (no ground, rod or load component)."""
+    from bondsim.latex.document import document_of
+
+    run = bondsim("latex", "naval_two_stage", "--eos", "pr", "-o", "strut.tex", "--pdf", cwd=tmp_path)
+    if shutil.which("pdflatex") is None:
+        assert run.returncode == 2 and "pdflatex not found on PATH" in run.stderr
+    else:
+        assert run.returncode == 0, run.stderr
+        assert (tmp_path / "strut.pdf").stat().st_size > 10000 and "wrote strut.pdf" in run.stdout
+    tex = (tmp_path / "strut.tex").read_text()
+    assert tex == document_of(load_strut("naval_two_stage", eos="pr"), title="naval_two_stage")
+    assert r"\title{Model naval\_two\_stage: reduced system}" in tex
+    for hidden in ("ground", "rod", "load"):
+        assert rf"\texttt{{{hidden}}}" not in tex
+
+
+def test_latex_pdf_without_pdflatex_says_so(tmp_path):
+    import os
+
+    env_path = os.pathsep.join(p for p in os.environ["PATH"].split(os.pathsep) if not (Path(p) / "pdflatex").exists())
+    run = subprocess.run(
+        [sys.executable, "-m", "bondsim.cli", "latex", "naval_two_stage", "--flat", "-o", "s.tex", "--pdf"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "PATH": env_path},
+    )
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert "pdflatex not found on PATH; wrote s.tex but no PDF" in run.stderr
+    assert (tmp_path / "s.tex").exists() and not (tmp_path / "s.pdf").exists()
 
 
 # -------------------------------------------------------------------- bad arguments
