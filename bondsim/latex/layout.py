@@ -358,8 +358,9 @@ _SEED = re.compile(r"\beq(?:s?\.|uations?)\s*(\d+(?:\s*[\u2013\-,]\s*\d+)*)", re
 
 
 def seed_references(text: str) -> list[str]:
-    """Seed-paper equation numbers cited in ``text`` (``eq. 16–25``, ``eq. 8``), in order."""
-    refs = [re.sub(r"\s*[\u2013\-]\s*", "\u2013", m.group(1).strip()) for m in _SEED.finditer(text or "")]
+    """Seed-paper equation numbers cited in ``text`` (``eq. 16–25``, ``eq. 8``), in order, as LaTeX
+    (ranges with an en dash, ``16--25``)."""
+    refs = [re.sub(r"\s*[\u2013\-]+\s*", "--", m.group(1).strip()) for m in _SEED.finditer(text or "")]
     return list(dict.fromkeys(refs))
 
 

@@ -50,11 +50,51 @@ def piecewise_pieces(expr: sympy.Piecewise) -> list[tuple[Any, Any]]:
 
 
 class ModeState:
-    """One atom of a mode condition: the relation ``indicator > 0`` (or ``≥``) of an
-    event-generating relation, or a discrete mode taking one of its values."""
+    """One atom of a condition: the relation ``indicator > 0`` (or ``≥``) of an event-generating
+    relation, a discrete mode taking one of its values, or a plain relation.  ``bound`` (and
+    ``negated_bound``) of a plain relation with a numeric side: (expression, "lower"/"upper",
+    value, strict), so that ``x ≥ 1 ∧ x > 0`` prints as ``x ≥ 1``."""
 
     def __init__(self, tex: str, negated_tex: str):
         self.tex, self.negated_tex = tex, negated_tex
+        self.bound: tuple | None = None
+        self.negated_bound: tuple | None = None
+
+
+def _bound(rel: Any) -> tuple | None:
+    if not rel.rhs.is_number:
+        return None
+    if isinstance(rel, (sympy.StrictGreaterThan, sympy.GreaterThan)):
+        return rel.lhs, "lower", float(rel.rhs), isinstance(rel, sympy.StrictGreaterThan)
+    if isinstance(rel, (sympy.StrictLessThan, sympy.LessThan)):
+        return rel.lhs, "upper", float(rel.rhs), isinstance(rel, sympy.StrictLessThan)
+    return None
+
+
+def _operand_bound(a: Any, states: Mapping[sympy.Symbol, ModeState]) -> tuple | None:
+    negated = isinstance(a, sympy.Not)
+    state = states.get(a.args[0] if negated else a)
+    if state is None:
+        return None
+    return state.negated_bound if negated else state.bound
+
+
+def operands(expr: Any, states: Mapping[sympy.Symbol, ModeState]) -> list:
+    """The operands of an ∧ (∨) in print order, without bounds another operand implies (is
+    implied by) on the same expression: ``x ≥ 1 ∧ x > 0`` keeps ``x ≥ 1``."""
+    conjunction = isinstance(expr, sympy.And)
+    best: dict[tuple, tuple[tuple, Any]] = {}
+    for a in expr.args:
+        bound = _operand_bound(a, states)
+        if bound is None:
+            continue
+        target, kind, value, strict = bound
+        rank = (value if kind == "lower" else -value, strict)  # how restrictive the bound is
+        if (target, kind) not in best or (rank > best[target, kind][0]) == conjunction:
+            best[target, kind] = (rank, a)
+    kept = {a for _, a in best.values()}
+    args = [a for a in expr.args if _operand_bound(a, states) is None or a in kept]
+    return sorted(args, key=sympy.default_sort_key)
 
 
 class Printer(LatexPrinter):
@@ -141,30 +181,23 @@ class Printer(LatexPrinter):
         if not isinstance(simple, (sympy.And, sympy.Or)):
             return [self._print_logic(simple, states)], ""
         kind = type(simple).__name__
-        parts = [self._print_logic(a, states, kind) for a in sorted(simple.args, key=sympy.default_sort_key)]
+        parts = [self._print_logic(a, states, kind) for a in operands(simple, states)]
         return parts, r"\wedge" if kind == "And" else r"\vee"
 
     def _simplified(self, cond: Any) -> tuple[Any, dict]:
-        """The condition over named-state symbols, simplified: modes first become symbols (sympy
-        would rewrite their encodings), then logic and ranges of plain relations simplify together
-        (``x ≥ 1 ∧ x > 0`` → ``x ≥ 1``), then the plain relations become symbols too."""
+        """The condition over named-state symbols, its logic simplified."""
         states: dict[sympy.Symbol, ModeState] = {}
-        keys: dict[tuple, sympy.Symbol] = {}
-        replaced = cond.xreplace(self._atom_map(cond, states, keys, modes_only=True))
-        if len(replaced.atoms(Relational)) + len(states) <= _MAX_LOGIC_ATOMS:
-            replaced = sympy.simplify(replaced)
-        replaced = replaced.xreplace(self._atom_map(replaced, states, keys, modes_only=False))
+        replaced = cond.xreplace(self._atom_map(cond, states))
         if len(states) <= _MAX_LOGIC_ATOMS:
             replaced = simplify_logic(replaced)
         return replaced, states
 
-    def _atom_map(self, cond: Any, states: dict, keys: dict, modes_only: bool) -> dict:
+    def _atom_map(self, cond: Any, states: dict) -> dict:
         """Relational atom → Boolean symbol (or its negation) of a named state."""
+        keys: dict[tuple, sympy.Symbol] = {}
         mapping = {}
         for rel in sorted(cond.atoms(Relational), key=sympy.default_sort_key):
             key, negated, state = self._classify(rel)
-            if modes_only and key[0] == "relational":
-                continue
             if key not in keys:
                 keys[key] = sympy.Symbol(f"_state{len(keys)}")
                 states[keys[key]] = state
@@ -185,8 +218,10 @@ class Printer(LatexPrinter):
                 return ("mode", mode), value == values[0], self._two_valued_state(mode, values)
             tex = rf"{self._print(mode)} = {self._print(tidy(sympy.Float(value)))}"
             return ("mode", mode, value), False, ModeState(tex, rf"{self._print(mode)} \neq {value:g}")
-        tex = LatexPrinter._print(self, rel)
-        return ("relational", rel), False, ModeState(tex, LatexPrinter._print(self, rel.negated))
+        negation = rel.negated
+        state = ModeState(LatexPrinter._print(self, rel), LatexPrinter._print(self, negation))
+        state.bound, state.negated_bound = _bound(rel), _bound(negation)
+        return ("relational", rel), False, state
 
     def _mode_value(self, rel: Relational) -> tuple[sympy.Symbol, float] | None:
         """(m, c) when ``rel`` is ``(m − c)² < 1/4``, the mode-split encoding of ``m = c``."""
@@ -237,7 +272,10 @@ class Printer(LatexPrinter):
         if isinstance(expr, (sympy.And, sympy.Or)):
             op = r" \wedge " if isinstance(expr, sympy.And) else r" \vee "
             kind = type(expr).__name__
-            parts = [self._print_logic(a, states, kind) for a in sorted(expr.args, key=sympy.default_sort_key)]
+            args = operands(expr, states)
+            if len(args) == 1:
+                return self._print_logic(args[0], states, outer)
+            parts = [self._print_logic(a, states, kind) for a in args]
             tex = op.join(parts)
             return rf"\left({tex}\right)" if outer and outer != kind else tex
         if isinstance(expr, BooleanFunction):  # ITE, Xor, ... left unsimplified: spell out via NNF

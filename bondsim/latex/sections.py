@@ -3,6 +3,7 @@ nomenclature tables and the text that names a model's unconnected ports."""
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import sympy
@@ -30,8 +31,9 @@ def component_heading(flat: Any, origin: str) -> str:
     if comp is None:
         return out
     doc = (type(comp).__doc__ or "").strip()
-    summary = doc.split("\n\n", 1)[0].replace("\n", " ")
-    refs = seed_references(doc)
+    summary = " ".join(doc.split("\n\n", 1)[0].split())
+    # the seed equations the class cites, else those its module's docstring cites
+    refs = seed_references(doc) or seed_references(getattr(sys.modules.get(type(comp).__module__), "__doc__", ""))
     line = rf"\textit{{{escape_text(type(comp).__name__)}}}"
     if summary:
         line += ": " + escape_text(summary)

@@ -402,7 +402,7 @@ def test_strut_document_traceability():
     n_eq = len(flat.equations) + len(flat.initial_equations) + len(flat.events)
     assert len(numbered) == n_eq == tex.count(r"\eqdesc{")
     assert r"\eqdesc{first law (internal energy)" in tex or r"\eqdesc{first law" in tex
-    assert "Seed paper: eq.~42\u201343" in tex  # EndStop cites the seed's end-stop equations
+    assert "Seed paper: eq.~42--43" in tex  # EndStop cites the seed's end-stop equations
     assert r"pressure dynamics (eq. 8)" in tex
     # the nomenclature: every variable, mode and parameter with its unit
     nomen = tex[tex.index(r"\section*{Nomenclature}") :]
