@@ -187,6 +187,13 @@ class Breaker:
             return self._product(expr, budget)
         if isinstance(expr, sympy.Piecewise):
             return [self.piecewise(expr, budget)]
+        if isinstance(expr, sympy.Equality):
+            left = self.tex(expr.lhs)
+            if tex_width(left) <= 0.3 * budget:  # a short left side stays in front
+                right = self.fit(expr.rhs, budget - tex_width(left) - 1.3)
+                return [f"{left} = {right[0]}"] + right[1:]
+            right = self.fit(expr.rhs, budget - 1.5)
+            return self.fit(expr.lhs, budget) + ["= " + right[0]] + right[1:]
         if isinstance(expr, sympy.Pow):
             return self._power(expr, budget)
         if isinstance(expr, sympy.Function):
@@ -209,7 +216,7 @@ class Breaker:
         if expr.could_extract_minus_sign():
             lines = self.fit(-expr, budget - 1.0)
             return ["- " + lines[0]] + lines[1:]
-        num, den = sympy.fraction(expr)
+        num, den = sympy.fraction(expr, exact=True)
         if den == 1:
             return self._factors(expr, budget)
         den_tex = self.tex(den)
@@ -367,7 +374,8 @@ def seed_references(text: str) -> list[str]:
 @dataclass
 class Row:
     """One equation ``lhs = rhs``; ``lhs`` may be ready LaTeX, or a list of LaTeX terms that are
-    all equal (``a = b = c``, broken at ``=`` when long); ``note``: its description (LaTeX)."""
+    all equal (``a = b = c``, broken at ``=`` when long); ``rhs`` None: ``lhs`` is the whole
+    statement (a ``Piecewise`` of equations); ``note``: its description (LaTeX)."""
 
     lhs: Any
     rhs: Any
@@ -400,11 +408,15 @@ def _lhs_tex(lhs: Any, breaker: Breaker) -> str:
 
 
 def _fits_left(lt: str, row: Row, breaker: Breaker, width: float) -> bool:
+    if row.rhs is None:
+        return False
     w = tex_width(lt)
     return w <= _SHORT_LHS * width or (w <= _LONG_LHS * width and w + 1.3 + tex_width(breaker.tex(row.rhs)) <= width)
 
 
 def _equation_lines(row: Row, lt: str, left: bool, breaker: Breaker, rhs_budget: float) -> list[str]:
+    if row.rhs is None:  # a statement of its own (equations per mode), set at the alignment point
+        return [f"&{x}" for x in breaker.fit(row.lhs, rhs_budget + 1.5)]
     rl = breaker.fit(row.rhs, rhs_budget)
     rhs = [rf"&\quad {x}" for x in rl[1:]]
     if left:

@@ -3,6 +3,7 @@ nomenclature tables and the text that names a model's unconnected ports."""
 
 from __future__ import annotations
 
+import itertools
 import sys
 from typing import Any
 
@@ -161,4 +162,47 @@ def boundary_text(flat: Any) -> str:
 
 
 def equation_rows(eqs: list, flat: Any) -> list[Row]:
-    return [Row(tidy(eq.lhs), tidy(eq.rhs), equation_note(eq, flat)) for eq in eqs]
+    """Rows of flat equations; one weighted by Boolean modes is written out per mode."""
+    booleans = {m.symbol for m in flat.modes.values() if tuple(m.values) == (0.0, 1.0)}
+    rows = []
+    for eq in eqs:
+        lhs, rhs = tidy(eq.lhs), tidy(eq.rhs)
+        cases = mode_cases(lhs, rhs, booleans)
+        note = equation_note(eq, flat)
+        rows.append(Row(cases, None, note) if cases is not None else Row(lhs, rhs, note))
+    return rows
+
+
+def _isolated(lhs: Any, rhs: Any) -> sympy.Equality:
+    """``lhs = rhs``; a residual ``f − F = 0`` with a lone symbol term as ``f = F``."""
+    if rhs == 0 and isinstance(lhs, sympy.Add):
+        for term in lhs.args:
+            sym = -term if term.could_extract_minus_sign() else term
+            if isinstance(sym, sympy.Symbol) and not (lhs - term).has(sym):
+                return sympy.Eq(sym, sym - lhs if sym == term else lhs + sym, evaluate=False)
+    return sympy.Eq(lhs, rhs, evaluate=False)
+
+
+#: write an equation out per mode combination only for up to this many Boolean modes
+_MAX_CASE_MODES = 3
+
+
+def mode_cases(lhs: Any, rhs: Any, booleans: set) -> sympy.Piecewise | None:
+    """``engaged·(stuck·v̇ + (1 − stuck)·(f − F)) + (1 − engaged)·f = 0`` as the equation that holds in
+    each mode: {v̇ = 0 if engaged ∧ stuck; f = F if engaged ∧ ¬stuck; f = 0 otherwise}.
+
+    Combinations giving the same equation share a case; the conditions use the mode-value
+    encoding ``(m − c)² < 1/4`` that the printer writes as named states."""
+    modes = sorted((lhs - rhs).free_symbols & booleans, key=str) if isinstance(lhs, sympy.Basic) else []
+    if not modes or len(modes) > _MAX_CASE_MODES:
+        return None
+    groups: dict = {}
+    for combo in itertools.product((1, 0), repeat=len(modes)):
+        values = dict(zip(modes, combo, strict=True))
+        case = _isolated(lhs.xreplace(values), rhs.xreplace(values))
+        cond = sympy.And(*[sympy.Lt((m - v) ** 2, sympy.Rational(1, 4)) for m, v in values.items()])
+        groups.setdefault(case, []).append(cond)
+    if len(groups) < 2:
+        return None
+    pieces = [(case, sympy.Or(*conds)) for case, conds in groups.items()]
+    return sympy.Piecewise(*pieces[:-1], (pieces[-1][0], True))

@@ -440,3 +440,23 @@ def test_pdf_export_without_pdflatex_says_so(tmp_path, monkeypatch):
     with pytest.raises(PdflatexError, match="pdflatex not found on PATH"):
         export_latex(slider(), tmp_path / "slider.tex", pdf=True)
     assert (tmp_path / "slider.tex").read_text().startswith(r"\documentclass")
+
+
+def test_mode_weighted_equation_is_written_per_mode():
+    """stuck·dv/dt + (1 − stuck)·(f − F_slip) = 0 reads as one equation per named state."""
+    from bondsim.flatten import flatten
+    from bondsim.latex.sections import mode_cases
+
+    flat = flatten(slider())
+    eq = next(e for e in flat.equations if e.origin == "seal" and e.lhs.has(flat.symbol("seal.stuck")))
+    stuck = flat.symbol("seal.stuck")
+    cases = mode_cases(eq.lhs, eq.rhs, {stuck})
+    (when_stuck, c1), (when_slipping, c2) = cases.args
+    v, f = flat.symbol("seal.v"), flat.symbol("seal.f")
+    assert when_stuck.lhs == der(v) and when_stuck.rhs == 0
+    slip = (eq.lhs - eq.rhs).xreplace({stuck: 0})  # f - F_slip
+    assert when_slipping.lhs == f and sympy.simplify(when_slipping.rhs - (f - slip)) == 0
+    assert c2 is sympy.true
+    tex = to_latex(flat, flat=True)
+    assert r"\dot{v}_{\mathrm{seal}} = 0" in tex and r"\text{if } \mathit{stuck}_{\mathrm{seal}}" in tex
+    assert r"1 - \mathit{stuck}" not in tex  # the mode weights are gone
