@@ -459,4 +459,5 @@ def test_mode_weighted_equation_is_written_per_mode():
     assert c2 is sympy.true
     tex = to_latex(flat, flat=True)
     assert r"\dot{v}_{\mathrm{seal}} = 0" in tex and r"\text{if } \mathit{stuck}_{\mathrm{seal}}" in tex
-    assert r"1 - \mathit{stuck}" not in tex  # the mode weights are gone
+    block = tex[tex.index("stick (dv/dt") :].split(r"\eqdesc", 1)[0]
+    assert r"\mathit{stuck}_{\mathrm{seal}} \dot{v}" not in block and r"1 - \mathit{stuck}" not in block
