@@ -149,7 +149,13 @@ def blt_table(reduced: Any, br: Breaker) -> str:
         r"\hline",
         r"\endfoot",
     ]
-    return "\n".join(head + rows + [r"\end{longtable}", ""])
+    torn = sum(isinstance(item, TornBlock) for item in reduced.sequence)
+    split = sum(not isinstance(item, TornBlock) and _is_mode_split(item) for item in reduced.sequence)
+    summary = (
+        f"{len(reduced.sequence)} blocks: {torn or 'no'} torn block{'s' if torn != 1 else ''} (solved "
+        f"numerically, listed below), {split or 'no'} solved once per mode combination.\n"
+    )
+    return "\n".join(head + rows + [r"\end{longtable}", summary])
 
 
 def _sequence(flat: Any, reduced: Any, br: Breaker) -> str:
@@ -215,9 +221,12 @@ def _aliases(reduced: Any, br: Breaker) -> str:
 
 
 def _index_reduction(flat: Any, reduced: Any, br: Breaker) -> str:
-    if not (reduced.dummies or reduced.differentiated):
-        return ""
     out = [r"\subsection*{Index reduction}"]
+    if not (reduced.dummies or reduced.differentiated):
+        return (
+            out[0] + "\nNone needed: the equations are index 1 as the components state them, so no "
+            "equation was differentiated and no dummy derivative was chosen.\n"
+        )
     if reduced.differentiated:
         out.append(
             "Pantelides' algorithm differentiated these equations (as the components state them) "

@@ -34,10 +34,11 @@ _MAX_LOGIC_ATOMS = 6
 
 
 def tidy(expr: Any) -> Any:
-    """``expr`` with every integral Float replaced by its Integer (sympy then folds ``1·x`` to ``x``)."""
+    """``expr`` with every integral Float below 10⁶ replaced by its Integer (sympy then folds ``1·x``
+    to ``x``); larger ones stay floats, printed as ``m × 10^e``."""
     if not isinstance(expr, sympy.Basic):
         return expr
-    floats = {f: sympy.Integer(int(f)) for f in expr.atoms(sympy.Float) if float(f).is_integer()}
+    floats = {f: sympy.Integer(int(f)) for f in expr.atoms(sympy.Float) if float(f).is_integer() and abs(f) < 1e6}
     return expr.xreplace(floats) if floats else expr
 
 
