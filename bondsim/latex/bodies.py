@@ -167,7 +167,8 @@ def _sequence(flat: Any, reduced: Any, br: Breaker) -> str:
         r"solved. Lines $\dot{x} = \dots$ are the state derivatives."
         "\n",
     ]
-    run_origin, run_rows = None, []
+    run_origin: str | None = None
+    run_rows: list[Row] = []
 
     def flush() -> None:
         if run_rows:

@@ -101,10 +101,8 @@ def document_of(target: Any, flat: bool = False, title: str | None = None) -> st
         if target.parent is None and not isinstance(target, System):
             root = System(title or target.name)
             root.add(target)
-        model = flatten(root)
-        if not flat:
-            model = reduce(model)
-        target = model
+        flat_model = flatten(root)
+        target = flat_model if flat else reduce(flat_model)
     return to_latex(target, flat=flat, document=True, title=title)
 
 

@@ -426,7 +426,3 @@ def _equation_lines(row: Row, lt: str, left: bool, breaker: Breaker, rhs_budget:
     else:
         ll = breaker.fit(row.lhs, rhs_budget + 1.5)
     return [f"&{ll[0]}"] + [rf"&\quad {x}" for x in ll[1:]] + [f"&= {rl[0]}"] + rhs
-
-
-def is_zero(expr: Any) -> bool:
-    return isinstance(expr, sympy.Basic) and expr == 0

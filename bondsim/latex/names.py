@@ -17,8 +17,21 @@ from __future__ import annotations
 
 import re
 import unicodedata
+from collections.abc import Iterable, Mapping
+from typing import Any
 
-__all__ = ["GREEK", "LatexNamer", "escape_mathrm", "escape_text", "number_latex", "split_der", "texttt", "unit_latex"]
+__all__ = [
+    "GREEK",
+    "SIGNIFICANT_DIGITS",
+    "LatexNamer",
+    "escape_mathrm",
+    "escape_text",
+    "float_latex",
+    "number_latex",
+    "split_der",
+    "texttt",
+    "unit_latex",
+]
 
 GREEK = {
     "alpha",
@@ -125,7 +138,7 @@ _UNICODE_TEXT = {
 }
 
 
-def _unicode_char(ch, math=False):
+def _unicode_char(ch: str, math: bool = False) -> str:
     """pdflatex-safe replacement of one non-ASCII character."""
     if not math and ch in _UNICODE_TEXT:
         return _UNICODE_TEXT[ch]
@@ -153,7 +166,7 @@ def _unicode_char(ch, math=False):
     return ascii_ if ascii_ else "?"
 
 
-def escape_text(s) -> str:
+def escape_text(s: object) -> str:
     """Escape a string for LaTeX text mode (descriptions, labels, names)."""
     out = []
     for ch in str(s):
@@ -168,7 +181,7 @@ def escape_text(s) -> str:
     return "".join(out)
 
 
-def escape_mathrm(s) -> str:
+def escape_mathrm(s: object) -> str:
     """Escape an identifier for use inside ``\\mathrm{...}`` (math mode)."""
     out = []
     for ch in str(s):
@@ -183,11 +196,12 @@ def escape_mathrm(s) -> str:
     return "".join(out)
 
 
-def texttt(s) -> str:
+def texttt(s: object) -> str:
+    """Typewriter text of ``s``, escaped."""
     return rf"\texttt{{{escape_text(s)}}}"
 
 
-def unit_latex(unit) -> str:
+def unit_latex(unit: object) -> str:
     """A unit string (``m/s^2``, ``N*s/m``, ``J/(kg*K)``, ``%``) as inline math ``$\\mathrm{...}$``."""
     unit = str(unit or "").strip()
     if not unit:
@@ -253,7 +267,7 @@ def number_latex(v: object) -> str:
 # names
 
 
-def split_der(name):
+def split_der(name: str) -> tuple[str, int]:
     """``der(der(x))`` → (``x``, 2)."""
     n = 0
     m = _DER.match(name)
@@ -263,7 +277,7 @@ def split_der(name):
     return name, n
 
 
-def _dots(head, n):
+def _dots(head: str, n: int) -> str:
     if n <= 0:
         return head
     if n <= 4:
@@ -272,7 +286,7 @@ def _dots(head, n):
     return rf"{{{head}}}^{{({n})}}"
 
 
-def _sub_part(word):
+def _sub_part(word: str) -> str:
     if word.isdigit():
         return word
     if word in GREEK:
@@ -280,7 +294,7 @@ def _sub_part(word):
     return rf"\mathrm{{{escape_mathrm(word)}}}"
 
 
-def _local_form(local, style):
+def _local_form(local: str, style: int) -> tuple[str, int, list[str]]:
     """(head LaTeX, dots, [subscript parts]) of a local name.
 
     style 0: pretty (``m_flow`` → ṁ, ``k1`` → k₁), 1: literal (no ``_flow`` dot),
@@ -314,10 +328,12 @@ class LatexNamer:
     ``der_orders``: name → highest derivative order that occurs.
     """
 
-    def __init__(self, names, ports=(), der_orders=None):
+    def __init__(
+        self, names: Iterable[str], ports: Iterable[str] = (), der_orders: Mapping[str, int] | None = None
+    ) -> None:
         der_orders = dict(der_orders or {})
         ports = set(ports)
-        self.entries = {}
+        self.entries: dict[str, dict[str, Any]] = {}
         for n in dict.fromkeys(names):
             segs = n.split(".")
             path, local = tuple(segs[:-1]), segs[-1]
@@ -331,7 +347,7 @@ class LatexNamer:
             }
         self._resolve_local()
         self._resolve_paths()
-        self.mapping = {}
+        self.mapping: dict[str, str] = {}
         for n, e in self.entries.items():
             for order in e["orders"]:
                 self.mapping[self.der_name(n, order)] = self._render(e, order)
@@ -342,7 +358,7 @@ class LatexNamer:
             n = f"der({n})"
         return n
 
-    def _render(self, e, order=0, k=None):
+    def _render(self, e: dict, order: int = 0, k: int | None = None) -> str:
         head, dots, sub = _local_form(e["local"], e["style"])
         k = e["k"] if k is None else k
         path = e["path"][len(e["path"]) - k :] if k else ()
@@ -351,14 +367,14 @@ class LatexNamer:
         tex = _dots(head, dots + order)
         return tex + ("_{{{}}}".format(",".join(sub)) if sub else "")
 
-    def _resolve_local(self):
+    def _resolve_local(self) -> None:
         """Within one component two local names must not look alike (der(m) vs m_flow)."""
-        by_path = {}
+        by_path: dict[tuple, list[str]] = {}
         for n, e in self.entries.items():
             by_path.setdefault(e["path"], []).append(n)
         for names in by_path.values():
             for _ in range(3):
-                seen = {}
+                seen: dict[str, set[str]] = {}
                 for n in names:
                     e = self.entries[n]
                     for order in e["orders"]:
@@ -379,10 +395,10 @@ class LatexNamer:
                     ):
                         e["style"] = 2
 
-    def _resolve_paths(self):
+    def _resolve_paths(self) -> None:
         """Lengthen subscripts (more path segments) only where two names collide."""
         for _ in range(1 + sum(len(e["path"]) for e in self.entries.values())):
-            seen = {}
+            seen: dict[str, set[str]] = {}
             for n, e in self.entries.items():
                 for order in e["orders"]:
                     seen.setdefault(self._render(e, order), set()).add(n)
@@ -395,10 +411,10 @@ class LatexNamer:
             for n in bump:
                 self.entries[n]["k"] += 1
         # last resort (should not happen): spell out the full name
-        seen = {}
+        seen2: dict[str, list[str]] = {}
         for n, e in self.entries.items():
-            seen.setdefault(self._render(e), []).append(n)
-        for group in seen.values():
+            seen2.setdefault(self._render(e), []).append(n)
+        for group in seen2.values():
             if len(group) > 1:
                 for n in group:
                     self.entries[n]["local"] = n.replace(".", "_")
