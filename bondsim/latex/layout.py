@@ -349,8 +349,9 @@ def _pack(pieces: list[tuple[str, bool]], budget: float, lead: str = "") -> list
 # ---------------------------------------------------------------------------------------------
 # numbered equation blocks
 
-#: [em] widest equation row: A4 text width with 2 cm margins (48 em at 10 pt) less the number
-EQUATION_WIDTH = 42.0
+#: [em] widest equation row: A4 text width with 2 cm margins (48 em at 10 pt) less the number.
+#: On the shipped strut the estimate errs wide by about 10 %: rows first overflow at 51 em.
+EQUATION_WIDTH = 45.0
 #: a left-hand side wider than this share of a row sits on its own line, unless the whole
 #: equation fits on one row and its left side is narrower than the second share
 _SHORT_LHS, _LONG_LHS = 0.4, 0.6
