@@ -110,9 +110,9 @@ _TEXT_ESCAPES = {
     "_": r"\_",
     "^": r"\textasciicircum{}",
     "~": r"\textasciitilde{}",
-    "<": r"\textless{}",
-    ">": r"\textgreater{}",
-    "|": r"\textbar{}",
+    "<": r"$<$",
+    ">": r"$>$",
+    "|": r"$|$",
 }
 _UNICODE_TEXT = {
     "\u00b7": r"$\cdot$",
