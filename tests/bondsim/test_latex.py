@@ -461,3 +461,29 @@ def test_mode_weighted_equation_is_written_per_mode():
     assert r"\dot{v}_{\mathrm{seal}} = 0" in tex and r"\text{if } \mathit{stuck}_{\mathrm{seal}}" in tex
     block = tex[tex.index("stick (dv/dt") :].split(r"\eqdesc", 1)[0]
     assert r"\mathit{stuck}_{\mathrm{seal}} \dot{v}" not in block and r"1 - \mathit{stuck}" not in block
+
+
+@needs_pdflatex
+def test_width_estimate_against_tex(tmp_path):
+    """The line breaker's width estimate against the widths TeX typesets (\\wd of an \\hbox):
+    never more than 10 % narrower than TeX's, so a line fitted to the budget fits the page."""
+    from bondsim.models.params import load_strut
+
+    from bondsim.flatten import flatten
+    from bondsim.latex.layout import Breaker, tex_width
+    from bondsim.latex.printer import make_printer, tidy
+
+    root = bs.System("n")
+    root.add(load_strut("naval_two_stage", eos="pr"))
+    flat = flatten(root)
+    br = Breaker(make_printer(flat, None))
+    lines = [ln for eq in flat.equations for ln in br.fit(tidy(eq.rhs), 40.0) if tex_width(ln) > 3.0]
+    boxes = "\n".join(rf"\setbox0\hbox{{$\displaystyle {ln}$}}\typeout{{W{k}:\the\wd0}}" for k, ln in enumerate(lines))
+    src = r"\documentclass[10pt]{article}\usepackage{amsmath,amssymb}\begin{document}" + boxes + r"\end{document}"
+    (tmp_path / "w.tex").write_text(src)
+    subprocess.run(["pdflatex", "-interaction=nonstopmode", "w.tex"], cwd=tmp_path, capture_output=True, timeout=120)
+    widths = {int(k): float(w) for k, w in re.findall(r"W(\d+):([\d.]+)pt", (tmp_path / "w.log").read_text())}
+    assert len(widths) == len(lines) > 50
+    ratios = sorted((widths[k] / (10.0 * tex_width(ln)), ln) for k, ln in enumerate(lines))  # 1 em = 10 pt
+    assert ratios[-1][0] <= 1.1, [r for r in ratios if r[0] > 1.1]
+    assert 0.8 <= ratios[len(ratios) // 2][0] <= 1.05  # and not wastefully wide either
