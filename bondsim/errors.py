@@ -4,6 +4,8 @@ Every error raised on bad input or a failed simulation is one of these, and its
 message names the component, port, parameter, equation or variable at fault.
 """
 
+from collections.abc import Iterable
+
 
 class BondsimError(Exception):
     """Base class of every error bondsim raises on purpose."""
@@ -24,7 +26,7 @@ class StructureError(BondsimError):
         The variables that no equation determines (or that are over-determined).
     """
 
-    def __init__(self, message, equations=(), variables=()):
+    def __init__(self, message: str, equations: Iterable[str] = (), variables: Iterable[str] = ()) -> None:
         self.equations = list(equations)
         self.variables = list(variables)
         super().__init__(message)

@@ -1,44 +1,39 @@
 """Block-lower-triangular ordering, tearing, and per-block symbolic solving.
 
-The matched equation–variable graph is sorted into strongly connected
+The matched equation–unknown graph is sorted into strongly connected
 components (Tarjan via networkx).  Each block is solved with sympy if it is
 linear in its unknowns and small; otherwise it is torn: tear variables become
 unknowns of the numeric solver, the rest of the block is solved explicitly.
+A linear block whose coefficients depend on discrete modes is solved once per
+mode combination, and a coefficient that vanishes in some mode is refused with
+a StructureError rather than divided by.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import itertools
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
 
 import networkx as nx
 import sympy
 
+from ..errors import StructureError
+from .state import Assign, ModeValues, SequenceItem, TornBlock
+
+if TYPE_CHECKING:
+    from .relations import Relation
+    from .state import SystemStructure
+
+__all__ = ["Assign", "TornBlock", "sort_and_tear"]
+
 MAX_SYMBOLIC_LINEAR_BLOCK = 4
-_MODE_VALUES: dict = {}  # mode symbol -> the values it can take (set per blt() call)
+MAX_CHECKED_MODES = 8  # a coefficient is checked in all 2^8 combinations of at most this many modes
 
 
-@dataclass
-class Assign:
-    """``var := expr`` — an explicitly solved variable."""
-
-    var: sympy.Symbol
-    expr: sympy.Expr
-    origin: str = ""
-
-
-@dataclass
-class TornBlock:
-    """A nonlinear algebraic block: ``tears`` are numeric unknowns, ``assigns``
-    are explicit given the tears, and ``residuals`` must vanish."""
-
-    tears: list
-    assigns: list = field(default_factory=list)
-    residuals: list = field(default_factory=list)
-    origins: list = field(default_factory=list)
-
-
-def _linear_solution(expr, var):
-    coeff = sympy.diff(expr, var)
+def _linear_solution(expr: sympy.Expr, var: sympy.Symbol, coeff: sympy.Expr) -> sympy.Expr | None:
+    """var from expr = 0 if expr is linear in var with coefficient ``coeff`` (∂expr/∂var)."""
     if coeff == 0 or coeff.has(var):
         return None
     rest = expr.subs(var, 0)
@@ -47,99 +42,7 @@ def _linear_solution(expr, var):
     return -rest / coeff
 
 
-def blt(exprs, origins, unknowns, e2v, mode_values=None):
-    """Evaluation sequence of Assign and TornBlock items.
-
-    exprs: residual expressions; unknowns: list of symbols; e2v: equation index →
-    unknown index (a perfect matching).
-    """
-    global _MODE_VALUES
-    _MODE_VALUES = dict(mode_values or {})
-    unknown_set = {u: j for j, u in enumerate(unknowns)}
-    v2e = {v: e for e, v in e2v.items()}
-    inc = [{unknown_set[s] for s in e.free_symbols if s in unknown_set} for e in exprs]
-    dg = nx.DiGraph()
-    dg.add_nodes_from(range(len(exprs)))
-    for i, vs in enumerate(inc):
-        for j in sorted(vs):  # sorted: the order must not depend on hash seeds (code cache keys)
-            if v2e[j] != i:
-                dg.add_edge(v2e[j], i)
-    sequence = []
-    cond = nx.condensation(dg)
-    for c in _ordered(cond):
-        block = sorted(cond.nodes[c]["members"])
-        sequence.extend(_solve_block(block, exprs, origins, unknowns, e2v, inc))
-    return sequence
-
-
-def _ordered(cond):
-    """Topological order of the condensed graph, ties broken by equation index."""
-    return nx.lexicographical_topological_sort(cond, key=lambda c: min(cond.nodes[c]["members"]))
-
-
-def _solve_block(block, exprs, origins, unknowns, e2v, inc):
-    if len(block) == 1:
-        i = block[0]
-        var = unknowns[e2v[i]]
-        sol = _linear_solution(exprs[i], var)
-        if sol is not None:
-            return [Assign(var, sol, origins[i])]
-        return [TornBlock([var], [], [exprs[i]], [origins[i]])]
-    vars_ = [unknowns[e2v[i]] for i in block]
-    linear = all(not sympy.diff(exprs[i], v).has(*vars_) for i in block for v in vars_ if v in exprs[i].free_symbols)
-    if linear:
-        split = _mode_split(block, exprs, origins, unknowns, e2v, inc, vars_)
-        if split is not None:
-            return split
-    if linear and len(block) <= MAX_SYMBOLIC_LINEAR_BLOCK:
-        solved = _solve_linear([exprs[i] for i in block], vars_)
-        if solved is not None:
-            return [Assign(v, x, origins[i]) for v, x, i in zip(vars_, solved, block, strict=False)]
-    torn = _tear(block, exprs, origins, unknowns, e2v, inc)
-    if linear and len(torn.tears) <= MAX_SYMBOLIC_LINEAR_BLOCK:
-        # linear block: eliminate the explicit part, solve the small tear system symbolically
-        inner = {}
-        for a in torn.assigns:
-            inner[a.var] = a.expr.xreplace(inner)
-        solved = _solve_linear([r.xreplace(inner) for r in torn.residuals], torn.tears)
-        if solved is not None:
-            return [Assign(v, x, o) for v, x, o in zip(torn.tears, solved, torn.origins, strict=False)] + torn.assigns
-    return [torn]
-
-
-def _mode_split(block, exprs, origins, unknowns, e2v, inc, vars_):
-    """A linear block whose coefficients depend on discrete modes (stick/slip)
-    is solved once per mode combination and the solutions joined by Piecewise,
-    so no mode ever divides by a coefficient that vanishes in another mode."""
-    import itertools
-
-    coeff_modes = sorted(
-        {m for i in block for v in vars_ for m in _MODE_VALUES if sympy.diff(exprs[i], v).has(m)}, key=str
-    )
-    if not coeff_modes:
-        return None
-    cases = []
-    for combo in itertools.product(*(_MODE_VALUES[m] for m in coeff_modes)):
-        sub = dict(zip(coeff_modes, combo, strict=False))
-        case_exprs = list(exprs)
-        for i in block:
-            case_exprs[i] = exprs[i].xreplace(sub)
-        items = _solve_block(block, case_exprs, origins, unknowns, e2v, inc)
-        if any(isinstance(it, TornBlock) for it in items):
-            return None
-        explicit = {}
-        for a in items:
-            explicit[a.var] = a.expr.xreplace(explicit)
-        cond = sympy.And(*[sympy.Lt((m - val) ** 2, sympy.Rational(1, 4)) for m, val in sub.items()])
-        cases.append((cond, explicit))
-    out = []
-    for v, i in zip(vars_, block, strict=False):
-        pieces = [(explicit[v], cond) for cond, explicit in cases[:-1]] + [(cases[-1][1][v], True)]
-        out.append(Assign(v, sympy.Piecewise(*pieces), origins[i]))
-    return out
-
-
-def _solve_linear(residuals, vars_):
+def _solve_linear(residuals: list[sympy.Expr], vars_: list[sympy.Symbol]) -> list[sympy.Expr] | None:
     """Symbolic solution of residuals linear in vars_, or None if singular."""
     jac = sympy.Matrix([[sympy.diff(r, v) for v in vars_] for r in residuals])
     rest = sympy.Matrix([r.xreplace({v: 0 for v in vars_}) for r in residuals])
@@ -148,34 +51,240 @@ def _solve_linear(residuals, vars_):
     return list(jac.LUsolve(-rest))
 
 
-def _tear(block, exprs, origins, unknowns, e2v, inc):
-    """Greedy tearing: tear the most-connected variable, order the rest, recurse."""
-    torn = TornBlock([])
-    members = set(block)
-    block_vars = {e2v[i] for i in block}
-    degree = {j: sum(1 for i in block if j in inc[i]) for j in block_vars}
-    tear_var = max(sorted(block_vars), key=lambda j: degree[j])
-    v2e = {e2v[i]: i for i in block}
-    res_eq = v2e[tear_var]
-    torn.tears.append(unknowns[tear_var])
-    torn.residuals.append(exprs[res_eq])
-    torn.origins.append(origins[res_eq])
-    rest = sorted(members - {res_eq})
+def _solve_torn_linear(torn: TornBlock) -> list[SequenceItem] | None:
+    """A linear torn block made explicit: eliminate the explicit part, solve the small tear system symbolically."""
+    inner: dict[sympy.Symbol, sympy.Expr] = {}
+    for a in torn.assigns:
+        inner[a.var] = a.expr.xreplace(inner)
+    solved = _solve_linear([r.xreplace(inner) for r in torn.residuals], torn.tears)
+    if solved is None:
+        return None
+    tears: list[SequenceItem] = [Assign(v, x, o) for v, x, o in zip(torn.tears, solved, torn.origins, strict=True)]
+    return tears + torn.assigns
+
+
+def _ordered(cond: Any) -> Iterator[int]:
+    """Topological order of the condensed graph, ties broken by equation index."""
+    order: Iterator[int] = nx.lexicographical_topological_sort(cond, key=lambda c: min(cond.nodes[c]["members"]))
+    return order
+
+
+def _mode_cases(modes: list[sympy.Symbol], values: ModeValues) -> Iterator[dict[sympy.Symbol, float]]:
+    for combo in itertools.product(*(values[m] for m in modes)):
+        yield dict(zip(modes, combo, strict=True))
+
+
+@dataclass
+class _BlockSolver:
+    """Solves the blocks of one matched system: equation i determines unknown ``e2v[i]``."""
+
+    exprs: list[sympy.Expr]
+    origins: list[str]
+    descriptions: list[str]
+    unknowns: list[sympy.Symbol]
+    e2v: dict[int, int]
+    inc: list[set[int]]
+    mode_values: ModeValues
+    relations: dict[sympy.Symbol, Relation]
+    # explicit solutions that divide by a coefficient vanishing in a mode, with that mode
+    suspects: list[tuple[Assign, int, dict[sympy.Symbol, float]]] = field(default_factory=list)
+
+    def solve(self, block: list[int]) -> list[SequenceItem]:
+        """The items that compute the unknowns of one block (equation indices, sorted)."""
+        if len(block) == 1:
+            return [self._single(block[0])]
+        vars_ = [self.unknowns[self.e2v[i]] for i in block]
+        linear = self._is_linear(block, vars_)
+        if linear:
+            split = self._mode_split(block, vars_)
+            if split is not None:
+                return split
+        if linear and len(block) <= MAX_SYMBOLIC_LINEAR_BLOCK:
+            solved = _solve_linear([self.exprs[i] for i in block], vars_)
+            if solved is not None:
+                return [Assign(v, x, self.origins[i]) for v, x, i in zip(vars_, solved, block, strict=True)]
+        torn = self._tear(block)
+        if linear and len(torn.tears) <= MAX_SYMBOLIC_LINEAR_BLOCK:
+            explicit = _solve_torn_linear(torn)
+            if explicit is not None:
+                return explicit
+        return [torn]
+
+    def _is_linear(self, block: list[int], vars_: list[sympy.Symbol]) -> bool:
+        return all(
+            not sympy.diff(self.exprs[i], v).has(*vars_)
+            for i in block
+            for v in vars_
+            if v in self.exprs[i].free_symbols
+        )
+
+    def _single(self, i: int) -> SequenceItem:
+        var = self.unknowns[self.e2v[i]]
+        coeff = sympy.diff(self.exprs[i], var)
+        sol = _linear_solution(self.exprs[i], var, coeff)
+        if sol is not None:
+            assign = Assign(var, sol, self.origins[i])
+            case = self._vanishing_mode(coeff)
+            if case is not None:
+                self.suspects.append((assign, i, case))
+            return assign
+        return TornBlock([var], [], [self.exprs[i]], [self.origins[i]])
+
+    def _modes_in(self, expr: sympy.Expr) -> list[sympy.Symbol]:
+        return sorted(expr.free_symbols & self.mode_values.keys(), key=str)
+
+    def _vanishing_mode(self, coeff: sympy.Expr) -> dict[sympy.Symbol, float] | None:
+        """A combination of relation modes in which the coefficient ``coeff`` is
+        identically zero, if any.
+
+        Only the modes of event-generating relations count: they follow the
+        continuous state, so each of their combinations can occur.  A mode a
+        component declares is switched by the component's own event logic, which
+        may never enter the singular value (friction under prescribed motion never
+        sticks); there the division stays, and a run that enters such a mode
+        stops with a non-finite value.
+        """
+        modes = [m for m in self._modes_in(coeff) if m in self.relations]
+        if not modes or len(modes) > MAX_CHECKED_MODES:
+            return None
+        return next((case for case in _mode_cases(modes, self.mode_values) if coeff.xreplace(case) == 0), None)
+
+    def mode_singular_error(self, sequence: list[SequenceItem]) -> StructureError | None:
+        """The error for the first explicit solution left in ``sequence`` that divides
+        by a coefficient vanishing in some mode (in that mode nothing determines
+        its variable); None if there is none.  Solutions that a later symbolic
+        solve of the whole block replaced are not in the sequence."""
+        final = {id(a) for item in sequence for a in ([item] if isinstance(item, Assign) else item.assigns)}
+        for assign, i, case in self.suspects:
+            if id(assign) in final:
+                var = assign.var
+                return StructureError(
+                    f"equation '{self.descriptions[i]}' is the only one that determines {var}, but {var} drops "
+                    f"out of it when {self._describe(case)}: in that mode no equation determines {var} "
+                    "(e.g. a connection with no mass between elements whose force depends on velocity in "
+                    "some modes only; add a Mass or a Damper there)",
+                    [self.descriptions[i]],
+                    [var.name],
+                )
+        return None
+
+    def _describe(self, case: dict[sympy.Symbol, float]) -> str:
+        parts = []
+        for mode, value in case.items():
+            rel = self.relations.get(mode)
+            if rel is None:
+                parts.append(f"mode {mode} = {value:g}")
+            else:
+                op = ">" if rel.strict else ">="
+                parts.append(f"'{rel.indicator} {op} 0' ({rel.origin}) is {'true' if value else 'false'}")
+        return " and ".join(parts)
+
+    def _mode_split(self, block: list[int], vars_: list[sympy.Symbol]) -> list[SequenceItem] | None:
+        """A linear block whose coefficients depend on discrete modes (stick/slip)
+        is solved once per mode combination and the solutions joined by Piecewise,
+        so no mode ever divides by a coefficient that vanishes in another mode."""
+        coefficients = [sympy.diff(self.exprs[i], v) for i in block for v in vars_]
+        coeff_modes = sorted({m for c in coefficients for m in self._modes_in(c)}, key=str)
+        if not coeff_modes:
+            return None
+        cases = []
+        for case in _mode_cases(coeff_modes, self.mode_values):
+            case_exprs = list(self.exprs)
+            for i in block:
+                case_exprs[i] = self.exprs[i].xreplace(case)
+            items = replace(self, exprs=case_exprs).solve(block)
+            if any(isinstance(it, TornBlock) for it in items):
+                return None
+            explicit: dict[sympy.Symbol, sympy.Expr] = {}
+            for a in items:
+                assert isinstance(a, Assign)
+                explicit[a.var] = a.expr.xreplace(explicit)
+            cond = sympy.And(*[sympy.Lt((m - val) ** 2, sympy.Rational(1, 4)) for m, val in case.items()])
+            cases.append((cond, explicit))
+        out: list[SequenceItem] = []
+        for v, i in zip(vars_, block, strict=True):
+            pieces = [(explicit[v], cond) for cond, explicit in cases[:-1]] + [(cases[-1][1][v], True)]
+            out.append(Assign(v, sympy.Piecewise(*pieces), self.origins[i]))
+        return out
+
+    def _tear(self, block: list[int]) -> TornBlock:
+        """Greedy tearing: tear the most-connected variable, order the rest, recurse."""
+        torn = TornBlock([])
+        block_vars = {self.e2v[i] for i in block}
+        degree = {j: sum(1 for i in block if j in self.inc[i]) for j in block_vars}
+        tear_var = max(sorted(block_vars), key=degree.__getitem__)
+        v2e = {self.e2v[i]: i for i in block}
+        res_eq = v2e[tear_var]
+        torn.tears.append(self.unknowns[tear_var])
+        torn.residuals.append(self.exprs[res_eq])
+        torn.origins.append(self.origins[res_eq])
+        rest = sorted(set(block) - {res_eq})
+        dg = nx.DiGraph()
+        dg.add_nodes_from(rest)
+        for i in rest:
+            for j in sorted(self.inc[i]):
+                if j in block_vars and j != tear_var and v2e[j] != i:
+                    dg.add_edge(v2e[j], i)
+        cond = nx.condensation(dg)
+        for c in _ordered(cond):
+            for item in self.solve(sorted(cond.nodes[c]["members"])):
+                if isinstance(item, Assign):
+                    torn.assigns.append(item)
+                else:  # nested nonlinear part: its tears join this block's
+                    torn.assigns.extend(item.assigns)
+                    torn.tears.extend(item.tears)
+                    torn.residuals.extend(item.residuals)
+                    torn.origins.extend(item.origins)
+        return torn
+
+
+def _blocks(e2v: dict[int, int], inc: list[set[int]]) -> Iterator[list[int]]:
+    """The strongly connected blocks of the matched graph, in evaluation order."""
+    v2e = {v: e for e, v in e2v.items()}
     dg = nx.DiGraph()
-    dg.add_nodes_from(rest)
-    for i in rest:
-        for j in sorted(inc[i]):
-            if j in block_vars and j != tear_var and v2e[j] != i:
+    dg.add_nodes_from(range(len(inc)))
+    for i, vs in enumerate(inc):
+        for j in sorted(vs):  # sorted: the order must not depend on hash seeds (code cache keys)
+            if v2e[j] != i:
                 dg.add_edge(v2e[j], i)
     cond = nx.condensation(dg)
     for c in _ordered(cond):
-        sub = sorted(cond.nodes[c]["members"])
-        for item in _solve_block(sub, exprs, origins, unknowns, e2v, inc):
-            if isinstance(item, Assign):
-                torn.assigns.append(item)
-            else:  # nested nonlinear part: its tears join this block's
-                torn.assigns.extend(item.assigns)
-                torn.tears.extend(item.tears)
-                torn.residuals.extend(item.residuals)
-                torn.origins.extend(item.origins)
-    return torn
+        yield sorted(cond.nodes[c]["members"])
+
+
+def _check_finite(sequence: list[SequenceItem], s: SystemStructure) -> None:
+    """No solved expression may hold a division by zero (zoo) or nan."""
+    for item in sequence:
+        assigns = [item] if isinstance(item, Assign) else item.assigns
+        for a in assigns:
+            if a.expr.has(sympy.zoo, sympy.nan):
+                raise StructureError(
+                    f"solving the equations of {a.origin} for {a.var} divides by zero in some mode "
+                    "(structurally singular there)",
+                    [d for d, o in zip(s.descriptions, s.origins, strict=True) if o == a.origin],
+                    [a.var.name],
+                )
+
+
+def sort_and_tear(s: SystemStructure) -> SystemStructure:
+    """Pass 7: the evaluation sequence of Assign and TornBlock items.
+
+    Reads the final ``matching`` over ``unknowns``; returns the structure with
+    ``sequence`` (which computes every algebraic unknown and every state
+    derivative, in BLT order).  Raises StructureError if an unknown would be
+    computed by dividing by a coefficient that vanishes in some mode.
+    """
+    unknowns = [s.variables[j] for j in s.unknowns]
+    local = {j: k for k, j in enumerate(s.unknowns)}
+    e2v = {e: local[v] for e, v in s.matching.items()}
+    position = {u: k for k, u in enumerate(unknowns)}
+    inc = [{position[v] for v in e.free_symbols if v in position} for e in s.equations]
+    solver = _BlockSolver(
+        s.equations, s.origins, s.descriptions, unknowns, e2v, inc, s.mode_values, {r.mode: r for r in s.relations}
+    )
+    sequence = [item for block in _blocks(e2v, inc) for item in solver.solve(block)]
+    error = solver.mode_singular_error(sequence)
+    if error is not None:
+        raise error
+    _check_finite(sequence, s)
+    return replace(s, sequence=sequence)

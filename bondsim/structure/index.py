@@ -1,172 +1,147 @@
-"""Index reduction: Pantelides' algorithm and dummy-derivative state selection.
+"""Index reduction: Pantelides' algorithm (Pantelides 1988).
 
-Works on an integer incidence structure; sympy is only used to differentiate
-the individual equations that Pantelides marks.
+Works on the integer incidence structure; sympy is only used to differentiate
+the individual equations that the algorithm marks.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import sympy
 
 from ..errors import StructureError
 from ..symbols import t
 from .matching import augment, maximum_matching
+from .state import der_symbol
+
+if TYPE_CHECKING:
+    from .state import SystemStructure
+
+__all__ = ["pantelides"]
+
+MAX_ROUNDS = 50  # differentiations of one equation before giving up
 
 
-class DAEGraph:
-    """Equations and variables (with derivative chains) as integers.
+class _Growing:
+    """A structure that index reduction extends by derivative unknowns and
+    differentiated equations (a private copy: the input record is left as it is)."""
 
-    ``var_der[j]`` is the index of der(var j) or None; ``var_base`` the inverse.
-    ``eq_der[i]`` is the index of the differentiated equation i or None.
-    """
+    def __init__(self, s: SystemStructure) -> None:
+        self.s = replace(
+            s,
+            equations=list(s.equations),
+            origins=list(s.origins),
+            descriptions=list(s.descriptions),
+            variables=list(s.variables),
+            incidence=list(s.incidence),
+            var_der=list(s.var_der),
+            var_base=list(s.var_base),
+            eq_der=list(s.eq_der),
+            eq_base=list(s.eq_base),
+            priority=list(s.priority),
+        )
+        self.index = {v: j for j, v in enumerate(s.variables)}
 
-    def __init__(self, exprs, origins, var_syms, der_pairs, priority):
-        self.exprs = list(exprs)
-        self.origins = list(origins)
-        self.syms = list(var_syms)
-        self.index = {s: j for j, s in enumerate(self.syms)}
-        self.var_der = [None] * len(self.syms)
-        self.var_base = [None] * len(self.syms)
-        self.priority = list(priority)
-        for x, dx in der_pairs:
-            self.var_der[self.index[x]] = self.index[dx]
-            self.var_base[self.index[dx]] = self.index[x]
-        self.eq_vars = [self._incidence(e) for e in self.exprs]
-        self.eq_der = [None] * len(self.exprs)
-        self.eq_base = [None] * len(self.exprs)
+    def der_var(self, j: int) -> int:
+        """Index of der(unknown j), appended if it is not yet an unknown."""
+        s = self.s
+        d = s.var_der[j]
+        if d is not None:
+            return d
+        new = len(s.variables)
+        sym = der_symbol(s.variables[j])
+        s.variables.append(sym)
+        self.index[sym] = new
+        s.var_der.append(None)
+        s.var_base.append(j)
+        s.priority.append(s.priority[j])
+        s.var_der[j] = new
+        return new
 
-    def _incidence(self, expr):
-        return {self.index[s] for s in expr.free_symbols if s in self.index}
-
-    def family(self, j):
-        while self.var_base[j] is not None:
-            j = self.var_base[j]
-        return j
-
-    def order(self, i):
-        k = 0
-        while self.eq_base[i] is not None:
-            i, k = self.eq_base[i], k + 1
-        return k
-
-    def der_var(self, j):
-        if self.var_der[j] is None:
-            sym = sympy.Symbol(f"der({self.syms[j].name})", real=True)
-            new = len(self.syms)
-            self.syms.append(sym)
-            self.index[sym] = new
-            self.var_der.append(None)
-            self.var_base.append(j)
-            self.priority.append(self.priority[j])
-            self.var_der[j] = new
-        return self.var_der[j]
-
-    def differentiate(self, i):
-        """Append d/dt of equation i (total derivative); returns its index."""
-        if self.eq_der[i] is not None:
-            return self.eq_der[i]
-        expr = self.exprs[i]
+    def differentiate(self, i: int) -> int:
+        """Index of d/dt of equation i (the total derivative), appended if new."""
+        s = self.s
+        d = s.eq_der[i]
+        if d is not None:
+            return d
+        expr = s.equations[i]
         total = sympy.diff(expr, t)
-        for j in sorted(self.eq_vars[i]):
-            d = sympy.diff(expr, self.syms[j])
-            if d != 0:
-                total += d * self.syms[self.der_var(j)]
-        new = len(self.exprs)
-        self.exprs.append(total)
-        self.origins.append(self.origins[i])
-        self.eq_vars.append(self._incidence(total))
-        self.eq_der.append(None)
-        self.eq_base.append(i)
-        self.eq_der[i] = new
+        for j in sorted(s.incidence[i]):
+            partial = sympy.diff(expr, s.variables[j])
+            if partial != 0:
+                total += partial * s.variables[self.der_var(j)]
+        new = len(s.equations)
+        s.equations.append(total)
+        s.origins.append(s.origins[i])
+        s.incidence.append({self.index[v] for v in total.free_symbols if v in self.index})
+        s.eq_der.append(None)
+        s.eq_base.append(i)
+        s.eq_der[i] = new
+        k = s.order(new)
+        s.descriptions.append(f"d^{k}/dt^{k} of [{s.descriptions[s.original(new)]}]")
         return new
 
 
-def pantelides(g: DAEGraph, max_rounds=50):
-    """Differentiate equations until every equation can be matched to a
-    highest-derivative variable (Pantelides 1988).  Returns the matching."""
-    highest = lambda j: g.var_der[j] is None  # noqa: E731
-    cand = {j for j in range(len(g.syms)) if highest(j)}
-    e2v, v2e = maximum_matching(g.eq_vars, len(g.syms), cand)
-    assign = dict(v2e)  # var -> eq
-
-    def augment_from(i, colour_e, colour_v):
-        # alternating paths through highest derivatives only (Pantelides 1988)
-        return augment(
-            i, lambda eq: [j for j in sorted(g.eq_vars[eq]) if highest(j)], assign, seen=colour_v, visited_eqs=colour_e
-        )
-
-    n_original = len(g.exprs)
-    matched_eqs = set(assign.values())
-    for k in range(n_original):
-        if k in matched_eqs:
-            continue
-        i = k
-        for _round in range(max_rounds):
-            ce, cv = set(), set()
-            if augment_from(i, ce, cv):
-                break
-            if not g.eq_vars[i]:
-                raise StructureError(
-                    f"equation '{g.exprs[i]} = 0' of {g.origins[i]} cannot be assigned a variable "
-                    "(structurally singular)",
-                    [f"{g.origins[i]}: {g.exprs[i]} = 0"],
-                    [],
-                )
-            for j in cv:
-                g.der_var(j)
-            for l in ce:
-                g.differentiate(l)
-            for j in cv:
-                assign[g.var_der[j]] = g.eq_der[assign[j]]
-            i = g.eq_der[i]
-        else:
-            raise StructureError(
-                f"index reduction did not converge after {max_rounds} differentiations of "
-                f"'{g.exprs[k]} = 0' ({g.origins[k]})",
-                [f"{g.origins[k]}: {g.exprs[k]} = 0"],
-                [],
-            )
-    return {e: v for v, e in assign.items()}
+def _unassignable(s: SystemStructure, i: int) -> StructureError:
+    return StructureError(
+        f"equation '{s.equations[i]} = 0' of {s.origins[i]} cannot be assigned a variable (structurally singular)",
+        [f"{s.origins[i]}: {s.equations[i]} = 0"],
+        [],
+    )
 
 
-def dummy_derivatives(g: DAEGraph) -> set[int]:
-    """Mattsson–Söderlind dummy-derivative selection, structurally.
+def _not_converged(s: SystemStructure, k: int) -> StructureError:
+    return StructureError(
+        f"index reduction did not converge after {MAX_ROUNDS} differentiations of "
+        f"'{s.equations[k]} = 0' ({s.origins[k]})",
+        [f"{s.origins[k]}: {s.equations[k]} = 0"],
+        [],
+    )
 
-    Returns the set of derivative variables that become algebraic (dummies).
-    Among candidates, lower ``state_priority`` is made dummy first, so the
-    preferred variables stay states.
+
+def _assign_equation(g: _Growing, k: int, assign: dict[int, int]) -> None:
+    """Pantelides' loop for the unassigned original equation k: while no augmenting
+    path through highest derivatives exists, differentiate every equation the
+    search visited and move the assignment up to the new derivatives."""
+    s, i = g.s, k
+    for _round in range(MAX_ROUNDS):
+        visited_eqs: set[int] = set()
+        visited_vars: set[int] = set()
+
+        def candidates(eq: int) -> list[int]:
+            return [j for j in sorted(s.incidence[eq]) if s.highest(j)]
+
+        if augment(i, candidates, assign, seen=visited_vars, visited_eqs=visited_eqs):
+            return
+        if not s.incidence[i]:
+            raise _unassignable(s, i)
+        for j in visited_vars:
+            g.der_var(j)
+        for e in visited_eqs:
+            g.differentiate(e)
+        for j in visited_vars:  # both exist now: the lookups only read them
+            assign[g.der_var(j)] = g.differentiate(assign[j])
+        i = g.differentiate(i)
+    raise _not_converged(s, k)
+
+
+def pantelides(s: SystemStructure) -> SystemStructure:
+    """Pass 5: differentiate equations until every equation can be matched to a
+    highest-derivative unknown.
+
+    Returns the structure with the differentiated equations (``eq_base`` points
+    each at the equation it is the derivative of) and the new derivative
+    unknowns appended.  Raises StructureError if an equation can never be
+    assigned or the differentiation does not converge.
     """
-    dummies = set()
-    rows = [i for i in range(len(g.exprs)) if g.eq_der[i] is None and g.eq_base[i] is not None]
-    while rows:
-        cols = set()
-        for i in rows:
-            cols |= {j for j in g.eq_vars[i] if g.var_der[j] is None or g.var_der[j] in dummies}
-        cols = {j for j in cols if g.var_base[j] is not None and j not in dummies}
-        # prefer low-priority columns: match in order of increasing priority
-        ordered = sorted(cols, key=lambda j: (g.priority[j], -j))
-        chosen = _greedy_match(g, rows, ordered)
-        dummies |= set(chosen.values())
-        rows = [g.eq_base[i] for i in rows if g.eq_base[g.eq_base[i]] is not None]
-        # the next level's candidates are one derivative lower than the chosen ones
-    return dummies
-
-
-def _greedy_match(g, rows, ordered_cols):
-    """Maximum matching of rows to columns that prefers early columns."""
-    rank = {j: r for r, j in enumerate(ordered_cols)}
-    match_v = {}
-
-    def try_row(i, seen):
-        for j in sorted((j for j in g.eq_vars[i] if j in rank), key=rank.get):
-            if j in seen:
-                continue
-            seen.add(j)
-            if j not in match_v or try_row(match_v[j], seen):
-                match_v[j] = i
-                return True
-        return False
-
-    for i in rows:
-        try_row(i, set())
-    return {i: j for j, i in match_v.items()}
+    g = _Growing(s)
+    highest = {j for j in range(len(s.variables)) if s.highest(j)}
+    _, v2e = maximum_matching(s.incidence, len(s.variables), highest)
+    assign = dict(v2e)  # unknown -> equation
+    matched = set(assign.values())
+    for k in range(len(s.equations)):
+        if k not in matched:
+            _assign_equation(g, k, assign)
+    return g.s

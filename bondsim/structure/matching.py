@@ -3,8 +3,19 @@ style diagnosis of over- and under-determined parts."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 
-def augment(start, neighbours, v2e, e2v=None, seen=None, visited_eqs=None):
+__all__ = ["augment", "dulmage_mendelsohn", "maximum_matching"]
+
+
+def augment(
+    start: int,
+    neighbours: Callable[[int], Iterable[int]],
+    v2e: dict[int, int],
+    e2v: dict[int, int] | None = None,
+    seen: set[int] | None = None,
+    visited_eqs: set[int] | None = None,
+) -> bool:
     """Search an alternating path from the unmatched equation ``start``; if one
     ends at a free variable, flip it (update ``v2e`` and ``e2v``) and return True.
 
@@ -16,7 +27,8 @@ def augment(start, neighbours, v2e, e2v=None, seen=None, visited_eqs=None):
     seen = set() if seen is None else seen
     if visited_eqs is not None:
         visited_eqs.add(start)
-    stack, path = [(start, iter(neighbours(start)))], []
+    stack = [(start, iter(neighbours(start)))]
+    path: list[tuple[int, int]] = []
     while stack:
         eq, it = stack[-1]
         for j in it:
@@ -42,7 +54,9 @@ def augment(start, neighbours, v2e, e2v=None, seen=None, visited_eqs=None):
     return False
 
 
-def maximum_matching(eq_vars: list[set[int]], n_vars: int, candidates=None):
+def maximum_matching(
+    eq_vars: list[set[int]], n_vars: int, candidates: set[int] | None = None
+) -> tuple[dict[int, int], dict[int, int]]:
     """Maximum matching; returns (eq -> var dict, var -> eq dict).
 
     ``candidates`` restricts the variables each equation may be matched to.
@@ -51,7 +65,8 @@ def maximum_matching(eq_vars: list[set[int]], n_vars: int, candidates=None):
     seeds (the code cache relies on reproducible structure).
     """
     adj = [sorted(vs if candidates is None else vs & candidates) for vs in eq_vars]
-    e2v, v2e = {}, {}
+    e2v: dict[int, int] = {}
+    v2e: dict[int, int] = {}
     for i, vs in enumerate(adj):  # greedy start: most equations match at once
         for j in vs:
             if j not in v2e:
@@ -63,17 +78,26 @@ def maximum_matching(eq_vars: list[set[int]], n_vars: int, candidates=None):
     return e2v, v2e
 
 
-def dulmage_mendelsohn(eq_vars, n_vars, e2v, v2e, candidates=None):
-    """Over-determined equations and under-determined variables.
+def dulmage_mendelsohn(
+    eq_vars: list[set[int]],
+    n_vars: int,
+    e2v: dict[int, int],
+    v2e: dict[int, int],
+    candidates: set[int] | None = None,
+) -> tuple[set[int], set[int], set[int], set[int]]:
+    """The Dulmage–Mendelsohn over- and under-determined parts of a maximum matching.
 
-    Over-determined: equations reachable by alternating paths from an unmatched
-    equation.  Under-determined: variables reachable from an unmatched variable.
+    Returns (over_eq, over_var, under_eq, under_var).  Over-determined: the
+    equations reachable by alternating paths from an unmatched equation, and
+    their variables.  Under-determined: the variables reachable by alternating
+    paths from an unmatched variable, and the equations that contain them.
     """
-    var_eqs = {}
+    var_eqs: dict[int, set[int]] = {}
     for i, vs in enumerate(eq_vars):
         for j in vs if candidates is None else vs & candidates:
             var_eqs.setdefault(j, set()).add(i)
-    over_eq, over_var = set(), set()
+    over_eq: set[int] = set()
+    over_var: set[int] = set()
     stack = [i for i in range(len(eq_vars)) if i not in e2v]
     while stack:
         i = stack.pop()
@@ -85,7 +109,8 @@ def dulmage_mendelsohn(eq_vars, n_vars, e2v, v2e, candidates=None):
             if j in v2e:
                 stack.append(v2e[j])
     pool = range(n_vars) if candidates is None else candidates
-    under_var, under_eq = set(), set()
+    under_var: set[int] = set()
+    under_eq: set[int] = set()
     stack = [j for j in pool if j not in v2e]
     while stack:
         j = stack.pop()

@@ -42,7 +42,11 @@ def test_underdetermined_free_force_is_named():
     with pytest.raises(bs.StructureError, match="under-determined") as exc:
         sys.compile()
     assert "slack.flange.f" in exc.value.variables
-    assert exc.value.equations == []
+    # the equations of the under-determined part are named too: nothing fixes the mass's force
+    assert sorted(exc.value.equations) == [
+        "body: body.m*der(body.v) = body.flange.f - body.g*body.m",
+        "body: der(body.s) = body.v",
+    ]
 
 
 def test_underdetermined_component_variables_are_named():
