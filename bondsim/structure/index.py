@@ -132,8 +132,9 @@ def pantelides(s: SystemStructure) -> SystemStructure:
     highest-derivative unknown.
 
     Returns the structure with the differentiated equations (``eq_base`` points
-    each at the equation it is the derivative of) and the new derivative
-    unknowns appended.  Raises StructureError if an equation can never be
+    each at the equation it is the derivative of), the new derivative unknowns
+    appended, and ``matching``: each equation that is not differentiated further →
+    the highest-derivative unknown it is assigned.  Raises StructureError if an equation can never be
     assigned or the differentiation does not converge.
     """
     g = _Growing(s)
@@ -144,4 +145,5 @@ def pantelides(s: SystemStructure) -> SystemStructure:
     for k in range(len(s.equations)):
         if k not in matched:
             _assign_equation(g, k, assign)
-    return g.s
+    final = g.s
+    return replace(final, matching={e: v for v, e in sorted(assign.items()) if final.eq_der[e] is None})
