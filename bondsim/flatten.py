@@ -9,12 +9,14 @@ as in Modelica.  An unconnected port has zero through variable.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import networkx as nx
 import sympy
 
-from .component import Component, Equation, Event, Mode, as_equation
+from .component import Component, Equation, Event, Mode, Port, as_equation
 from .symbols import ParamInfo, VarInfo, der
 from .units import UnitError
 
@@ -36,112 +38,129 @@ class FlatModel:
     events: list[Event]
     components: dict[str, Component] = field(default_factory=dict)
 
-    def symbol(self, name):
+    def symbol(self, name: str) -> sympy.Symbol:
         for table in (self.variables, self.parameters, self.modes):
             if name in table:
                 return table[name].symbol
         raise KeyError(name)
 
     @property
-    def by_symbol(self) -> dict:
+    def by_symbol(self) -> dict[sympy.Symbol, VarInfo]:
         return {v.symbol: v for v in self.variables.values()}
 
 
-def _join(prefix, name):
+def _join(prefix: str, name: str) -> str:
     return f"{prefix}.{name}" if prefix else name
+
+
+class _Flattener:
+    """Walks the component tree once, collecting namespaced declarations,
+    equations and events, and the graph of ports that the connections join."""
+
+    def __init__(self, root: Component) -> None:
+        self.root = root
+        self.variables: dict[str, VarInfo] = {}
+        self.parameters: dict[str, ParamInfo] = {}
+        self.modes: dict[str, Mode] = {}
+        self.equations: list[Equation] = []
+        self.initial: list[Equation] = []
+        self.events: list[Event] = []
+        self.components: dict[str, Component] = {}
+        self.graph = nx.Graph()  # nodes (port path, "inside" | "outside")
+        self.ports: dict[str, Port] = {}
+
+    def declare(self, comp: Component) -> dict[sympy.Symbol, sympy.Symbol]:
+        """Flat symbols for comp's own variables, parameters and modes; local → flat symbol."""
+        prefix, mapping = comp.path, {}
+        for local, info in comp.variables.items():
+            full = _join(prefix, local)
+            mapping[info.symbol] = sym = sympy.Symbol(full, real=True)
+            self.variables[full] = info.renamed(full, sym)
+        for local, pinfo in comp.parameters.items():
+            full = _join(prefix, local)
+            mapping[pinfo.symbol] = sym = sympy.Symbol(full, real=True)
+            self.parameters[full] = pinfo.renamed(full, sym)
+        for local, m in comp.modes.items():
+            full = _join(prefix, local)
+            mapping[m.symbol] = sym = sympy.Symbol(full, real=True)
+            self.modes[full] = Mode(full, m.initial, m.description, sym, m.values)
+        for p in comp.ports.values():
+            self.ports[p.path] = p
+            self.graph.add_node((p.path, "outside"))
+        return mapping
+
+    def collect(self, comp: Component, mapping: dict[sympy.Symbol, sympy.Symbol]) -> None:
+        """comp's equations, initial equations, events and connections in flat symbols."""
+        origin = comp.path or self.root.name
+        for item in comp.equations():
+            self.equations.append(as_equation(item, origin).xreplace(mapping))
+        for item in comp.initial_equations():
+            self.initial.append(as_equation(item, origin).xreplace(mapping))
+        for ev in comp.events():
+            active = None if ev.active is None else ev.active.xreplace(mapping)
+            affect = _bind_affect(ev.affect, mapping)
+            self.events.append(
+                Event(ev.name, ev.indicator.xreplace(mapping), ev.direction, affect, active, origin, ev.at_start)
+            )
+        for conn in comp.connections:
+            nodes = [(p.path, "inside" if p.owner is comp else "outside") for p in conn]
+            self.graph.add_edges_from(zip(nodes, nodes[1:], strict=False))
+            for p in conn:
+                self.ports[p.path] = p
+
+    def walk(self, comp: Component) -> dict[sympy.Symbol, sympy.Symbol]:
+        """Flatten comp and its children; returns the local → flat map of the subtree."""
+        self.components[comp.path] = comp
+        mapping = self.declare(comp)
+        for child in comp.children.values():  # a parent's equations may use its children's symbols
+            mapping.update(self.walk(child))
+        self.collect(comp, mapping)
+        return mapping
+
+    def port_symbol(self, port_path: str, kind: str) -> sympy.Symbol:
+        p = self.ports[port_path]
+        local = f"{p.name}.{p.domain.across if kind == 'across' else p.domain.through}"
+        return self.variables[_join(p.owner.path, local)].symbol
+
+    def connection_equations(self) -> None:
+        """Each connection set: across variables equal, through variables (positive into
+        the component; a port seen from inside its own component counts negatively) sum to zero."""
+        for cset in nx.connected_components(self.graph):
+            members = sorted(cset)
+            across = [self.port_symbol(pp, "across") for pp, _ in members]
+            through = sum(
+                (self.port_symbol(pp, "through") * (1 if side == "outside" else -1) for pp, side in members),
+                sympy.Integer(0),
+            )
+            label = "{" + ", ".join(pp if side == "outside" else f"{pp} (inside)" for pp, side in members) + "}"
+            for a in across[1:]:
+                self.equations.append(Equation(a, across[0], label=f"connection {label}", origin="connection"))
+            self.equations.append(Equation(through, sympy.Integer(0), label=f"connection {label}", origin="connection"))
 
 
 def flatten(root: Component) -> FlatModel:
     """Flatten a component tree into a FlatModel (entry point of this pass)."""
-    variables, parameters, modes = {}, {}, {}
-    equations, initial, events = [], [], []
-    components = {}
-    graph = nx.Graph()
-    ports = {}
-
-    def walk(comp: Component):
-        prefix = comp.path
-        components[prefix] = comp
-        mapping = {}
-        for local, info in comp.variables.items():
-            full = _join(prefix, local)
-            sym = sympy.Symbol(full, real=True)
-            mapping[info.symbol] = sym
-            variables[full] = info.renamed(full, sym)
-        for local, info in comp.parameters.items():
-            full = _join(prefix, local)
-            sym = sympy.Symbol(full, real=True)
-            mapping[info.symbol] = sym
-            parameters[full] = info.renamed(full, sym)
-        for local, m in comp.modes.items():
-            full = _join(prefix, local)
-            sym = sympy.Symbol(full, real=True)
-            mapping[m.symbol] = sym
-            modes[full] = Mode(full, m.initial, m.description, sym, m.values)
-        for p in comp.ports.values():
-            ports[p.path] = p
-            graph.add_node((p.path, "outside"))
-        child_maps = [walk(c) for c in comp.children.values()]
-        for cm in child_maps:  # a parent's equations may use its children's symbols
-            mapping.update(cm)
-        origin = prefix or root.name
-        for item in comp.equations():
-            equations.append(as_equation(item, origin).xreplace(mapping))
-        for item in comp.initial_equations():
-            initial.append(as_equation(item, origin).xreplace(mapping))
-        for ev in comp.events():
-            events.append(
-                Event(
-                    ev.name,
-                    ev.indicator.xreplace(mapping),
-                    ev.direction,
-                    _bind_affect(ev.affect, mapping),
-                    None if ev.active is None else ev.active.xreplace(mapping),
-                    origin,
-                    ev.at_start,
-                )
-            )
-        for conn in comp.connections:
-            nodes = [(p.path, "inside" if p.owner is comp else "outside") for p in conn]
-            for a, b in zip(nodes, nodes[1:], strict=False):
-                graph.add_edge(a, b)
-            for p in conn:
-                ports[p.path] = p
-        return mapping
-
-    walk(root)
-    names = {p.path: p for p in ports.values()}
-
-    def sym(port_path, kind):
-        p = names[port_path]
-        local = f"{p.name}.{p.domain.across if kind == 'across' else p.domain.through}"
-        return variables[_join(p.owner.path, local)].symbol
-
-    for cset in nx.connected_components(graph):
-        members = sorted(cset)
-        across = [sym(pp, "across") for pp, _ in members]
-        through = sum((sym(pp, "through") if side == "outside" else -sym(pp, "through")) for pp, side in members)
-        label = "{" + ", ".join(pp if side == "outside" else f"{pp} (inside)" for pp, side in members) + "}"
-        for a in across[1:]:
-            equations.append(Equation(a, across[0], label=f"connection {label}", origin="connection"))
-        equations.append(Equation(through, sympy.Integer(0), label=f"connection {label}", origin="connection"))
-
-    return FlatModel(root.name, variables, parameters, modes, equations, initial, events, components)
+    f = _Flattener(root)
+    f.walk(root)
+    f.connection_equations()
+    return FlatModel(root.name, f.variables, f.parameters, f.modes, f.equations, f.initial, f.events, f.components)
 
 
-def _bind_affect(affect, mapping):
+def _bind_affect(
+    affect: Callable[[Any], Any] | None, mapping: dict[sympy.Symbol, sympy.Symbol]
+) -> Callable[[Any], Any] | None:
     """Events' affects refer to local symbols; translate to the flat ones."""
     if affect is None:
         return None
 
-    def bound(ctx):
+    def bound(ctx: Any) -> Any:
         ctx.symbol_map = mapping
         return affect(ctx)
 
     return bound
 
 
-def check_units(flat: FlatModel):
+def check_units(flat: FlatModel) -> None:
     """Dimension check of every equation; raises UnitError naming equation and component."""
     from .units import DimensionMismatch, dimension_of, parse_unit
 
