@@ -64,7 +64,13 @@ class SystemStructure:
     from the balance pass on: ``incidence[i]`` holds the unknowns equation ``i``
     contains, ``var_der[j]`` is the index of der(unknown j) (``var_base`` the
     inverse) and ``eq_der[i]`` the index of d/dt of equation i (``eq_base`` the
-    inverse); ``None`` where there is none.
+    inverse); ``None`` where there is none.  ``matching`` maps equations to
+    unknowns: after Pantelides onto highest derivatives, after dummy-derivative
+    selection onto ``unknowns`` (the algebraic unknowns and the state
+    derivatives of the index-1 system), which ``sequence`` computes in BLT order.
+    ``conflicts`` maps an equation to the consumed alias equations it contradicts,
+    ``substitution`` is the alias substitution (with derivatives) applied to the
+    equations and indicators, ``mode_values`` the values each mode can take.
     """
 
     flat: FlatModel
