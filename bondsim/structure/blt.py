@@ -32,11 +32,28 @@ MAX_SYMBOLIC_LINEAR_BLOCK = 4
 MAX_CHECKED_MODES = 8  # a coefficient is checked in all 2^8 combinations of at most this many modes
 
 
-def _linear_solution(expr: sympy.Expr, var: sympy.Symbol, coeff: sympy.Expr) -> sympy.Expr | None:
-    """var from expr = 0 if expr is linear in var with coefficient ``coeff`` (∂expr/∂var)."""
+def _linear_split(expr: sympy.Expr, var: sympy.Symbol) -> tuple[sympy.Expr, sympy.Expr]:
+    """(∂expr/∂var, expr at var = 0).  Fast path for a sum whose terms contain var
+    only as a factor (most equations); anything else through diff and subs."""
+    if isinstance(expr, sympy.Add):
+        coeffs, rest = [], []
+        for term in expr.args:
+            if var not in term.free_symbols:
+                rest.append(term)
+                continue
+            c, v = term.as_independent(var, as_Add=False)
+            if v != var:
+                break
+            coeffs.append(c)
+        else:
+            return sympy.Add(*coeffs), sympy.Add(*rest)
+    return sympy.diff(expr, var), expr.subs(var, 0)
+
+
+def _linear_solution(var: sympy.Symbol, coeff: sympy.Expr, rest: sympy.Expr) -> sympy.Expr | None:
+    """var from expr = 0, given ``coeff`` = ∂expr/∂var and ``rest`` = expr at var = 0, if expr is linear in var."""
     if coeff == 0 or coeff.has(var):
         return None
-    rest = expr.subs(var, 0)
     if rest.has(sympy.zoo, sympy.nan):
         return None
     return -rest / coeff
@@ -120,8 +137,8 @@ class _BlockSolver:
 
     def _single(self, i: int) -> SequenceItem:
         var = self.unknowns[self.e2v[i]]
-        coeff = sympy.diff(self.exprs[i], var)
-        sol = _linear_solution(self.exprs[i], var, coeff)
+        coeff, rest = _linear_split(self.exprs[i], var)
+        sol = _linear_solution(var, coeff, rest)
         if sol is not None:
             assign = Assign(var, sol, self.origins[i])
             case = self._vanishing_mode(coeff)
