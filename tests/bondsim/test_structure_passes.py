@@ -297,3 +297,45 @@ def test_stop_with_a_mass_at_its_node_compiles_and_moves_freely_while_open():
     omega = (1e4 / 0.5) ** 0.5
     assert res["body.s"][-1] == pytest.approx(v0 * t_end, rel=1e-6)
     assert res["node.s"][-1] == pytest.approx(s0 * math.cos(omega * t_end), rel=1e-4)
+
+
+# relations, derivative symbols, and the pipeline as a whole --------------------------------------
+def test_relations_become_modes_numbered_in_order():
+    def build(c):
+        x, y, z = c["x"], c["y"], c["z"]
+        return [
+            sympy.Eq(y, sympy.Piecewise((x, x > 1), (0, True))),
+            sympy.Eq(z, sympy.Abs(x - 2)),  # rewritten as a Piecewise on x - 2 >= 0
+            sympy.Eq(der(x), 1),
+        ]
+
+    s = pipeline.PASSES[0](structure_before(pipeline.PASSES[0], ["x", "y", "z"], build))
+    x = s.flat.symbol("c.x")
+    assert [(r.mode.name, r.indicator, r.strict) for r in s.relations] == [
+        ("__rel0", x - 1, True),
+        ("__rel1", x - 2, False),
+    ]
+    assert s.mode_values == {r.mode: (0.0, 1.0) for r in s.relations}
+    for residual in s.equations[:2]:  # conditions now test modes, not the variable
+        conds = [c for pw in residual.atoms(sympy.Piecewise) for _, c in pw.args]
+        assert all(c == True or c.free_symbols <= {r.mode for r in s.relations} for c in conds)  # noqa: E712
+
+
+def test_der_of_a_parameter_is_a_structure_error():
+    def build(c):
+        return [sympy.Eq(c["x"], der(c["k"]))]
+
+    s = structure_before(pipeline.PASSES[1], ["x"], build, parameters={"k": 1.0})
+    with pytest.raises(bs.StructureError, match="c.k, which is not a model variable"):
+        pipeline.PASSES[1](s)
+
+
+def test_passes_leave_their_input_unchanged_and_reduce_runs_them_all():
+    s = structure_before(pantelides, ["x", "y", "u", "v", "lam"], pendulum, parameters={"L": 1.0, "g": 9.81})
+    before = (list(s.equations), list(s.variables), [set(v) for v in s.incidence], list(s.eq_der))
+    after = pantelides(s)
+    assert (s.equations, s.variables, s.incidence, s.eq_der) == before and len(after.equations) > len(s.equations)
+    final = pipeline.run(s.flat)
+    reduced = reduce(s.flat)
+    assert reduced.structure is not None and reduced.structure.sequence == final.sequence
+    assert reduced.states == [final.variables[j] for j in final.states]
