@@ -186,14 +186,12 @@ class _BlockSolver:
         return None
 
     def _describe(self, case: dict[sympy.Symbol, float]) -> str:
+        """A combination of relation modes in words: which zero-crossing tests hold."""
         parts = []
         for mode, value in case.items():
-            rel = self.relations.get(mode)
-            if rel is None:
-                parts.append(f"mode {mode} = {value:g}")
-            else:
-                op = ">" if rel.strict else ">="
-                parts.append(f"'{rel.indicator} {op} 0' ({rel.origin}) is {'true' if value else 'false'}")
+            rel = self.relations[mode]
+            op = ">" if rel.strict else ">="
+            parts.append(f"'{rel.indicator} {op} 0' ({rel.origin}) is {'true' if value else 'false'}")
         return " and ".join(parts)
 
     def _mode_split(self, block: list[int], vars_: list[sympy.Symbol]) -> list[SequenceItem] | None:
