@@ -35,7 +35,7 @@ class StructureError(BondsimError):
         The variables that no equation determines (or that are over-determined).
     """
 
-    def __init__(self, message, equations=(), variables=()):
+    def __init__(self, message: str, equations: Iterable[str] = (), variables: Iterable[str] = ()) -> None:
         self.equations = list(equations)
         self.variables = list(variables)
         super().__init__(message)
