@@ -10,6 +10,7 @@ connections; a ``System`` is simply the top-level component.
 from __future__ import annotations
 
 import dataclasses
+import html
 import keyword
 import re
 from collections.abc import Callable
@@ -390,3 +391,15 @@ class Component:
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.path or self.name}>"
+
+    def _repr_html_(self) -> str:
+        """Notebook view: the component tree with each component's class and ports."""
+        return f"<div><b>{html.escape(type(self).__name__)} {html.escape(self.name)}</b>{self._html_tree()}</div>"
+
+    def _html_tree(self) -> str:
+        items = []
+        for child in self.children.values():
+            ports = ", ".join(f"{p.name} ({p.domain.name})" for p in child.ports.values())
+            label = f"<code>{html.escape(child.name)}</code> {html.escape(type(child).__name__)}"
+            items.append(f"<li>{label} — {html.escape(ports)}{child._html_tree()}</li>")
+        return f"<ul>{''.join(items)}</ul>" if items else ""

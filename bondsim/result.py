@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import difflib
+import html
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,23 +29,45 @@ class Result:
     limits), so discontinuous variables are exact at both sides.
     """
 
-    def __init__(self, t, series: dict, events=(), units=None, info=None):
+    def __init__(self, t, series: dict, events=(), units=None, info=None, symbol_names=None):
         self.t = np.asarray(t, dtype=float)
         self._series = dict(series)
         self.events = list(events)
         self.units = dict(units or {})
         self.info = dict(info or {})
+        # a component's own symbol (``body.s`` in user code) -> its flat name ("body.s")
+        self.symbol_names = dict(symbol_names or {})
 
-    def __getitem__(self, name):
+    def _name(self, key) -> str:
+        if isinstance(key, str):
+            return key
+        try:
+            return self.symbol_names[key]
+        except (KeyError, TypeError):
+            raise KeyError(f"{key!r} is neither a variable name nor a symbol of this result's model") from None
+
+    def __getitem__(self, key) -> np.ndarray:
+        """A series by its flat name (``"body.s"``) or by the component's symbol (``body.s``)."""
+        name = self._name(key)
         try:
             return self._series[name]
         except KeyError:
-            close = [k for k in self._series if name.split(".")[-1] in k][:8]
-            hint = f"; similar: {', '.join(close)}" if close else ""
+            close = difflib.get_close_matches(name, self._series, n=6, cutoff=0.6)
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
             raise KeyError(f"no variable or channel {name!r} in the result{hint}") from None
 
-    def __contains__(self, name):
-        return name in self._series
+    def __contains__(self, key) -> bool:
+        try:
+            return self._name(key) in self._series
+        except KeyError:
+            return False
+
+    def __len__(self) -> int:
+        """Number of series (iteration gives their names, as for a mapping)."""
+        return len(self._series)
+
+    def __iter__(self):
+        return iter(self._series)
 
     def add_channel(self, name, values, unit=""):
         values = np.asarray(values, dtype=float)
@@ -100,3 +124,28 @@ class Result:
 
     def __repr__(self):
         return f"<Result {len(self.t)} points, {len(self._series)} series, {len(self.events)} events>"
+
+    def _repr_html_(self) -> str:
+        """Notebook view: the run's info, then every series with its unit and range."""
+        esc = html.escape
+        span = f"t = {self.t[0]:.6g} … {self.t[-1]:.6g} s" if len(self.t) else "no points"
+        info = "".join(
+            f"<tr><td>{esc(str(k))}</td><td>{esc(_short(v))}</td></tr>" for k, v in self.info.items() if k != "params"
+        )
+        rows = "".join(
+            f"<tr><td>{esc(n)}</td><td>{esc(self.units.get(n, ''))}</td>"
+            f"<td>{np.min(v):.6g}</td><td>{np.max(v):.6g}</td></tr>"
+            for n, v in self._series.items()
+            if len(v)
+        )
+        return (
+            f"<div><b>Result</b>: {len(self.t)} points, {len(self._series)} series, {len(self.events)} events, "
+            f"{span}<table><tr><th>info</th><th>value</th></tr>{info}</table>"
+            f"<div style='max-height:24em;overflow:auto'><table><tr><th>series</th><th>unit</th>"
+            f"<th>min</th><th>max</th></tr>{rows}</table></div></div>"
+        )
+
+
+def _short(value) -> str:
+    text = f"{value:.6g}" if isinstance(value, float) else str(value)
+    return text if len(text) <= 80 else text[:77] + "..."
