@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
+import difflib
+import math
+from typing import Any
+
 import numpy as np
 
 from .codegen import GeneratedCode, Layout
 from .errors import ParameterError
+from .signals import MAX_ORDER, derivative_name, implementations
+from .solve.inputs import InputSignal
 from .structure import ReducedModel, TornBlock
+
+
+def _hint(name: str, known) -> str:
+    """'; did you mean ...?' with the closest known names (difflib), or ''."""
+    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.6)
+    return f"; did you mean {' or '.join(close)}?" if close else ""
 
 
 class CompiledModel:
@@ -33,7 +45,9 @@ class CompiledModel:
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}
         self.mode_names = [s.name for s in modes]
         self._defaults = np.array([p.value for p in flat.parameters.values()], dtype=float)
-        self._p = self._defaults.copy()
+        self._defaults.flags.writeable = False
+        self._p = self._defaults  # the default parameter vector (a run owns its own copy)
+        self._install_inputs()
         self.n_indicators = len(reduced.relations) + len(reduced.events)
         # relations flip both ways; component events watch only their declared direction
         self.event_directions = [0] * len(reduced.relations) + [int(e.direction) for e in reduced.events]
@@ -54,38 +68,48 @@ class CompiledModel:
     def parameters(self):
         return {p.name: p.value for p in self.flat.parameters.values()}
 
-    def parameter_values(self):
-        return {s.name: float(v) for s, v in zip(self.layout.params, self._p, strict=False)}
+    def parameter_values(self) -> dict:
+        """The default parameter values by name (a run's own values are in its Result.info)."""
+        return {s.name: float(v) for s, v in zip(self.layout.params, self._defaults, strict=True)}
 
     # -- vectors -----------------------------------------------------------------
-    def set_parameters(self, params):
-        self._p = self._defaults.copy()
+    def parameter_vector(self, params: dict) -> np.ndarray:
+        """The parameter vector with ``params`` {name: value} over the defaults (validated)."""
+        p = self._defaults.copy()
         for name, value in params.items():
             if name not in self.flat.parameters:
-                close = [n for n in self.flat.parameters if n.split(".")[-1] == name.split(".")[-1]]
-                raise ParameterError(f"unknown parameter {name!r}" + (f"; did you mean {close}?" if close else ""))
+                raise ParameterError(f"unknown parameter {name!r}" + _hint(str(name), self.flat.parameters))
             info = self.flat.parameters[name]
             # info.name is already the flat dotted name ("body.m"): no owner prefix
-            self._p[self.param_index[info.symbol]] = info.check(value)
+            p[self.param_index[info.symbol]] = info.check(value)
+        return p
 
     @property
-    def inputs(self):
+    def inputs(self) -> list[str]:
         """Names of the model's Input signals (set per simulation with ``inputs=``)."""
         return sorted(self._inputs)
 
-    def set_inputs(self, inputs):
-        """Install the implementations of Input signals (and their derivatives)."""
-        from .signals import MAX_ORDER, derivative_name, implementations
+    def _install_inputs(self) -> None:
+        """The generated code calls each Input signal (and derivative) through an InputSignal,
+        which takes the running simulation's implementation (bondsim.solve.inputs)."""
+        for name, default in self._inputs.items():
+            for k in range(MAX_ORDER + 1):
+                key = derivative_name(name, k)
+                if key in self.code.functions:
+                    self.code.functions[key] = InputSignal(key, default(k))
 
+    def input_functions(self, inputs: dict) -> dict:
+        """{derivative name: callable of t} of the given Input signals, for one run."""
         known = self.inputs
+        table = {}
         for name, value in inputs.items():
             if name not in known:
-                raise ParameterError(f"unknown input {name!r}; this model's inputs are {known}")
-        for name in known:
-            impl = implementations(inputs[name], name) if name in inputs else self._inputs[name]
+                raise ParameterError(f"unknown input {name!r}; this model's inputs are {known}" + _hint(name, known))
+            impl = implementations(value, name)
             for k in range(MAX_ORDER + 1):
                 if derivative_name(name, k) in self.code.functions:
-                    self.code.functions[derivative_name(name, k)] = impl(k)
+                    table[derivative_name(name, k)] = impl(k)
+        return table
 
     def initial_mode_vector(self):
         z = np.zeros(len(self.layout.modes))
@@ -93,39 +117,28 @@ class CompiledModel:
             z[self.mode_index[m.symbol]] = m.initial
         return z
 
-    def initial_vector(self, initial):
+    def initial_vector(self, initial: dict) -> np.ndarray:
+        """The solver vector at the start: ``initial`` {name: value} over the declared starts."""
+        return self.initial_assignment(initial)[0]
+
+    def initial_assignment(self, initial: dict) -> tuple[np.ndarray, dict]:
+        """(solver vector at the start, {state name: value} given by ``initial``); a value for an
+        alias of a state is mapped onto the state."""
+        given = {}
+        for name, value in initial.items():
+            state, coeff = self._state_of(name)
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise ParameterError(f"initial value of {name} must be a number, got {value!r}") from None
+            if not math.isfinite(number):
+                raise ParameterError(f"initial value of {name} must be finite, got {value!r}")
+            given[state] = number / coeff
         y = np.zeros(len(self.layout.y))
-        given = dict(initial)
-        state_names = {s.name: k for k, s in enumerate(self.layout.y)}
-        # an initial value given for an alias of a state is mapped onto the state
-        for name in list(given):
-            if name in state_names:
-                continue
-            info = self.flat.variables.get(name)
-            if info is None:
-                raise ParameterError(f"initial value for unknown variable {name!r}")
-            expr = self.reduced.observables.get(info.symbol)
-            if expr is not None and len(expr.free_symbols) == 1 and next(iter(expr.free_symbols)) in self.state_index:
-                s = next(iter(expr.free_symbols))
-                coeff = float(expr.diff(s))
-                given[s.name] = given.pop(name) / coeff
-                continue
-            if expr is not None:
-                raise ParameterError(
-                    f"{name} is fixed by the model equations ({name} = {expr}); "
-                    f"it cannot take an initial value. States: {self.states}"
-                )
-            raise ParameterError(
-                f"{name} is not a state of this model (index reduction or the structure "
-                f"made it algebraic); states are {self.states}"
-            )
         missing = []
         for k, s in enumerate(self.layout.y):
-            if s.name in given:
-                y[k] = float(given[s.name])
-                continue
             info = self.flat.variables.get(s.name)
-            start = info.start if info is not None else None
+            start = given.get(s.name, info.start if info is not None else None)
             if start is None and k >= len(self.layout.states):
                 start = 0.0  # torn unknown: a guess, made consistent by the initial solve
             if start is None:
@@ -136,7 +149,28 @@ class CompiledModel:
             raise ParameterError(
                 f"no initial value for state(s) {missing}: give them in initial={{...}} or declare a start value"
             )
-        return y
+        return y, given
+
+    def _state_of(self, name: Any) -> tuple[str, float]:
+        """(state, d name / d state) of a state or an alias of one; ParameterError otherwise."""
+        if name in {s.name for s in self.layout.y}:
+            return name, 1.0
+        info = self.flat.variables.get(name)
+        if info is None:
+            raise ParameterError(f"initial value for unknown variable {name!r}" + _hint(str(name), self.flat.variables))
+        expr = self.reduced.observables.get(info.symbol)
+        if expr is not None and len(expr.free_symbols) == 1 and next(iter(expr.free_symbols)) in self.state_index:
+            s = next(iter(expr.free_symbols))
+            return s.name, float(expr.diff(s))
+        if expr is not None:
+            raise ParameterError(
+                f"{name} is fixed by the model equations ({name} = {expr}); "
+                f"it cannot take an initial value. States: {self.states}"
+            )
+        raise ParameterError(
+            f"{name} is not a state of this model (index reduction or the structure "
+            f"made it algebraic); states are {self.states}"
+        )
 
     def bound_violations(self, values):
         """[(name, first index)] of variables outside their declared bounds or non-finite."""
@@ -153,8 +187,28 @@ class CompiledModel:
         return out
 
     # -- user API ------------------------------------------------------------------
-    def simulate(self, t_end, **kwargs):
-        """Simulate to ``t_end`` [s]; see bondsim.solve.simulate for the options."""
+    def simulate(self, t_end: float, **kwargs: Any):
+        """Simulate from ``t_start`` (default 0) to ``t_end`` [s]; returns a bondsim.Result.
+
+        The model is not changed: parameters, modes and inputs belong to the run, so one
+        model can be simulated in several threads at once.  Options:
+
+        - initial: {state (or alias, or component mode) name: value}; other states take their
+          declared start, or the value the model's initial equations give them;
+        - params: {parameter name: value}; inputs: {Input name: number | callable of t |
+          (times, values)} for the model's bondsim.signals.Input signals;
+        - output: number of output points (default 501) or increasing times in [t_start, t_end];
+        - solver: "auto" (CVODE for an ODE, IDA for a DAE), "cvode", "ida", "scipy-radau",
+          "scipy-bdf", "scipy-lsoda": each solves every model kind;
+        - rtol, atol (> 0), max_step [s] (0: none), max_num_steps, max_order, max_events;
+        - equilibrium: True to start from static equilibrium (every state except temperatures,
+          unit K, with its derivative zero; torn unknowns consistent), or a list of state names;
+        - linear_solver: "dense", "sparse" (SuperLU_MT, one thread, on the Jacobian's pattern; CVODE
+          in C only) or "auto" (sparse from bondsim.solve.SPARSE_STATES unknowns on).
+
+        Raises ParameterError for bad options and SimulationError (with ``.result``, the partial
+        Result, and ``.stats``) when the solver fails or a value is non-finite or out of bounds.
+        """
         from .solve import simulate
 
         return simulate(self, t_end, **kwargs)

@@ -51,9 +51,15 @@ class SimulationError(BondsimError):
         Simulation time [s] at which the failure was detected.
     variables : list[str]
         The variables that went non-finite or out of bounds.
+    result : bondsim.Result or None
+        The partial result, up to the last good time (None where the run did not start).
+    stats : dict
+        Solver statistics up to the failure (steps, function and Jacobian evaluations, events).
     """
 
-    def __init__(self, message, time=None, variables=()):
+    def __init__(self, message, time=None, variables=(), result=None, stats=None):
         self.time = time
         self.variables = list(variables)
+        self.result = result
+        self.stats = dict(stats or {})
         super().__init__(message)

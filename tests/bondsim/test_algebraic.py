@@ -45,10 +45,10 @@ def test_implicit_equation_is_torn_and_solved_by_ida():
     # the state integrates the torn unknown
     q_ref = quad(_x_ref, 0.0, 2.0, epsabs=1e-13, epsrel=1e-13)[0]
     assert abs(res["c.q"][-1] - q_ref) <= 1e-8
-    with pytest.raises(ValueError, match="torn"):
-        model.simulate(1.0, solver="cvode")
-    with pytest.raises(ValueError, match="torn"):
-        model.simulate(1.0, solver="scipy-radau")
+    # every solver solves every model kind (issue 10): the ODE backends see the DAE in its state
+    for solver in ("cvode", "scipy-radau"):
+        other = model.simulate(2.0, rtol=1e-10, atol=1e-12, solver=solver)
+        assert np.max(np.abs(other["c.x"] - np.array([_x_ref(tt) for tt in other.t]))) <= 1e-7
 
 
 class CubicDamper(Damper):

@@ -14,7 +14,7 @@ from bondsim.components.media import SpanNitrogen
 
 import bondsim as bs
 import bondsim.native as native
-from bondsim.native_cvode import cvode_driver
+from bondsim.solve.native_cvode import cvode_driver
 
 pytestmark = pytest.mark.skipif(native.compiler() is None, reason="no C compiler (or cffi) on this machine")
 
@@ -136,7 +136,7 @@ def test_cvode_segments_run_in_the_c_driver():
     model = _pushed("pushed_driver")
     res = model.simulate(1.0, inputs={"load": 4.0}, rtol=1e-10, atol=1e-12)
     assert res["m.s"][-1] == pytest.approx(1.0, rel=1e-8)
-    assert model.code.native.last_stats["nsteps"] > 0
+    assert res.info["stats"]["c_segments"] > 0 and res.info["stats"]["nsteps"] > 0
 
 
 def _chain(n):

@@ -16,13 +16,15 @@ from __future__ import annotations
 import hashlib
 import re
 import tempfile
+import threading
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from . import cache
-from .native import NativeCode, _compile, _get_ffi, compiler
+from .. import cache
+from ..native import _compile, _get_ffi, compiler
+from .segment import Segment, SegmentTask
 
 _DRIVER_CDEF = """
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
@@ -42,6 +44,7 @@ _SUNDIALS_PARTS = (
     "sunlinsolsuperlumt",
 )
 _driver = None  # (ffi, lib) once built, False if it cannot be
+_build_lock = threading.Lock()  # one build, even when the first simulations start in several threads
 
 
 def _sundials_libraries():
@@ -76,6 +79,13 @@ def cvode_driver():
     """(ffi, lib) of the C CVODE segment driver, built once per machine; None
     when SUNDIALS' libraries or a compiler are not available (then CVODE runs
     through scikit-sundae's Python interface)."""
+    if _driver is not None:
+        return _driver or None
+    with _build_lock:
+        return _build_driver()
+
+
+def _build_driver():
     global _driver
     if _driver is not None:
         return _driver or None
@@ -85,7 +95,7 @@ def cvode_driver():
     if found is None:
         return None
     libs, index = found
-    source = (Path(__file__).with_name("cvode_driver.c")).read_text()
+    source = (Path(__file__).parent.parent / "cvode_driver.c").read_text()
     digest = hashlib.sha256("\0".join([source, index, *libs]).encode()).hexdigest()[:16]
     folder = cache.cache_dir()
     target = (folder / f"cvode_driver.{digest}.so") if folder else Path(tempfile.mkdtemp()) / "cvode_driver.so"
@@ -103,25 +113,22 @@ def cvode_driver():
     return _driver
 
 
-def cvode_segment(
-    native: NativeCode, p, z, t0, y0, t_out, rtol, atol, max_step, max_steps, max_order, directions, sparse=False
-):
-    """One CVODE segment in C (see cvode_driver.c) over the output times
-    ``t_out`` (> t0, the last one the end): (output times, states, fired
-    [(indicator, ±1)] or None, root time, root state) as the solver path
-    expects; None when the driver is unavailable or CVODE fails (the caller
-    then steps through scikit-sundae, which diagnoses the failure)."""
+def segment(task: SegmentTask) -> Segment | None:
+    """One CVODE segment of an ODE in C (see cvode_driver.c); None when the driver
+    is unavailable or CVODE fails (the caller then steps through scikit-sundae,
+    which diagnoses the failure)."""
     driver = cvode_driver()
-    if driver is None:
+    if driver is None or task.native is None:
         return None
     ffi, drv = driver
     fb, D = ffi.from_buffer, ffi.typeof("double[]")
-    n, m, nr = len(y0), len(t_out), len(directions)
-    y0 = np.ascontiguousarray(y0, dtype=float)
-    t_out = np.ascontiguousarray(t_out, dtype=float)
+    n, m, nr = task.n, len(task.t_out), task.n_indicators
+    y0 = np.ascontiguousarray(task.y0, dtype=float)
+    t_out = np.ascontiguousarray(task.t_out, dtype=float)
     t_res, y_res, y_root = np.empty(m), np.empty((m, n)), np.empty(n)
-    dirs, roots = np.asarray(directions, dtype=np.intc), np.zeros(max(nr, 1), dtype=np.intc)
+    dirs, roots = np.asarray(task.directions, dtype=np.intc), np.zeros(max(nr, 1), dtype=np.intc)
     n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[3]")
+    native, opt = task.native, task.options
     lib = native.lib
     flag = drv.bondsim_cvode_segment(
         n,
@@ -130,21 +137,21 @@ def cvode_segment(
         ffi.cast("void *", lib.indicators),
         nr,
         ffi.cast("int *", fb(dirs)),
-        fb(D, p),
-        fb(D, z),
-        float(t0),
+        fb(D, task.p),
+        fb(D, task.z),
+        float(task.t0),
         fb(D, y0),
         m,
         fb(D, t_out),
-        float(rtol),
-        float(atol),
-        float(max_step),
-        int(max_steps),
-        int(max_order or 0),
+        float(opt.rtol),
+        float(opt.atol),
+        float(opt.max_step),
+        int(opt.max_num_steps),
+        int(opt.max_order or 0),
         len(native.rowind),
         ffi.cast("int *", fb(native.colptr)),
         ffi.cast("int *", fb(native.rowind)),
-        int(sparse),
+        int(opt.sparse),
         fb(D, t_res),
         fb(D, y_res),
         n_res,
@@ -154,11 +161,11 @@ def cvode_segment(
         stats,
     )
     native.raise_pending()
-    native.last_stats = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2]}
-    k = n_res[0]
-    if flag == 2:
-        fired = [(i, int(np.sign(d))) for i, d in enumerate(roots[:nr]) if d != 0]
-        return t_res[:k], y_res[:k], fired, float(t_root[0]), y_root
     if flag < 0:
         return None
-    return t_res[:k], y_res[:k], None, None, None
+    k = n_res[0]
+    counts = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2], "c_segments": 1}
+    if flag == 2:
+        fired = [(i, int(np.sign(d))) for i, d in enumerate(roots[:nr]) if d != 0]
+        return Segment(t_res[:k], y_res[:k], fired, float(t_root[0]), y_root, counts)
+    return Segment(t_res[:k], y_res[:k], stats=counts)

@@ -1,0 +1,120 @@
+"""Results: the segments of a run as one table of every variable, checked.
+
+Every value of every variable (states, algebraics, observables, derivatives)
+must be finite and inside its declared bounds; the first one that is not stops
+the run with a SimulationError naming the variable and the time, carrying the
+Result up to the last good time.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..result import EventRecord, Result
+
+_values_lock = threading.Lock()  # the compiled library evaluates all variables into one shared buffer
+
+
+def scalar_values(model: Any, p: np.ndarray, t: float, y: np.ndarray, z: np.ndarray) -> dict:
+    """Every variable at one instant; NaN where the current modes make a value undefined."""
+    if model.code.native is not None:
+        with _values_lock:
+            return model.code.native.values(t, y, p, z)
+    try:
+        with np.errstate(all="ignore"):
+            return model.code.values(t, y, p, z)
+    except (ArithmeticError, ValueError):  # e.g. 0/0 in a mode that cannot hold
+        with np.errstate(all="ignore"):
+            return model.code.outputs(t, np.asarray(y, dtype=float), p, z)
+
+
+@dataclass
+class Track:
+    """The pieces of a run so far: (times, states, modes) per piece, and the events."""
+
+    pieces: list = field(default_factory=list)
+    events: list[EventRecord] = field(default_factory=list)
+
+    def add(self, t: Any, y: np.ndarray, z: np.ndarray) -> None:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if len(t):
+            self.pieces.append((t, np.asarray(y, dtype=float).reshape(len(t), -1).copy(), np.array(z, dtype=float)))
+
+
+def table(run: Any, track: Track) -> tuple[np.ndarray, dict]:
+    """Time and every series (variables, then modes) over all pieces."""
+    model = run.model
+    names: list[str] | None = None
+    blocks = []
+    for ts, ys, z in track.pieces:
+        if len(ts) == 1:  # event limits: one instant, cheaper in scalar code
+            values = run.values(float(ts[0]), ys[0], z)
+        else:
+            with np.errstate(all="ignore"):
+                values = model.code.outputs(ts, ys.T, run.p, z)
+        names = names or list(values)
+        block = np.empty((len(names) + len(z), len(ts)))
+        for i, name in enumerate(names):
+            block[i] = values[name]  # broadcasts constants over the piece
+        block[len(names) :] = z[:, None]
+        blocks.append(block)
+    t_all = np.concatenate([ts for ts, _, _ in track.pieces])
+    columns = np.concatenate(blocks, axis=1)
+    return t_all, dict(zip((names or []) + list(model.mode_names), columns, strict=True))
+
+
+def first_violation(run: Any, series: dict) -> tuple[str, int, str] | None:
+    """(variable, first index, why) of the earliest non-finite or out-of-bounds value."""
+    found = [(name, idx, "bounds") for name, idx in run.model.bound_violations(series)]
+    for name, values in series.items():
+        bad = ~np.isfinite(values)
+        if bad.any():
+            found.append((name, int(np.argmax(bad)), "finite"))
+    return min(found, key=lambda f: (f[1], f[2] != "finite")) if found else None
+
+
+def result(run: Any, track: Track, until: int | None = None) -> Result:
+    """The Result of the pieces (the first ``until`` instants only, when given), unchecked."""
+    t_all, series = table(run, track)
+    if until is not None:
+        t_all, series = t_all[:until], {k: v[:until] for k, v in series.items()}
+    units = {v.name: v.unit for v in run.model.flat.variables.values()}
+    info = {"solver": run.options.solver, "params": run.parameter_values(), "stats": dict(run.stats)}
+    events = [e for e in track.events if until is None or len(t_all) and e.time <= t_all[-1]]
+    return Result(t_all, series, events, units, info)
+
+
+def checked_result(run: Any, track: Track) -> Result:
+    """The Result of a run, or a SimulationError at its first bad value."""
+    res = result(run, track)
+    bad = first_violation(run, {n: res[n] for n in res.names})
+    if bad is None:
+        return res
+    name, idx, why = bad
+    value, time = res[name][idx], float(res.t[idx])
+    partial = result(run, track, until=idx)
+    info = run.model.flat.variables.get(name)
+    unit = f" [{info.unit}]" if info is not None else ""
+    if why == "finite":
+        message = f"t = {time:.9g} s: variable {name} = {value}{unit} is not finite"
+    else:
+        message = (
+            f"t = {time:.9g} s: variable {name} = {value:.6g}{unit} left its physical range [{info.min}, {info.max}]"
+        )
+    raise SimulationError(message, time, [name], result=partial, stats=dict(run.stats))
+
+
+def diagnose(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> list[str]:
+    """Names of variables that are non-finite or out of their declared bounds at one instant."""
+    try:
+        with np.errstate(all="ignore"):
+            values = run.model.code.outputs(t, np.asarray(y, dtype=float), run.p, z)
+    except (ArithmeticError, ValueError):
+        return [s.name for s in run.model.layout.y]
+    names = [n for n, _ in run.model.bound_violations(values)]
+    return names + [n for n, v in values.items() if n not in names and not np.all(np.isfinite(v))]

@@ -1,0 +1,180 @@
+"""Initialisation: consistent algebraic unknowns, modes, initial equations, equilibrium.
+
+Order at the start of a run: the relation modes from the indicator signs (with
+the torn unknowns made consistent at every try), the components' start rules,
+then the initial equations and, on request, static equilibrium.
+
+Initial equations (``Component.initial_equations()``) are solved together with
+the algebraic consistency: each frees one state that ``initial=`` did not give,
+chosen by a structural matching of equations to the states they depend on
+(bondsim.solve.matching); those states become unknowns of one Newton solve, with
+their start values as guesses.  An equation left without a free state must hold
+at the given values, or it is a ParameterError naming it and the values.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+
+from ..errors import ParameterError, SimulationError
+from .matching import InitialEquations, prepared
+
+NEWTON_XTOL = 1e-13
+
+
+def newton(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int], rows: str, xtol: float):
+    """Newton (scipy hybr) for the entries ``unknown`` of y so that the same rows of the
+    model's derivative/residual vector vanish (``rows``: "rhs" for f(y), "residual" for
+    the DAE residual at y' = 0); the Jacobian comes from the generated code.
+    Returns (y, scipy result)."""
+    y = np.array(y, dtype=float)
+    n = len(y)
+    out, jac, zero = np.zeros(n), np.zeros((n, n)), np.zeros(n)
+    code, p = run.model.code, run.p
+
+    def fun(x):
+        y[unknown] = x
+        if rows == "rhs":
+            code.rhs(t, y, p, z, out)
+        else:
+            code.residual(t, y, zero, p, z, out)
+        return out[unknown].copy()
+
+    def fjac(x):
+        y[unknown] = x
+        jac[:] = 0.0
+        code.jacobian(t, y, p, z, jac)
+        return jac[np.ix_(unknown, unknown)].copy()
+
+    sol = scipy.optimize.root(fun, y[unknown].copy(), jac=fjac, method="hybr", options={"xtol": xtol})
+    if sol.success and np.all(np.isfinite(sol.x)):
+        y[unknown] = sol.x
+    return y, sol
+
+
+def consistent_tears(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Solve the torn residuals for the algebraic unknowns at fixed states."""
+    ns, nt = run.n_states, run.n_tears
+    if nt == 0:
+        return y
+    y, sol = newton(run, t, y, z, list(range(ns, ns + nt)), "residual", NEWTON_XTOL)
+    if not sol.success or not np.all(np.isfinite(sol.x)):
+        names = run.tear_names
+        raise SimulationError(
+            f"t = {t:.6g} s: cannot make the algebraic unknowns {names} consistent: {sol.message}", t, names
+        )
+    return y
+
+
+def initial_modes(run: Any, t: float, y: np.ndarray, overrides: dict | None = None):
+    """Relation modes from the indicator signs at the start (iterated to a fixed point);
+    component modes from their declared initial values or ``overrides`` {name: value}.
+    Returns (modes, consistent y)."""
+    model = run.model
+    z = model.initial_mode_vector()
+    for name, value in (overrides or {}).items():
+        z[model.mode_names.index(name)] = float(value)
+    relations = model.reduced.relations
+    if not relations:
+        return z, consistent_tears(run, t, y, z)
+    g = np.zeros(model.n_indicators)
+    for _ in range(10):
+        y = consistent_tears(run, t, y, z)
+        model.code.indicators(t, y, run.p, z, g)
+        new = z.copy()
+        for k, rel in enumerate(relations):
+            new[model.mode_index[rel.mode]] = rel.initial_mode(g[k])
+        if np.array_equal(new, z):
+            return z, y
+        z = new
+    return z, y
+
+
+def solve_initial_equations(run: Any, t: float, y: np.ndarray, z: np.ndarray, given: set[str]) -> np.ndarray:
+    """States fixed by the initial equations (with consistent torn unknowns)."""
+    eqs: InitialEquations = prepared(run.model)
+    if not eqs.equations:
+        return y
+    freed, unmatched = eqs.match(given)
+    ns = run.n_states
+    unknown = [run.model.state_index[run.model.flat.variables[s].symbol] for s in freed]
+    unknown += list(range(ns, ns + run.n_tears))
+    matched = [k for k in range(len(eqs.equations)) if k not in unmatched]
+    y = np.array(y, dtype=float)
+    if freed:
+        y = _newton_initial(run, eqs, t, y, z, unknown, matched)
+    _check_unmatched(run, eqs, t, y, z, unmatched, given)
+    return y
+
+
+def _newton_initial(run, eqs, t, y, z, unknown, matched):
+    """One Newton solve (finite-difference Jacobian) of the matched initial equations
+    and the torn residuals for the freed states and the torn unknowns."""
+    code, p, ns = run.model.code, run.p, run.n_states
+    res, zero = np.zeros(len(y)), np.zeros(len(y))
+    start = eqs.all_sides(t, run.values(t, y, z), p)
+    scale = np.array([max(abs(start[k][0]), abs(start[k][1]), 1e-300) for k in matched])
+    if not np.all(np.isfinite(scale)):
+        scale = np.ones(len(matched))
+
+    def fun(x):
+        y[unknown] = x
+        sides = eqs.all_sides(t, run.values(t, y, z), p)
+        out = np.array([sides[k][0] - sides[k][1] for k in matched]) / scale
+        if run.n_tears:
+            code.residual(t, y, zero, p, z, res)
+            out = np.concatenate([res[ns:], out])
+        return out
+
+    sol = scipy.optimize.root(fun, y[unknown].copy(), method="hybr", options={"xtol": NEWTON_XTOL})
+    if not sol.success or not np.all(np.isfinite(sol.x)) or np.max(np.abs(fun(sol.x)), initial=0.0) > 1e-8:
+        raise SimulationError(
+            f"t = {t:.6g} s: the initial equations {[eqs.label(k) for k in matched]} have no solution "
+            f"near the start values ({sol.message})",
+            t,
+            [run.model.layout.y[k].name for k in unknown],
+        )
+    y[unknown] = sol.x
+    return y
+
+
+def _check_unmatched(run, eqs, t, y, z, unmatched, given):
+    """An equation that frees no state must hold at the given values."""
+    if not unmatched:
+        return
+    sides = eqs.all_sides(t, run.values(t, y, z), run.p)
+    for k in unmatched:
+        lhs, rhs = sides[k]
+        if not abs(lhs - rhs) <= 1e-9 * max(abs(lhs), abs(rhs), 1e-300):
+            names = sorted(eqs.depends[k] & given)
+            values = {n: run.initial_given[n] for n in names}
+            raise ParameterError(
+                f"initial equation {eqs.label(k)} conflicts with initial={values}: it has no other state to "
+                f"fix, and it does not hold ({lhs:.6g} != {rhs:.6g})"
+            )
+
+
+def equilibrium(run: Any, t: float, y: np.ndarray, z: np.ndarray, which: Any) -> np.ndarray:
+    """States with zero derivatives: solve f(x, w) = 0 (with the torn residuals g(x, w) = 0
+    of a DAE) for the chosen states and the torn unknowns."""
+    model = run.model
+    names = model.states
+    if which is True:
+        chosen = [k for k, n in enumerate(names) if getattr(model.flat.variables.get(n), "unit", "") != "K"]
+    else:
+        unknown = [n for n in which if n not in names]
+        if unknown:
+            raise ParameterError(f"equilibrium: {unknown} are not states; states are {names}")
+        chosen = [names.index(n) for n in which]
+    rows = "residual" if run.n_tears else "rhs"
+    unknown_idx = chosen + list(range(run.n_states, run.n_states + run.n_tears))
+    y, sol = newton(run, t, y, z, unknown_idx, rows, 1e-12)
+    if not sol.success or not np.all(np.isfinite(sol.x)):
+        chosen_names = [names[k] for k in chosen]
+        raise SimulationError(
+            f"t = {t:.6g} s: no static equilibrium found for {chosen_names}: {sol.message}", t, chosen_names
+        )
+    return y

@@ -1,0 +1,150 @@
+"""Initial equations prepared for the initial solve: residual functions and the
+structural matching that decides which state each equation fixes.
+
+An initial equation is written in the model's variables, ``der()`` of states
+(or of their aliases) and parameters.  It depends structurally on the states its
+variables are computed from (through the evaluation sequence and the torn
+blocks).  Each equation frees one state not given in ``initial=``: a maximum
+matching of equations to those states, preferring, in this order, a state of
+the component that wrote the equation, a state the equation names directly, and
+a state declared without a start value.  A component that fixes a derived
+quantity (a gas chamber's mass from p = p0) therefore writes one initial
+equation per state it means to fix (p = p0 and T = T0).
+"""
+
+from __future__ import annotations
+
+import threading
+import weakref
+from collections.abc import Iterable
+from typing import Any
+
+import networkx as nx
+import sympy
+
+from ..errors import StructureError
+from ..structure import TornBlock
+from ..symbols import der, t
+
+_cache: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_lock = threading.Lock()
+
+
+def prepared(model: Any) -> InitialEquations:
+    """The model's initial equations, prepared once per compiled model."""
+    with _lock:
+        if model not in _cache:
+            _cache[model] = InitialEquations(model)
+        return _cache[model]
+
+
+def state_dependencies(reduced: Any) -> dict:
+    """symbol → frozenset of the state symbols its value is computed from."""
+    deps: dict = {s: frozenset([s]) for s in reduced.states}
+
+    def of(symbols: Iterable) -> frozenset:
+        return frozenset().union(*(deps.get(s, frozenset()) for s in symbols))
+
+    for item in reduced.sequence:
+        if isinstance(item, TornBlock):
+            exprs = [a.expr for a in item.assigns] + list(item.residuals)
+            block = of(s for e in exprs for s in e.free_symbols)
+            for v in list(item.tears) + [a.var for a in item.assigns]:
+                deps[v] = block
+        else:
+            deps[item.var] = of(item.expr.free_symbols)
+    for v, e in reduced.observables.items():
+        deps[v] = of(e.free_symbols)
+    return deps
+
+
+class InitialEquations:
+    """Residual functions, dependencies and matching of a model's initial equations."""
+
+    def __init__(self, model: Any):
+        reduced, flat = model.reduced, model.flat
+        self.equations = list(flat.initial_equations)
+        states = list(reduced.states)
+        self.no_start = {s.name for s in states if getattr(flat.variables.get(s.name), "start", 0.0) is None}
+        owner = {s.name: s.name.rsplit(".", 1)[0] if "." in s.name else "" for s in states}
+        deps = state_dependencies(reduced)
+        self.sides, self.depends, self.weights = [], [], []
+        for eq in self.equations:
+            lhs, rhs = (self._evaluable(model, e, eq) for e in (eq.lhs, eq.rhs))
+            self.sides.append(self._compile(model, lhs, rhs))
+            symbols = (lhs - rhs).free_symbols
+            depends = {s.name for sym in symbols for s in deps.get(sym, ())}
+            direct = {sym.name for sym in symbols if sym in deps and sym in set(states)}
+            self.depends.append(depends)
+            self.weights.append(
+                {n: 4 * (owner[n] == eq.origin) + 2 * (n in direct) + (n in self.no_start) + 1 for n in depends}
+            )
+
+    @staticmethod
+    def _evaluable(model: Any, expr: Any, eq: Any) -> Any:
+        """The expression in evaluable symbols: observables substituted, der() of a
+        state replaced by the state's derivative."""
+        reduced = model.reduced
+        by_name = {v.name: v.symbol for v in model.flat.variables.values()}
+        expr = sympy.sympify(expr).xreplace(reduced.observables)
+
+        def derivative(arg: Any) -> Any:
+            arg = arg.xreplace(reduced.observables)
+            total = sympy.Integer(0)
+            for sym in arg.free_symbols & set(by_name.values()):
+                if sym not in reduced.derivatives:
+                    raise StructureError(
+                        f"initial equation {eq} ({eq.origin}): der({sym.name}) cannot be evaluated, "
+                        f"{sym.name} is not a state of the reduced model; states are {model.states}",
+                        [str(eq)],
+                        [sym.name],
+                    )
+                total += sympy.diff(arg, sym) * reduced.derivatives[sym]
+            return total
+
+        return expr.replace(lambda e: isinstance(e, der), lambda e: derivative(e.args[0]))
+
+    @staticmethod
+    def _compile(model: Any, lhs: Any, rhs: Any) -> tuple:
+        symbols = sorted((lhs - rhs).free_symbols, key=lambda s: s.name)
+        sources = []
+        for s in symbols:
+            if s == t:
+                sources.append(("t", None))
+            elif s in model.param_index:
+                sources.append(("p", model.param_index[s]))
+            else:
+                sources.append(("v", s.name))
+        fn = sympy.lambdify(symbols, [lhs, rhs], modules="math")
+        return fn, sources
+
+    def sides_at(self, k: int, t_now: float, values: dict, p: Any) -> tuple[float, float]:
+        fn, sources = self.sides[k]
+        args = [t_now if kind == "t" else p[key] if kind == "p" else values[key] for kind, key in sources]
+        lhs, rhs = fn(*args)
+        return float(lhs), float(rhs)
+
+    def all_sides(self, t_now: float, values: dict, p: Any) -> list[tuple[float, float]]:
+        """(lhs, rhs) of every initial equation at one instant."""
+        return [self.sides_at(k, t_now, values, p) for k in range(len(self.equations))]
+
+    def label(self, k: int) -> str:
+        eq = self.equations[k]
+        return f"'{eq}' ({eq.origin})" if eq.origin else f"'{eq}'"
+
+    def match(self, given: set[str]) -> tuple[list[str], list[int]]:
+        """(the states the equations free, aligned with the matched equations;
+        the indices of equations left without a free state)."""
+        graph = nx.Graph()
+        for k, weights in enumerate(self.weights):
+            graph.add_node(("eq", k))
+            for name, w in weights.items():
+                if name not in given:
+                    graph.add_edge(("eq", k), ("state", name), weight=w)
+        pairs = nx.max_weight_matching(graph, maxcardinality=True)
+        freed = {}
+        for a, b in pairs:
+            eq, st = (a, b) if a[0] == "eq" else (b, a)
+            freed[eq[1]] = st[1]
+        unmatched = [k for k in range(len(self.equations)) if k not in freed]
+        return [freed[k] for k in sorted(freed)], unmatched

@@ -1,0 +1,108 @@
+"""The options of ``simulate()``, validated into one record (bad values are ParameterErrors)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ParameterError
+from .segment import SolverOptions
+
+SOLVERS = ("auto", "cvode", "ida", "scipy-radau", "scipy-bdf", "scipy-lsoda")
+LINEAR_SOLVERS = ("auto", "dense", "sparse")
+#: From this many solver unknowns on, CVODE (in C) factors the Jacobian as a sparse matrix
+#: (benchmarks/sparse_chain.py: SuperLU_MT, one thread, against the dense LU).
+SPARSE_STATES = 60
+DEFAULT_POINTS = 501
+
+
+@dataclass
+class RunOptions:
+    """solver: one of SOLVERS (resolved: never "auto"); t_start, t_end [s]; times: the
+    output times [s] (> t_start, increasing; t_end is added); max_events; equilibrium:
+    False, True or a list of state names; solver: the backend options."""
+
+    solver: str
+    t_start: float
+    t_end: float
+    times: np.ndarray
+    max_events: int
+    equilibrium: Any
+    solver_options: SolverOptions
+
+
+def mapping(value: Any, what: str) -> dict:
+    """A dict from ``initial=``, ``params=`` or ``inputs=`` (None: empty)."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"{what}= must be a mapping {{name: value}}, got {type(value).__name__}")
+    return dict(value)
+
+
+def _number(value: Any, what: str, low: float | None = None, strict: bool = False) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(x) or (low is not None and (x <= low if strict else x < low)):
+        bound = f" {'>' if strict else '>='} {low}" if low is not None else ""
+        raise ParameterError(f"{what} must be a finite number{bound}, got {value!r}")
+    return x
+
+
+def _times(output: Any, t_start: float, t_end: float) -> np.ndarray:
+    if output is None or np.isscalar(output):
+        points = DEFAULT_POINTS if output is None else _number(output, "output (number of points)", 2)
+        if points != int(points):
+            raise ParameterError(f"output = {output!r}: give a whole number of points or an array of times")
+        return np.linspace(t_start, t_end, int(points))
+    try:
+        times = np.asarray(output, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("output times must be numbers [s]") from None
+    if times.ndim != 1 or not np.all(np.isfinite(times)):
+        raise ParameterError("output times must be a 1-D array of finite times [s]")
+    if np.any(np.diff(times) <= 0):
+        k = int(np.argmax(np.diff(times) <= 0))
+        raise ParameterError(f"output times must increase strictly: {times[k]} is followed by {times[k + 1]}")
+    if len(times) and (times[0] < t_start or times[-1] > t_end):
+        raise ParameterError(f"output times must lie in [t_start, t_end] = [{t_start}, {t_end}] s")
+    return times
+
+
+def parse(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
+    """Validate the options of one simulation of ``model``."""
+    solver, linear = kwargs.get("solver", "auto"), kwargs.get("linear_solver", "auto")
+    if solver not in SOLVERS:
+        raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+    if linear not in LINEAR_SOLVERS:
+        raise ParameterError(f"unknown linear_solver {linear!r}; choose 'auto', 'dense' or 'sparse'")
+    t_start = _number(kwargs.get("t_start", 0.0), "t_start [s]")
+    t_end = _number(t_end, "t_end [s]")
+    if not t_end > t_start:
+        raise ParameterError(f"t_end = {t_end} must be finite and greater than t_start = {t_start}")
+    order = kwargs.get("max_order")
+    options = SolverOptions(
+        rtol=_number(kwargs.get("rtol", 1e-6), "rtol", 0.0, strict=True),
+        atol=_number(kwargs.get("atol", 1e-9), "atol", 0.0, strict=True),
+        max_step=_number(kwargs.get("max_step", 0.0), "max_step [s]", 0.0),
+        max_num_steps=int(_number(kwargs.get("max_num_steps", 100000), "max_num_steps", 1)),
+        max_order=None if not order else int(_number(order, "max_order", 1)),
+        sparse=linear == "sparse" or (linear == "auto" and len(model.layout.y) >= SPARSE_STATES),
+    )
+    if solver == "auto":
+        solver = "ida" if model.layout.tears else "cvode"
+    return RunOptions(
+        solver,
+        t_start,
+        t_end,
+        _times(kwargs.get("output"), t_start, t_end),
+        int(_number(kwargs.get("max_events", 20000), "max_events", 0)),
+        kwargs.get("equilibrium", False),
+        options,
+    )

@@ -1,0 +1,170 @@
+"""A simulation run: it owns the parameter vector, the modes and the inputs.
+
+``CompiledModel.simulate`` creates one Run per call, so the compiled model is
+never changed by a simulation and one model can run in several threads at once.
+The run starts the model (bondsim.solve.initial), integrates segment by segment
+with the chosen backend, applies the events between segments
+(bondsim.solve.events) and assembles the checked Result (bondsim.solve.assemble).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..result import Result
+from . import assemble, inputs, messages, native_cvode, scipy, sundae, torn
+from .events import apply_events, apply_start_rules
+from .initial import consistent_tears, equilibrium, initial_modes, solve_initial_equations
+from .options import RunOptions, mapping, parse
+from .segment import Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
+
+
+def integrate_segment(task: SegmentTask, solver: str) -> Segment:
+    """One segment with the chosen backend; ODE-only backends see a torn DAE in its states."""
+    if task.n == 0:  # purely algebraic (e.g. everything prescribed): nothing to integrate
+        return Segment(task.t_out.copy(), np.zeros((len(task.t_out), 0)))
+    if solver == "ida":
+        return sundae.ida(task)
+    if task.n > task.n_states:
+        reduced, ode = torn.state_task(task)
+        return torn.expand(integrate_segment(reduced, solver), ode)
+    if solver == "cvode":
+        return native_cvode.segment(task) or sundae.cvode(task)
+    return scipy.integrate(task, solver)
+
+
+class Run:
+    """One simulation of a compiled model (see CompiledModel.simulate for the options)."""
+
+    def __init__(self, model: Any, t_end: Any, kwargs: dict):
+        self.model = model
+        self.options: RunOptions = parse(model, t_end, kwargs)
+        self.p = model.parameter_vector(mapping(kwargs.get("params"), "params"))
+        self.input_table = model.input_functions(mapping(kwargs.get("inputs"), "inputs"))
+        self.initial_given = mapping(kwargs.get("initial"), "initial")
+        self.n_states, self.n_tears = len(model.layout.states), len(model.layout.tears)
+        self.tear_names = [s.name for s in model.layout.tears]
+        self.stats: dict = {}
+
+    def values(self, t: float, y: np.ndarray, z: np.ndarray) -> dict:
+        """Every variable at one instant under modes z."""
+        return assemble.scalar_values(self.model, self.p, t, y, z)
+
+    def parameter_values(self) -> dict:
+        return {s.name: float(v) for s, v in zip(self.model.layout.params, self.p, strict=True)}
+
+    def simulate(self) -> Result:
+        """Run to t_end; solver messages are collected, carried in an error or warned once."""
+        collected: list[str] = []
+        try:
+            with messages.collected() as collected, inputs.active(self.input_table), np.errstate(all="ignore"):
+                track = assemble.Track()
+                t, y, z = self.start()
+                self.integrate(track, t, y, z)
+                res = assemble.checked_result(self, track)
+        except SimulationError as err:
+            if collected:
+                err.args = (f"{err.args[0]}; SUNDIALS said: {messages.summary(collected)}",)
+            raise
+        if collected:
+            warnings.warn(f"bondsim: SUNDIALS said: {messages.summary(collected)}", RuntimeWarning, stacklevel=3)
+        return res
+
+    def start(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """Consistent start: modes, start rules, initial equations, equilibrium."""
+        model, t = self.model, self.options.t_start
+        initial = dict(self.initial_given)
+        mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_names}
+        y, given = model.initial_assignment(initial)
+        z, y = initial_modes(self, t, y, mode_overrides)
+        if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
+            y, chosen = apply_start_rules(self, t, y, z)
+            z, y = initial_modes(self, t, y, {**chosen, **mode_overrides})  # what the user asked for wins
+        component_modes = {n: z[k] for k, n in enumerate(model.mode_names) if n in model.flat.modes}
+        if model.flat.initial_equations:
+            y = solve_initial_equations(self, t, y, z, set(given))
+            z, y = initial_modes(self, t, y, component_modes)
+        if self.options.equilibrium:
+            y = equilibrium(self, t, y, z, self.options.equilibrium)
+            z, y = initial_modes(self, t, y, component_modes)
+        bad = [s.name for s, v in zip(model.layout.y, y, strict=True) if not np.isfinite(v)]
+        if bad:
+            raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
+        return t, y, z
+
+    def integrate(self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray) -> None:
+        """Segment after segment to t_end, applying the events between them."""
+        opt = self.options
+        track.add(t, y[None, :], z)
+        n_events = 0
+        while True:
+            seg = self.segment(track, t, y, z)
+            track.add(seg.t, seg.y, z)
+            if seg.fired is None:
+                return
+            n_events += 1
+            self.stats["n_events"] = n_events
+            if n_events > opt.max_events:
+                raise SimulationError(
+                    f"more than {opt.max_events} events by t = {seg.t_event:.9g} s (chattering?)",
+                    seg.t_event,
+                    result=assemble.result(self, track),
+                    stats=self.stats,
+                )
+            track.add(seg.t_event, seg.y_event[None, :], z)  # left limit at the event
+            z, y, records = apply_events(self, seg.t_event, seg.y_event, z, seg.fired)
+            track.events.extend(records)
+            t, y = seg.t_event, consistent_tears(self, seg.t_event, y, z)
+            track.add(t, y[None, :], z)
+            if t >= opt.t_end:
+                return
+
+    def segment(self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray) -> Segment:
+        """One segment from (t, y) under modes z; a backend failure becomes a SimulationError."""
+        opt, code = self.options, self.model.code
+        pending = opt.times[opt.times > t]
+        t_out = pending if len(pending) and pending[-1] >= opt.t_end else np.append(pending, opt.t_end)
+        lib = code.native or code
+        task = SegmentTask(
+            t,
+            y,
+            t_out,
+            lib.bind(self.p, z),
+            self.n_states,
+            self.model.event_directions,
+            opt.solver_options,
+            self.p,
+            z,
+            code.native,
+        )
+        try:
+            seg = integrate_segment(task, opt.solver) if len(t_out) else empty_segment(len(y))
+        except SegmentFailed as fail:
+            lib.raise_pending()
+            track.add(fail.partial.t, fail.partial.y, z)
+            bad = assemble.diagnose(self, fail.t, fail.y, z)
+            raise SimulationError(
+                f"{fail}" + (f"; offending: {bad}" if bad else ""),
+                fail.t,
+                bad,
+                result=assemble.result(self, track, until=_last_good(self, track)),
+                stats=self.stats,
+            ) from None
+        lib.raise_pending()
+        add_stats(self.stats, seg.stats)
+        return seg
+
+
+def _last_good(run: Run, track: assemble.Track) -> int | None:
+    """The number of leading instants of the track with every value finite and in bounds."""
+    bad = assemble.first_violation(run, assemble.table(run, track)[1])
+    return None if bad is None else bad[1]
+
+
+def simulate(model: Any, t_end: float, **kwargs: Any) -> Result:
+    """Simulate ``model`` to ``t_end`` [s]; returns a Result.  Options: see CompiledModel.simulate."""
+    return Run(model, t_end, kwargs).simulate()

@@ -1,0 +1,94 @@
+"""scipy's ``solve_ivp`` (Radau, BDF, LSODA): the fallback backend, ODE segments.
+
+Events are scipy's terminal events on the same indicators.  scipy places the
+located time on either side of the zero; the event state is taken just past it
+(on the dense output), where the indicator has changed sign, as SUNDIALS does,
+so the restarted segment does not find the same crossing again.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .segment import Segment, SegmentFailed, SegmentTask
+
+METHODS = {"scipy-radau": "Radau", "scipy-bdf": "BDF", "scipy-lsoda": "LSODA"}
+
+
+def integrate(task: SegmentTask, solver: str) -> Segment:
+    """An ODE segment with ``solve_ivp`` (``solver`` one of METHODS)."""
+    method = METHODS[solver]
+    rhs, jacobian = task.fns["rhs"], task.fns["jacobian"]
+    n = task.n
+
+    def fun(t, y):
+        out = np.empty(n)
+        rhs(t, np.ascontiguousarray(y, dtype=float), out)
+        return out
+
+    def jac(t, y):
+        jj = np.zeros((n, n))
+        jacobian(t, np.ascontiguousarray(y, dtype=float), jj)
+        return jj
+
+    opt = task.options
+    sol = solve_ivp(
+        fun,
+        (task.t0, task.t_end),
+        task.y0,
+        method=method,
+        t_eval=task.t_out,
+        events=_events(task) or None,
+        dense_output=task.n_indicators > 0,
+        rtol=opt.rtol,
+        atol=opt.atol,
+        jac=jac,
+        max_step=opt.max_step or np.inf,
+    )
+    ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).reshape(n, -1).T
+    stats = {"nfev": int(sol.nfev), "njev": int(sol.njev)}
+    if sol.status < 0:
+        t_fail = float(ts[-1]) if len(ts) else task.t0
+        y_fail = ys[-1] if len(ts) else task.y0
+        raise SegmentFailed(f"{method} failed at t = {t_fail:.9g} s: {sol.message}", t_fail, y_fail, Segment(ts, ys))
+    if sol.status == 1:
+        return _at_event(task, sol, ts, ys, stats)
+    return Segment(ts, ys, stats=stats)
+
+
+def _events(task: SegmentTask) -> list[Callable]:
+    indicators, g = task.fns["indicators"], np.zeros(task.n_indicators)
+    events = []
+    for k, direction in enumerate(task.directions):
+
+        def event(t, y, k=k):
+            indicators(t, np.ascontiguousarray(y, dtype=float), g)
+            return g[k]
+
+        event.terminal, event.direction = True, direction
+        events.append(event)
+    return events
+
+
+def _at_event(task: SegmentTask, sol: Any, ts: np.ndarray, ys: np.ndarray, stats: dict) -> Segment:
+    """The earliest terminal event, its state taken just past the zero crossing."""
+    k, t_root = min(((k, float(te[0])) for k, te in enumerate(sol.t_events) if len(te)), key=lambda kt: kt[1])
+    indicators, g = task.fns["indicators"], np.zeros(task.n_indicators)
+    t_prev = float(ts[ts < t_root][-1]) if np.any(ts < t_root) else task.t0
+    indicators(t_prev, np.ascontiguousarray(sol.sol(t_prev), dtype=float), g)
+    before = np.sign(g[k]) or -np.sign(task.directions[k] or 1)
+    step = 4 * np.finfo(float).eps * max(1.0, abs(t_root))
+    t_hit, y_hit = t_root, np.asarray(sol.y_events[k][0], dtype=float)
+    for _ in range(20):  # move right until the indicator has crossed
+        indicators(t_hit, np.ascontiguousarray(y_hit, dtype=float), g)
+        if np.sign(g[k]) != before:
+            break
+        t_hit += step
+        step *= 2.0
+        y_hit = np.asarray(sol.sol(t_hit), dtype=float)
+    keep = ts < t_hit
+    return Segment(ts[keep], ys[keep], [(k, -int(before))], float(t_hit), y_hit, stats)

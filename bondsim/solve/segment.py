@@ -1,0 +1,101 @@
+"""The one interface every backend implements: integrate a smooth segment.
+
+A segment runs from (t0, y0) under fixed modes over a list of output times (the
+last one is the end of the simulation) until that end or the first event.  The
+task carries the bound model functions and the solver options; the answer is a
+:class:`Segment`.  A backend that fails raises :class:`SegmentFailed` with what
+it reached, so the run can hand the user a partial Result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class SolverOptions:
+    """Tolerances and limits shared by every backend.
+
+    rtol [-], atol [units of y]: local error tolerances; max_step [s] (0: none);
+    max_num_steps: steps per output interval; max_order: of the BDF formula (None:
+    the solver's own); sparse: factor the Jacobian as a sparse matrix (C CVODE only).
+    """
+
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    max_step: float = 0.0
+    max_num_steps: int = 100000
+    max_order: int | None = None
+    sparse: bool = False
+
+
+@dataclass
+class SegmentTask:
+    """One smooth segment: start, output times, bound model functions, options.
+
+    ``fns`` holds the solver-facing callables of the model with parameters and
+    modes bound: ``rhs(t, y, out)`` (ODE) or ``residual(t, y, yp, out)`` (DAE),
+    ``jacobian(t, y, jj)`` (dense d(f or g)/dy) and ``indicators(t, y, out)``.
+    ``n_states`` leading entries of y are differential, the rest algebraic.
+    ``native`` is the model's compiled library (for the C CVODE driver) or None.
+    """
+
+    t0: float
+    y0: np.ndarray
+    t_out: np.ndarray
+    fns: dict
+    n_states: int
+    directions: list[int]
+    options: SolverOptions
+    p: np.ndarray
+    z: np.ndarray
+    native: Any = None
+
+    @property
+    def t_end(self) -> float:
+        return float(self.t_out[-1])
+
+    @property
+    def n(self) -> int:
+        return len(self.y0)
+
+    @property
+    def n_indicators(self) -> int:
+        return len(self.directions)
+
+
+@dataclass
+class Segment:
+    """What a backend reached: output times and states (rows) before any event;
+    at an event the fired indicators [(index, +1 rising | -1 falling)], the event
+    time [s] and state; solver statistics (steps, function and Jacobian evaluations)."""
+
+    t: np.ndarray
+    y: np.ndarray
+    fired: list[tuple[int, int]] | None = None
+    t_event: float | None = None
+    y_event: np.ndarray | None = None
+    stats: dict = field(default_factory=dict)
+
+
+class SegmentFailed(Exception):
+    """A backend could not integrate on: the time and state where it stopped and the
+    part of the segment it completed (``partial``); the run turns this into a
+    SimulationError naming the offending variables."""
+
+    def __init__(self, message: str, t: float, y: np.ndarray, partial: Segment):
+        super().__init__(message)
+        self.t, self.y, self.partial = t, np.asarray(y, dtype=float), partial
+
+
+def empty_segment(n: int) -> Segment:
+    return Segment(np.zeros(0), np.zeros((0, n)))
+
+
+def add_stats(total: dict, more: dict) -> None:
+    """Accumulate solver statistics (counts) of one segment into the run's."""
+    for key, value in more.items():
+        total[key] = total.get(key, 0) + int(value)
