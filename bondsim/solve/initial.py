@@ -49,10 +49,33 @@ def newton(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int],
         code.jacobian(t, y, p, z, jac)
         return jac[np.ix_(unknown, unknown)].copy()
 
-    sol = scipy.optimize.root(fun, y[unknown].copy(), jac=fjac, method="hybr", options={"xtol": xtol})
+    x0 = y[unknown].copy()
+    sol = scipy.optimize.root(fun, x0, jac=fjac, method="hybr", options={"xtol": xtol})
+    if not sol.success and np.all(np.isfinite(sol.x)):
+        sol.success = _polished(fun, fjac, sol, x0)
     if sol.success and np.all(np.isfinite(sol.x)):
         y[unknown] = sol.x
     return y, sol
+
+
+def _polished(fun, fjac, sol, x0) -> bool:
+    """hybr judges progress relative to the unknowns, so it gives up at a root near zero (a force
+    that vanishes at contact) it has in fact reached: accept when Newton steps from its answer
+    are negligible against the size of the unknowns (at the start or the answer)."""
+    x = sol.x.copy()
+    size = np.maximum(np.abs(x), np.abs(x0))
+    for _ in range(3):
+        try:
+            step = np.linalg.solve(fjac(x), -fun(x))
+        except np.linalg.LinAlgError:
+            return False
+        if not np.all(np.isfinite(step)):
+            return False
+        x = x + step
+        if np.all(np.abs(step) <= 1e-8 * size + 1e-300):
+            sol.x = x
+            return True
+    return False
 
 
 def consistent_tears(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> np.ndarray:

@@ -85,7 +85,7 @@ def _at_event(task: SegmentTask, sol: Any, ts: np.ndarray, ys: np.ndarray, stats
     t_hit, y_hit = t_root, np.asarray(sol.y_events[k][0], dtype=float)
     for _ in range(20):  # move right until the indicator has crossed
         indicators(t_hit, np.ascontiguousarray(y_hit, dtype=float), g)
-        if np.sign(g[k]) != before:
+        if np.sign(g[k]) == -before:
             break
         t_hit += step
         step *= 2.0
