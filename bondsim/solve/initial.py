@@ -33,20 +33,20 @@ def newton(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int],
     y = np.array(y, dtype=float)
     n = len(y)
     out, jac, zero = np.zeros(n), np.zeros((n, n)), np.zeros(n)
-    code, p = run.model.code, run.p
+    fns = (run.model.code.native or run.model.code).bind(run.p, z)  # NaN outside the model's domain
+    rhs, residual, jacobian = fns.get("rhs"), fns.get("residual"), fns["jacobian"]
 
     def fun(x):
         y[unknown] = x
         if rows == "rhs":
-            code.rhs(t, y, p, z, out)
+            rhs(t, y, out)
         else:
-            code.residual(t, y, zero, p, z, out)
+            residual(t, y, zero, out)
         return out[unknown].copy()
 
     def fjac(x):
         y[unknown] = x
-        jac[:] = 0.0
-        code.jacobian(t, y, p, z, jac)
+        jacobian(t, y, jac)
         return jac[np.ix_(unknown, unknown)].copy()
 
     x0 = y[unknown].copy()
@@ -180,24 +180,56 @@ def _check_unmatched(run, eqs, t, y, z, unmatched, given):
             )
 
 
-def equilibrium(run: Any, t: float, y: np.ndarray, z: np.ndarray, which: Any) -> np.ndarray:
-    """States with zero derivatives: solve f(x, w) = 0 (with the torn residuals g(x, w) = 0
-    of a DAE) for the chosen states and the torn unknowns."""
+def equilibrium(run: Any, t: float, y: np.ndarray, z: np.ndarray, which: Any, component_modes: dict):
+    """States with zero derivatives: solve f(x, w) = 0 (with the torn residuals g(x, w) = 0 of
+    a DAE) for the chosen states and the torn unknowns, in modes consistent with the solution
+    (a contact that the solution leaves lets go, and the solve is repeated).  Returns (y, z)."""
+    names = run.model.states
+    chosen = _chosen_states(run, which)
+    for _ in range(10):
+        active = _movable(run, t, y, z, chosen)
+        unknown = active + list(range(run.n_states, run.n_states + run.n_tears))
+        y, sol = newton(run, t, y, z, unknown, "residual" if run.n_tears else "rhs", 1e-12)
+        if not sol.success or not np.all(np.isfinite(sol.x)):
+            chosen_names = [names[k] for k in chosen]
+            raise SimulationError(
+                f"t = {t:.6g} s: no static equilibrium found for {chosen_names}: {sol.message}", t, chosen_names
+            )
+        new, y = initial_modes(run, t, y, component_modes)
+        if np.array_equal(new, z):
+            return y, z
+        z = new
+    raise SimulationError(f"t = {t:.6g} s: no static equilibrium found: the modes keep changing", t, [])
+
+
+def _chosen_states(run: Any, which: Any) -> list[int]:
     model = run.model
     names = model.states
-    if which is True:
-        chosen = [k for k, n in enumerate(names) if getattr(model.flat.variables.get(n), "unit", "") != "K"]
+    if which is True:  # every state except temperatures
+        return [k for k, n in enumerate(names) if getattr(model.flat.variables.get(n), "unit", "") != "K"]
+    if isinstance(which, str) or not hasattr(which, "__iter__"):
+        raise ParameterError(f"equilibrium= must be True or a list of state names, got {which!r}")
+    unknown = [n for n in which if n not in names]
+    if unknown:
+        raise ParameterError(f"equilibrium: {unknown} are not states; states are {names}")
+    return [names.index(n) for n in which]
+
+
+def _movable(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int]) -> list[int]:
+    """The chosen states the equilibrium solve can move.  A state whose derivative is zero and
+    depends on none of the unknowns in the current modes (the velocity across a stuck friction,
+    then a position that moves only with it) stays where it is: a stuck strut does not move."""
+    code, n = run.model.code, len(y)
+    f, jac, zero = np.zeros(n), np.zeros((n, n)), np.zeros(n)
+    if run.n_tears:
+        code.residual(t, y, zero, run.p, z, f)
     else:
-        unknown = [n for n in which if n not in names]
-        if unknown:
-            raise ParameterError(f"equilibrium: {unknown} are not states; states are {names}")
-        chosen = [names.index(n) for n in which]
-    rows = "residual" if run.n_tears else "rhs"
-    unknown_idx = chosen + list(range(run.n_states, run.n_states + run.n_tears))
-    y, sol = newton(run, t, y, z, unknown_idx, rows, 1e-12)
-    if not sol.success or not np.all(np.isfinite(sol.x)):
-        chosen_names = [names[k] for k in chosen]
-        raise SimulationError(
-            f"t = {t:.6g} s: no static equilibrium found for {chosen_names}: {sol.message}", t, chosen_names
-        )
-    return y
+        code.rhs(t, y, run.p, z, f)
+    code.jacobian(t, y, run.p, z, jac)
+    tears = list(range(run.n_states, n))
+    active = list(chosen)
+    while True:
+        held = [k for k in active if f[k] == 0.0 and not np.any(jac[k, active + tears])]
+        if not held:
+            return active
+        active = [k for k in active if k not in held]

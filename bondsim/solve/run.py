@@ -89,8 +89,7 @@ class Run:
             y = solve_initial_equations(self, t, y, z, set(given))
             z, y = initial_modes(self, t, y, component_modes)
         if self.options.equilibrium:
-            y = equilibrium(self, t, y, z, self.options.equilibrium)
-            z, y = initial_modes(self, t, y, component_modes)
+            y, z = equilibrium(self, t, y, z, self.options.equilibrium, component_modes)
         bad = [s.name for s, v in zip(model.layout.y, y, strict=True) if not np.isfinite(v)]
         if bad:
             raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
