@@ -128,7 +128,7 @@ static int f_root(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
  * one t_end) until t_end or the first root.  Outputs reached before a root go
  * to t_res/y_res (n_res of them).  Returns 0 at t_end, 2 at a root (t_root,
  * y_root, roots_found[k] = +1/-1 for the indicators that crossed), or the
- * negative CVODE flag.  stats: right-hand sides, steps, Jacobians. */
+ * negative CVODE flag (t_root, y_root: where CVODE stopped).  stats: right-hand sides, steps, Jacobians. */
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
                           const double *p, const double *z, double t0, const double *y0, int n_out,
                           const double *t_out, double rtol, double atol, double max_step, long max_steps,
@@ -180,8 +180,11 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
     for (int k = 0; k < n_out; k++) {
         double t_ret;
         flag = CVode(mem, t_out[k], y, &t_ret, CV_NORMAL);
-        if (flag < 0)
+        if (flag < 0) { /* where CVODE stopped, for the diagnosis */
+            *t_root = t_ret;
+            memcpy(y_root, N_VGetArrayPointer(y), sizeof(double) * (size_t)n);
             break;
+        }
         if (flag == CV_ROOT_RETURN) {
             *t_root = t_ret;
             memcpy(y_root, N_VGetArrayPointer(y), sizeof(double) * (size_t)n);

@@ -1,18 +1,25 @@
-"""SUNDIALS messages: scikit-sundae prints every solver error message to stdout.
+"""SUNDIALS messages: scikit-sundae prints every solver error message to stdout,
+and SUNDIALS' logger writes each warning (such as "t + h = t on the next step",
+ten times per solver object) to stderr.
 
-During a solve they are collected per thread instead (other threads' output
-passes through untouched); the run carries them in its SimulationError or
-reports them once, as one warning on stderr, so they never flood stdout.
+During a solve the error messages are collected per thread instead (other
+threads' output passes through untouched); the run carries them in its
+SimulationError or reports them once, as one warning.  The logger's warnings go
+to the null device, unless the user chose a destination with SUNDIALS'
+``SUNLOGGER_WARNING_FILENAME``: the error that follows them says what failed.
 """
 
 from __future__ import annotations
 
 import io
+import os
 import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TextIO
+
+os.environ.setdefault("SUNLOGGER_WARNING_FILENAME", os.devnull)  # read when a SUNDIALS context is made
 
 _local = threading.local()
 _lock = threading.Lock()

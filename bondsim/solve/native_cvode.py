@@ -24,7 +24,7 @@ import numpy as np
 
 from .. import cache
 from ..native import _compile, _get_ffi, compiler
-from .segment import Segment, SegmentTask
+from .segment import Segment, SegmentFailed, SegmentTask
 
 _DRIVER_CDEF = """
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
@@ -43,6 +43,18 @@ _SUNDIALS_PARTS = (
     "sunmatrixsparse",
     "sunlinsolsuperlumt",
 )
+#: CVODE's return flags for a failed integration (cvode.h); other negative flags (bad input) fall
+#: back to scikit-sundae's interface
+_FAILURES = {
+    -1: "too much work (max_num_steps steps taken before the next output)",
+    -2: "too much accuracy requested",
+    -3: "error test failures at the minimum step",
+    -4: "corrector convergence failures at the minimum step",
+    -6: "the linear solver setup failed",
+    -7: "the linear solver failed",
+    -8: "the right-hand side failed",
+    -10: "repeated recoverable right-hand side errors (non-finite values)",
+}
 _driver = None  # (ffi, lib) once built, False if it cannot be
 _build_lock = threading.Lock()  # one build, even when the first simulations start in several threads
 
@@ -115,8 +127,8 @@ def _build_driver():
 
 def segment(task: SegmentTask) -> Segment | None:
     """One CVODE segment of an ODE in C (see cvode_driver.c); None when the driver
-    is unavailable or CVODE fails (the caller then steps through scikit-sundae,
-    which diagnoses the failure)."""
+    is unavailable or refuses the input (then scikit-sundae's interface runs it).
+    Raises SegmentFailed where CVODE fails."""
     driver = cvode_driver()
     if driver is None or task.native is None:
         return None
@@ -161,10 +173,14 @@ def segment(task: SegmentTask) -> Segment | None:
         stats,
     )
     native.raise_pending()
-    if flag < 0:
-        return None
     k = n_res[0]
     counts = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2], "c_segments": 1}
+    if flag in _FAILURES:  # the integration itself failed: no point in repeating it elsewhere
+        t_stop = float(t_root[0])
+        message = f"CVODE failed at t = {t_stop:.9g} s: {_FAILURES[flag]} (flag {flag})"
+        raise SegmentFailed(message, t_stop, y_root, Segment(t_res[:k], y_res[:k], stats=counts))
+    if flag < 0:
+        return None
     if flag == 2:
         fired = [(i, int(np.sign(d))) for i, d in enumerate(roots[:nr]) if d != 0]
         return Segment(t_res[:k], y_res[:k], fired, float(t_root[0]), y_root, counts)

@@ -144,6 +144,7 @@ class Run:
             seg = integrate_segment(task, opt.solver) if len(t_out) else empty_segment(len(y))
         except SegmentFailed as fail:
             lib.raise_pending()
+            add_stats(self.stats, fail.partial.stats)
             track.add(fail.partial.t, fail.partial.y, z)
             bad = assemble.diagnose(self, fail.t, fail.y, z)
             raise SimulationError(

@@ -54,7 +54,9 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
     if sol.status < 0:
         t_fail = float(ts[-1]) if len(ts) else task.t0
         y_fail = ys[-1] if len(ts) else task.y0
-        raise SegmentFailed(f"{method} failed at t = {t_fail:.9g} s: {sol.message}", t_fail, y_fail, Segment(ts, ys))
+        raise SegmentFailed(
+            f"{method} failed at t = {t_fail:.9g} s: {sol.message}", t_fail, y_fail, Segment(ts, ys, stats=stats)
+        )
     if sol.status == 1:
         return _at_event(task, sol, ts, ys, stats)
     return Segment(ts, ys, stats=stats)

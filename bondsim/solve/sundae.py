@@ -136,7 +136,9 @@ def _stepped(solver: Any, start: Any, task: SegmentTask, name: str) -> Segment:
         t_now = float(np.atleast_1d(step.t)[-1])
         y_now = np.asarray(step.y, dtype=float).reshape(-1)
         if not step.success:
-            raise SegmentFailed(f"{name} failed at t = {t_now:.9g} s: {step.message}", t_now, y_now, partial())
+            seg = partial()
+            seg.stats = _stats(step)
+            raise SegmentFailed(f"{name} failed at t = {t_now:.9g} s: {step.message}", t_now, y_now, seg)
         if step.status == 2:  # root found: the segment ends at the event
             seg = partial()
             return Segment(seg.t, seg.y, _fired(step.i_events), t_now, y_now, _stats(step))

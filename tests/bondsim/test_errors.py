@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import sympy
 from bondsim.components.mechanical import Fixed, Mass, Spring
@@ -236,3 +237,108 @@ def test_missing_initial_value_names_state():
     model = sys.compile()
     res = model.simulate(1.0)  # Mass declares starts for s and v
     assert abs(res["body.s"][-1] - 0.5) < 1e-6
+
+
+# 13. simulate() options and solver failures (issue 10, items 4 and 5) ----------------------------
+class Blow(bs.Component):
+    """dx/dt = c x² from x = 1: x = 1/(1 − c t) blows up at t = 1/c."""
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.c = self.parameter("c", 1.0, "1/s", "rate")
+        self.x = self.variable("x", "1", "blows up", start=1.0)
+
+    def equations(self):
+        return [sympy.Eq(bs.der(self.x), self.c * self.x**2)]
+
+
+class Root(bs.Component):
+    """x falls at 1/s from 2; y = sqrt(x − 1) is real until t = 1 s only."""
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.r = self.parameter("r", 1.0, "1/s", "rate")
+        self.x = self.variable("x", "1", "falls", start=2.0)
+        self.y = self.variable("y", "1", "root")
+
+    def equations(self):
+        return [sympy.Eq(bs.der(self.x), -self.r), sympy.Eq(self.y, sympy.sqrt(self.x - 1))]
+
+
+def _single(component):
+    sys = bs.System(f"single_{component.name}")
+    sys.add(component)
+    return sys.compile()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"initial": {"body.s": "abc"}}, r"initial value of body\.s must be a number"),
+        ({"initial": {"body.s": float("nan")}}, r"body\.s must be finite"),
+        ({"rtol": -1e-6}, "rtol"),
+        ({"atol": 0.0}, "atol"),
+        ({"params": [("spring.k", 1.0)]}, "params= must be a mapping"),
+        ({"initial": [0.01]}, "initial= must be a mapping"),
+        ({"inputs": "load"}, "inputs= must be a mapping"),
+        ({"output": [0.0, 0.05, 0.02]}, "increase strictly"),
+        ({"output": [0.0, 0.05, 0.2]}, r"output times must lie in \[t_start, t_end\]"),
+        ({"output": 2.5}, "whole number"),
+        ({"solver": "euler"}, "unknown solver 'euler'"),
+        ({"linear_solver": "klu"}, "unknown linear_solver"),
+        ({"max_step": -1.0}, "max_step"),
+        ({"equilibrium": "body.s"}, "equilibrium= must be True or a list"),
+    ],
+)
+def test_bad_simulate_options_are_parameter_errors(msd, kwargs, match):
+    model, _ = msd
+    with pytest.raises(bs.ParameterError, match=match):
+        model.simulate(0.1, **kwargs)
+
+
+def test_bad_end_time_is_a_parameter_error(msd):
+    model, _ = msd
+    for t_end in (0.0, -1.0, float("inf"), "soon"):
+        with pytest.raises(bs.ParameterError, match="t_end"):
+            model.simulate(t_end)
+
+
+def test_unknown_names_get_difflib_hints(msd):
+    model, _ = msd
+    with pytest.raises(bs.ParameterError, match=r"'spring\.kk'; did you mean spring\.k\b"):
+        model.simulate(0.1, params={"spring.kk": 1.0})
+    with pytest.raises(bs.ParameterError, match=r"did you mean body\.s"):
+        model.simulate(0.1, initial={"body.ss": 1.0})
+
+
+def test_non_finite_observable_is_named_with_its_first_time():
+    model = _single(Root("r"))
+    with pytest.raises(bs.SimulationError, match=r"r\.y") as exc:
+        model.simulate(2.0, output=201)
+    err = exc.value
+    assert err.variables == ["r.y"]
+    assert err.time == pytest.approx(1.01, abs=1e-12)  # the first output time with x < 1
+    # the partial result ends at the last good time, and holds no NaN
+    assert err.result is not None and err.result.t[-1] == pytest.approx(1.0, abs=1e-12)
+    assert np.all(np.isfinite(err.result["r.y"]))
+    assert err.result["r.y"][-1] == pytest.approx(0.0, abs=1e-6)  # sqrt(2 − 1 − 1)
+    assert err.stats["nfev"] > 0
+
+
+@pytest.mark.parametrize("solver", ["cvode", "ida", "scipy-bdf"])
+def test_solver_failure_carries_partial_result_and_stats_and_stays_quiet(capfd, solver):
+    model = _single(Blow("b"))
+    with pytest.raises(bs.SimulationError) as exc:
+        model.simulate(2.0, solver=solver, output=201, rtol=1e-10, atol=1e-12)
+    err = exc.value
+    assert 0.98 <= err.time < 1.0  # x = 1/(1 − t) blows up at t = 1 (scipy: its last output time)
+    res = err.result
+    assert res.t[-1] < 1.0 and len(res.t) >= 100
+    early = res.t <= 0.9
+    assert np.allclose(res["b.x"][early], 1.0 / (1.0 - res.t[early]), rtol=1e-4)  # the part it did is right
+    assert err.stats.get("nfev", 0) > 0
+    out, errtext = capfd.readouterr()
+    assert out == ""  # SUNDIALS' messages never reach stdout ...
+    assert "WARNING" not in errtext  # ... nor flood stderr: the error carries them
+    if solver != "scipy-bdf":
+        assert f"{solver.upper()} failed at t = 0.99" in str(err)
