@@ -17,8 +17,9 @@ import numpy as np
 from ..errors import SimulationError
 from ..result import Result
 from . import assemble, inputs, messages, native_cvode, scipy, sundae, torn
+from .equilibrium import equilibrium
 from .events import apply_events, apply_start_rules
-from .initial import consistent_tears, equilibrium, initial_modes, solve_initial_equations
+from .initial import consistent_tears, initial_modes, solve_initial_equations
 from .options import RunOptions, mapping, parse
 from .segment import Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
 
@@ -95,13 +96,15 @@ class Run:
             raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
         return t, y, z
 
-    def integrate(self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray) -> None:
-        """Segment after segment to t_end, applying the events between them."""
-        opt = self.options
+    def integrate(
+        self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray, opt: RunOptions | None = None
+    ) -> None:
+        """Segment after segment to t_end (of ``opt``, default the run's), applying the events between them."""
+        opt = opt or self.options
         track.add(t, y[None, :], z)
         n_events = 0
         while True:
-            seg = self.segment(track, t, y, z)
+            seg = self.segment(track, t, y, z, opt)
             track.add(seg.t, seg.y, z)
             if seg.fired is None:
                 return
@@ -122,9 +125,9 @@ class Run:
             if t >= opt.t_end:
                 return
 
-    def segment(self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray) -> Segment:
+    def segment(self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray, opt: RunOptions) -> Segment:
         """One segment from (t, y) under modes z; a backend failure becomes a SimulationError."""
-        opt, code = self.options, self.model.code
+        code = self.model.code
         pending = opt.times[opt.times > t]
         t_out = pending if len(pending) and pending[-1] >= opt.t_end else np.append(pending, opt.t_end)
         lib = code.native or code

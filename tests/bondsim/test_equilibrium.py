@@ -33,3 +33,62 @@ def test_equilibrium_for_chosen_states_and_bad_choices():
     # a position alone cannot be in equilibrium: der(s) = v does not depend on s
     with pytest.raises(bs.SimulationError, match="no static equilibrium"):
         model.simulate(0.1, equilibrium=["m.s"], initial={"m.v": 1.0})
+
+
+class SoftSpring(bs.Component):
+    """A spring whose force solves f + F0·sin(f/F0)/2 = k·x implicitly (a torn unknown)."""
+
+    def __init__(self, name, k=2e3, F0=10.0):
+        super().__init__(name)
+        self.k = self.parameter("k", k, "N/m", "stiffness")
+        self.F0 = self.parameter("F0", F0, "N", "force scale")
+        self.flange_a = self.port("flange_a", bs.Translational)
+        self.flange_b = self.port("flange_b", bs.Translational)
+        self.f = self.variable("f", "N", "tension")
+
+    def equations(self):
+        import sympy
+
+        x = self.flange_b.s - self.flange_a.s
+        return [
+            sympy.Eq(self.f + self.F0 * sympy.sin(self.f / self.F0) / 2, self.k * x),
+            sympy.Eq(self.flange_b.f, self.f),
+            sympy.Eq(self.flange_a.f, -self.f),
+        ]
+
+
+def test_equilibrium_of_a_torn_dae():
+    sys = bs.System("soft_hang")
+    ground, spring, body = sys.add(Fixed("g")), sys.add(SoftSpring("k")), sys.add(Mass("m", m=2.0, g=9.81))
+    sys.connect(ground.flange, spring.flange_a)
+    sys.connect(spring.flange_b, body.flange)
+    model = sys.compile()
+    assert model.layout.tears  # a DAE
+    res = model.simulate(0.5, equilibrium=True, rtol=1e-10, atol=1e-13)
+    f = -2.0 * 9.81  # the spring holds the weight: f = −m g on the mass
+    x = (f + 10.0 * np.sin(f / 10.0) / 2) / 2e3
+    assert res["m.s"][0] == pytest.approx(x, rel=1e-10)
+    assert res["k.f"][0] == pytest.approx(f, rel=1e-10)
+    assert np.ptp(res["m.s"]) < 1e-12
+
+
+@pytest.mark.parametrize("load", [100e3, 200e3])
+def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
+    from bondsim.models import load_strut
+
+    off = {f"friction.{part}.{law}": 0.0 for part in ("seals", "floating_piston") for law in ("stiction", "coulomb")}
+    strut = load_strut("naval_two_stage", overrides=off)
+    sys = bs.System("static_strut")
+    sys.add(strut)
+    ground, rod = sys.add(Fixed("ground")), sys.add(Mass("rod", 50.0, s_start=strut.static_extension))
+    push = sys.add(Force("load", F=load))
+    sys.connect(ground.flange, strut.flange_a)
+    sys.connect(push.flange, rod.flange, strut.flange_b)
+    res = sys.compile().simulate(0.5, equilibrium=True)
+    area = 0.0100  # pneumatic area of naval_two_stage.toml [m^2]
+    assert res["strut.primary.p"][0] * area == pytest.approx(load, rel=1e-9)  # the gas carries the load
+    if load * 1.0 / area > 15.0e6:  # above the secondary precharge the floating piston has moved off its stop
+        assert res["strut.secondary.p"][0] == pytest.approx(res["strut.primary.p"][0], rel=1e-9)
+    assert 0.0 < res["rod.s"][0] < 0.44  # inside the stroke
+    assert np.ptp(res["rod.s"]) < 1e-9  # and at rest
+    assert res["strut.primary.T"][0] == pytest.approx(293.15, abs=1e-9)  # temperatures keep their start

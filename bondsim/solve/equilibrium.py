@@ -1,0 +1,169 @@
+"""Static equilibrium at the start: every chosen state with a zero derivative.
+
+The unknowns are the chosen states (by default all but temperatures, which keep
+their start values) and the torn unknowns; the equations their derivatives
+f(x, w) = 0 and the torn residuals g(x, w) = 0.  Newton's method alone goes
+astray far from the solution, so the solve first follows the model's own
+dynamics with growing implicit-Euler steps — pseudo-transient continuation
+(Kelley & Keyes 1998, switched-evolution-relaxation step rule) — then polishes
+with Newton.
+
+It runs in fixed modes; when the solution leaves a contact (a relation changes
+sign) or a component mode no longer holds (a stuck friction beyond its
+stiction), the modes are updated and the solve repeated.  Where that fails (a
+strut released at full extension under a load that compresses it by 0.2 m) the
+model settles by itself: it is simulated from the start, events and all, over
+doubling spans, and the solve is tried again from where it got to, in its modes
+there.  A state whose derivative is zero and depends on none of the unknowns in
+the current modes (the velocity across a stuck friction, then a position that
+moves only with it) stays where it is: a stuck strut does not move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import ParameterError, SimulationError
+from .assemble import Track
+from .events import apply_start_rules
+from .initial import initial_modes, newton
+
+MAX_MODE_ROUNDS = 10
+MAX_STEPS = 2000
+FIRST_STEP = 1e-4  # [s] first pseudo-time step
+LONGEST_STEP = 1e12  # [s] a step this long is a Newton step
+SETTLE_FIRST, SETTLE_ROUNDS = 0.05, 12  # [s] first span of settling; spans (each twice the last)
+
+
+def equilibrium(run: Any, t: float, y: np.ndarray, z: np.ndarray, which: Any, component_modes: dict):
+    """(y, z) at static equilibrium of the states ``which`` (True: every state except
+    temperatures, unit K; or a list of state names), the modes consistent with it."""
+    chosen = _chosen_states(run, which)
+    try:
+        return _solve(run, t, y, z, chosen, component_modes)
+    except SimulationError as failed:
+        first = failed
+    held = [k for k in range(run.n_states) if k not in chosen]
+    start, span, t_now = np.array(y, dtype=float), SETTLE_FIRST, t
+    for _ in range(SETTLE_ROUNDS):  # let the model settle by itself, and try again from there
+        end = t_now + span
+        track = Track()
+        try:
+            run.integrate(track, t_now, y, z, replace(run.options, t_start=t_now, t_end=end, times=np.array([end])))
+        except SimulationError:
+            break
+        _, ys, z = track.pieces[-1]
+        y, t_now, span = ys[-1].copy(), end, 2.0 * span
+        guess = y.copy()
+        guess[held] = start[held]  # the states not solved for (temperatures) keep their start values
+        settled = {n: z[k] for k, n in enumerate(run.model.mode_names) if n in component_modes}
+        try:
+            return _solve(run, t, guess, z, chosen, settled)
+        except SimulationError:
+            continue
+    raise first
+
+
+def _solve(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int], component_modes: dict):
+    """Newton (after continuation) in fixed modes, repeated until the modes hold at the solution."""
+    names = run.model.states
+    for _ in range(MAX_MODE_ROUNDS):
+        active = _movable(run, t, y, z, chosen)
+        unknown = active + list(range(run.n_states, run.n_states + run.n_tears))
+        y, sol = newton(run, t, _continuation(run, t, y, z, unknown), z, unknown, _rows(run), 1e-12)
+        if not sol.success or not np.all(np.isfinite(sol.x)):
+            chosen_names = [names[k] for k in chosen]
+            raise SimulationError(
+                f"t = {t:.6g} s: no static equilibrium found for {chosen_names}: {sol.message}", t, chosen_names
+            )
+        if run.model.reduced.start_rules:  # a friction stuck beyond its stiction slips
+            component_modes = {**component_modes, **apply_start_rules(run, t, y, z)[1]}
+        new, y = initial_modes(run, t, y, component_modes)
+        if np.array_equal(new, z):
+            return y, z
+        z = new
+    raise SimulationError(f"t = {t:.6g} s: no static equilibrium found: the modes keep changing", t, [])
+
+
+def _rows(run: Any) -> str:
+    return "residual" if run.n_tears else "rhs"
+
+
+def _chosen_states(run: Any, which: Any) -> list[int]:
+    model = run.model
+    names = model.states
+    if which is True:  # every state except temperatures
+        return [k for k, n in enumerate(names) if getattr(model.flat.variables.get(n), "unit", "") != "K"]
+    if isinstance(which, str) or not hasattr(which, "__iter__"):
+        raise ParameterError(f"equilibrium= must be True or a list of state names, got {which!r}")
+    unknown = [n for n in which if n not in names]
+    if unknown:
+        raise ParameterError(f"equilibrium: {unknown} are not states; states are {names}")
+    return [names.index(n) for n in which]
+
+
+class _Rates:
+    """The derivative/residual vector F = [f; g] and its Jacobian, NaN outside the domain."""
+
+    def __init__(self, run: Any, t: float, z: np.ndarray, n: int):
+        fns = (run.model.code.native or run.model.code).bind(run.p, z)
+        self.t, self.ns, self.fns = t, run.n_states, fns
+        self.out, self.jac, self.zero = np.zeros(n), np.zeros((n, n)), np.zeros(n)
+
+    def value(self, y: np.ndarray) -> np.ndarray:
+        if "rhs" in self.fns:
+            self.fns["rhs"](self.t, y, self.out)
+            return self.out.copy()
+        self.fns["residual"](self.t, y, self.zero, self.out)  # y' − f at y' = 0, then g
+        return np.concatenate([-self.out[: self.ns], self.out[self.ns :]])
+
+    def jacobian(self, y: np.ndarray) -> np.ndarray:
+        self.fns["jacobian"](self.t, y, self.jac)
+        return self.jac.copy()
+
+
+def _movable(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int]) -> list[int]:
+    """The chosen states the solve may move (see the module text)."""
+    rates = _Rates(run, t, z, len(y))
+    f, jac = rates.value(y), rates.jacobian(y)
+    tears = list(range(run.n_states, len(y)))
+    active = list(chosen)
+    while True:
+        still = np.abs(f) <= 1e-9 * (np.abs(y) + 1e-9)  # (a stuck friction creeps by rounding only)
+        held = [k for k in active if still[k] and not np.any(jac[k, active + tears])]
+        if not held:
+            return active
+        active = [k for k in active if k not in held]
+
+
+def _continuation(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int]) -> np.ndarray:
+    """Implicit-Euler steps of the dynamics of the unknowns, the step growing as the rates fall
+    (a good start for Newton); returns the last good point."""
+    rates, y = _Rates(run, t, z, len(y)), np.array(y, dtype=float)
+    is_state = np.array([k < run.n_states for k in unknown], dtype=float)
+    f = rates.value(y)[unknown]
+    if not np.all(np.isfinite(f)):
+        return y
+    tau, size = FIRST_STEP, np.abs(y[unknown]) + 1e-12
+    for _ in range(MAX_STEPS):
+        jac = rates.jacobian(y)[np.ix_(unknown, unknown)]
+        try:
+            step = np.linalg.solve(np.diag(is_state / tau) - jac, f)
+        except np.linalg.LinAlgError:
+            step = np.full(len(unknown), np.nan)
+        trial = y.copy()
+        trial[unknown] += step
+        f_new = rates.value(trial)[unknown] if np.all(np.isfinite(step)) else step
+        if not np.all(np.isfinite(f_new)):
+            tau /= 4.0
+            if tau < 1e-12:
+                return y
+            continue
+        y, growth = trial, np.linalg.norm(f / size) / max(np.linalg.norm(f_new / size), 1e-300)
+        f, tau = f_new, min(tau * min(growth, 10.0), LONGEST_STEP)
+        if tau >= LONGEST_STEP or np.all(np.abs(step) <= 1e-10 * size):
+            return y
+    return y
