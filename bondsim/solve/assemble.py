@@ -46,10 +46,10 @@ class Track:
             self.pieces.append((t, np.asarray(y, dtype=float).reshape(len(t), -1).copy(), np.array(z, dtype=float)))
 
 
-def table(run: Any, track: Track) -> tuple[np.ndarray, dict]:
-    """Time and every series (variables, then modes) over all pieces."""
+def table(run: Any, track: Track) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """Time, the names of every series (variables, then modes) and their values (rows) over all pieces."""
     model = run.model
-    names: list[str] | None = None
+    names: list[str] = []
     blocks = []
     for ts, ys, z in track.pieces:
         if len(ts) == 1:  # event limits: one instant, cheaper in scalar code
@@ -64,40 +64,40 @@ def table(run: Any, track: Track) -> tuple[np.ndarray, dict]:
         block[len(names) :] = z[:, None]
         blocks.append(block)
     t_all = np.concatenate([ts for ts, _, _ in track.pieces])
-    columns = np.concatenate(blocks, axis=1)
-    return t_all, dict(zip((names or []) + list(model.mode_names), columns, strict=True))
+    return t_all, names + list(model.mode_names), np.concatenate(blocks, axis=1)
 
 
-def first_violation(run: Any, series: dict) -> tuple[str, int, str] | None:
+def first_violation(run: Any, names: list[str], columns: np.ndarray) -> tuple[str, int, str] | None:
     """(variable, first index, why) of the earliest non-finite or out-of-bounds value."""
+    series = dict(zip(names, columns, strict=True))
     found = [(name, idx, "bounds") for name, idx in run.model.bound_violations(series)]
-    for name, values in series.items():
-        bad = ~np.isfinite(values)
-        if bad.any():
-            found.append((name, int(np.argmax(bad)), "finite"))
+    bad = ~np.isfinite(columns)
+    if bad.any():
+        rows = np.flatnonzero(bad.any(axis=1))
+        found += [(names[r], int(np.argmax(bad[r])), "finite") for r in rows]
     return min(found, key=lambda f: (f[1], f[2] != "finite")) if found else None
 
 
-def result(run: Any, track: Track, until: int | None = None) -> Result:
-    """The Result of the pieces (the first ``until`` instants only, when given), unchecked."""
-    t_all, series = table(run, track)
+def result(run: Any, track: Track, until: int | None = None, checked: bool = False) -> Result:
+    """The Result of the pieces (the first ``until`` instants only, when given); with ``checked``,
+    a SimulationError at the first non-finite or out-of-bounds value instead."""
+    t_all, names, columns = table(run, track)
+    if checked:
+        _check(run, track, t_all, names, columns)
     if until is not None:
-        t_all, series = t_all[:until], {k: v[:until] for k, v in series.items()}
+        t_all, columns = t_all[:until], columns[:, :until]
     units = {v.name: v.unit for v in run.model.flat.variables.values()}
     info = {"solver": run.options.solver, "params": run.parameter_values(), "stats": dict(run.stats)}
     events = [e for e in track.events if until is None or len(t_all) and e.time <= t_all[-1]]
-    return Result(t_all, series, events, units, info)
+    return Result(t_all, dict(zip(names, columns, strict=True)), events, units, info)
 
 
-def checked_result(run: Any, track: Track) -> Result:
-    """The Result of a run, or a SimulationError at its first bad value."""
-    res = result(run, track)
-    bad = first_violation(run, {n: res[n] for n in res.names})
+def _check(run: Any, track: Track, t_all: np.ndarray, names: list[str], columns: np.ndarray) -> None:
+    bad = first_violation(run, names, columns)
     if bad is None:
-        return res
+        return
     name, idx, why = bad
-    value, time = res[name][idx], float(res.t[idx])
-    partial = result(run, track, until=idx)
+    value, time = columns[names.index(name), idx], float(t_all[idx])
     info = run.model.flat.variables.get(name)
     unit = f" [{info.unit}]" if info is not None else ""
     if why == "finite":
@@ -106,7 +106,7 @@ def checked_result(run: Any, track: Track) -> Result:
         message = (
             f"t = {time:.9g} s: variable {name} = {value:.6g}{unit} left its physical range [{info.min}, {info.max}]"
         )
-    raise SimulationError(message, time, [name], result=partial, stats=dict(run.stats))
+    raise SimulationError(message, time, [name], result=result(run, track, until=idx), stats=dict(run.stats))
 
 
 def diagnose(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> list[str]:

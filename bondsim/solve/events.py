@@ -7,6 +7,7 @@ may set modes and reset states through an :class:`EventContext`).
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -60,6 +61,12 @@ class EventContext:
             self._values = None
 
 
+@lru_cache(maxsize=4096)
+def _printed(expr: Any) -> str:
+    """An indicator as text (sympy's printer is slow; each is printed once)."""
+    return str(expr)
+
+
 def apply_events(
     run: Any, t: float, y: np.ndarray, z: np.ndarray, fired: list[tuple[int, int]]
 ) -> tuple[np.ndarray, np.ndarray, list[EventRecord]]:
@@ -72,7 +79,7 @@ def apply_events(
         if k < len(relations):
             rel = relations[k]
             z[model.mode_index[rel.mode]] = 1.0 if direction > 0 else 0.0
-            what = f"{rel.indicator} {'rises' if direction > 0 else 'falls'} through 0"
+            what = f"{_printed(rel.indicator)} {'rises' if direction > 0 else 'falls'} through 0"
             records.append(EventRecord(t, what, "relation", rel.origin))
             continue
         ev = events[k - len(relations)]

@@ -59,20 +59,16 @@ class Run:
         return {s.name: float(v) for s, v in zip(self.model.layout.params, self.p, strict=True)}
 
     def simulate(self) -> Result:
-        """Run to t_end; solver messages are collected, carried in an error or warned once."""
-        collected: list[str] = []
-        try:
-            with messages.collected() as collected, inputs.active(self.input_table), np.errstate(all="ignore"):
-                track = assemble.Track()
-                t, y, z = self.start()
-                self.integrate(track, t, y, z)
-                res = assemble.checked_result(self, track)
-        except SimulationError as err:
-            if collected:
-                err.args = (f"{err.args[0]}; SUNDIALS said: {messages.summary(collected)}",)
-            raise
-        if collected:
-            warnings.warn(f"bondsim: SUNDIALS said: {messages.summary(collected)}", RuntimeWarning, stacklevel=3)
+        """Run to t_end; what SUNDIALS prints is carried in an error or warned once (bondsim.solve.messages)."""
+        self.messages: list[str] = []
+        with inputs.active(self.input_table), np.errstate(all="ignore"):
+            track = assemble.Track()
+            t, y, z = self.start()
+            self.integrate(track, t, y, z)
+            res = assemble.result(self, track, checked=True)
+        if self.messages:  # a run that succeeded although the solver complained on the way
+            text = messages.summary(self.messages)
+            warnings.warn(f"bondsim: SUNDIALS said: {text}", RuntimeWarning, stacklevel=3)
         return res
 
     def start(self) -> tuple[float, np.ndarray, np.ndarray]:
@@ -159,12 +155,13 @@ class Run:
             ) from None
         lib.raise_pending()
         add_stats(self.stats, seg.stats)
+        self.messages += seg.messages
         return seg
 
 
 def _last_good(run: Run, track: assemble.Track) -> int | None:
     """The number of leading instants of the track with every value finite and in bounds."""
-    bad = assemble.first_violation(run, assemble.table(run, track)[1])
+    bad = assemble.first_violation(run, *assemble.table(run, track)[1:])
     return None if bad is None else bad[1]
 
 

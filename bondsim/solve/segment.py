@@ -71,7 +71,8 @@ class SegmentTask:
 class Segment:
     """What a backend reached: output times and states (rows) before any event;
     at an event the fired indicators [(index, +1 rising | -1 falling)], the event
-    time [s] and state; solver statistics (steps, function and Jacobian evaluations)."""
+    time [s] and state; solver statistics (steps, function and Jacobian evaluations); what
+    the solver printed on the way (bondsim.solve.messages)."""
 
     t: np.ndarray
     y: np.ndarray
@@ -79,6 +80,7 @@ class Segment:
     t_event: float | None = None
     y_event: np.ndarray | None = None
     stats: dict = field(default_factory=dict)
+    messages: list[str] = field(default_factory=list)
 
 
 class SegmentFailed(Exception):

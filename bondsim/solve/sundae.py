@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import sksundae as sun
 
+from . import messages
 from .segment import Segment, SegmentFailed, SegmentTask
 
 
@@ -56,6 +57,28 @@ def _stats(sol: Any) -> dict:
 
 def cvode(task: SegmentTask) -> Segment:
     """An ODE segment with CVODE (BDF, dense direct linear solver, analytic Jacobian)."""
+    return _quietly(_cvode, task)
+
+
+def ida(task: SegmentTask) -> Segment:
+    """A segment of F(t, y, y') = 0 with IDA (the torn unknowns algebraic)."""
+    return _quietly(_ida, task)
+
+
+def _quietly(backend: Callable, task: SegmentTask) -> Segment:
+    """Run a backend with what scikit-sundae prints collected: carried in the failure or the segment."""
+    try:
+        with messages.collected() as said:
+            seg = backend(task)
+    except SegmentFailed as fail:
+        if said:
+            fail.args = (f"{fail.args[0]}; SUNDIALS said: {messages.summary(said)}",)
+        raise
+    seg.messages = said
+    return seg
+
+
+def _cvode(task: SegmentTask) -> Segment:
     jacobian = task.fns["jacobian"]
 
     def jacfn(t, y, yp, jj):
@@ -71,8 +94,7 @@ def cvode(task: SegmentTask) -> Segment:
     return _stepped(solver, solver.init_step(task.t0, task.y0), task, "CVODE")
 
 
-def ida(task: SegmentTask) -> Segment:
-    """A segment of F(t, y, y') = 0 with IDA (the torn unknowns algebraic)."""
+def _ida(task: SegmentTask) -> Segment:
     ns, n = task.n_states, task.n
     residual = task.fns.get("residual") or _ode_residual(task.fns["rhs"])
     jacobian, jtmp = task.fns["jacobian"], np.zeros((n, n))

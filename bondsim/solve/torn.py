@@ -97,4 +97,4 @@ def expand(segment: Segment, ode: TornODE) -> Segment:
         len(segment.t), len(ode.y)
     )
     y_event = None if segment.y_event is None else ode.full(float(segment.t_event), segment.y_event)
-    return Segment(segment.t, y, segment.fired, segment.t_event, y_event, segment.stats)
+    return Segment(segment.t, y, segment.fired, segment.t_event, y_event, segment.stats, segment.messages)
