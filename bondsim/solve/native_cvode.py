@@ -87,6 +87,18 @@ def _sundials_libraries():
     return [found[p] for p in _SUNDIALS_PARTS], index
 
 
+def _one_thread(folders: set[str]) -> None:
+    """SuperLU_MT factors through the OpenBLAS and OpenMP runtime bundled with SUNDIALS, which
+    start a thread per core: on a busy machine (another process, a parallel sweep) those threads
+    wait for each other and the sparse solve ran 10–383x slower than the dense one.  One thread
+    (benchmarks/sparse_chain.py); only the libraries bundled with SUNDIALS are touched."""
+    from threadpoolctl import ThreadpoolController
+
+    for lib in ThreadpoolController().lib_controllers:
+        if str(Path(lib.filepath).parent) in folders:
+            lib.set_num_threads(1)
+
+
 def cvode_driver():
     """(ffi, lib) of the C CVODE segment driver, built once per machine; None
     when SUNDIALS' libraries or a compiler are not available (then CVODE runs
@@ -119,6 +131,7 @@ def _build_driver():
         ffi = _get_ffi()
         ffi.cdef(_DRIVER_CDEF)
         _driver = (ffi, ffi.dlopen(str(target)))
+        _one_thread({str(Path(p).parent) for p in libs})
     except (OSError, RuntimeError) as exc:
         warnings.warn(f"bondsim: CVODE driver unavailable ({exc}); using scikit-sundae's interface", stacklevel=2)
         return None

@@ -167,3 +167,19 @@ def test_falling_mass_touches_the_stop_at_the_free_fall_time(solver):
     model, kwargs, t_end, _ = _reference("ODE with events")
     res = model.simulate(t_end, output=201, solver=solver, **TOL)
     assert res.events[0].time == pytest.approx(np.sqrt(2 * 0.2 / 9.81), abs=1e-8)
+
+
+def test_sparse_factorisation_runs_on_one_thread():
+    """SuperLU_MT's bundled OpenBLAS/OpenMP oversubscribed a busy machine (issue 10, item 12):
+    once the C driver is loaded they run one thread (benchmarks/sparse_chain.py measures it)."""
+    from threadpoolctl import ThreadpoolController
+
+    from bondsim.solve.native_cvode import cvode_driver
+
+    if cvode_driver() is None:
+        pytest.skip("C CVODE driver unavailable")
+    bundled = [c for c in ThreadpoolController().lib_controllers if "scikit_sundae" in c.filepath]
+    assert bundled and all(c.num_threads == 1 for c in bundled)
+    model, kwargs, t_end, ref = _reference("plain ODE")
+    sparse = model.simulate(t_end, output=201, linear_solver="sparse", **kwargs, **TOL)
+    assert np.allclose(sparse["body.s"], ref["body.s"], rtol=0, atol=1e-9)
