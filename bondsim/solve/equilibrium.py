@@ -141,29 +141,43 @@ def _movable(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int]
 
 def _continuation(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int]) -> np.ndarray:
     """Implicit-Euler steps of the dynamics of the unknowns, the step growing as the rates fall
-    (a good start for Newton); returns the last good point."""
+    and shrinking when they grow; returns the point with the smallest rates met (a start for Newton)."""
     rates, y = _Rates(run, t, z, len(y)), np.array(y, dtype=float)
     is_state = np.array([k < run.n_states for k in unknown], dtype=float)
     f = rates.value(y)[unknown]
     if not np.all(np.isfinite(f)):
         return y
-    tau, size = FIRST_STEP, np.abs(y[unknown]) + 1e-12
+    size = np.abs(y[unknown]) + 1e-12
+    tau, norm = FIRST_STEP, np.linalg.norm(f / size)
+    best = (norm, y.copy())
     for _ in range(MAX_STEPS):
-        jac = rates.jacobian(y)[np.ix_(unknown, unknown)]
-        try:
-            step = np.linalg.solve(np.diag(is_state / tau) - jac, f)
-        except np.linalg.LinAlgError:
-            step = np.full(len(unknown), np.nan)
-        trial = y.copy()
-        trial[unknown] += step
-        f_new = rates.value(trial)[unknown] if np.all(np.isfinite(step)) else step
-        if not np.all(np.isfinite(f_new)):
+        trial, f_new = _implicit_euler(rates, y, unknown, f, tau, is_state)
+        norm_new = np.linalg.norm(f_new / size) if f_new is not None else np.inf
+        if not norm_new <= 10.0 * norm:  # diverging (or out of the domain): a shorter step
             tau /= 4.0
             if tau < 1e-12:
-                return y
+                break
             continue
-        y, growth = trial, np.linalg.norm(f / size) / max(np.linalg.norm(f_new / size), 1e-300)
-        f, tau = f_new, min(tau * min(growth, 10.0), LONGEST_STEP)
+        step = trial[unknown] - y[unknown]
+        y, f, tau = trial, f_new, min(tau * min(norm / max(norm_new, 1e-300), 10.0), LONGEST_STEP)
+        norm = norm_new
+        if norm < best[0]:
+            best = (norm, y.copy())
         if tau >= LONGEST_STEP or np.all(np.abs(step) <= 1e-10 * size):
-            return y
-    return y
+            break
+    return best[1]
+
+
+def _implicit_euler(rates, y, unknown, f, tau, is_state):
+    """One implicit-Euler step (linearised) of pseudo-time step tau: (new y, its rates) or (y, None)."""
+    jac = rates.jacobian(y)[np.ix_(unknown, unknown)]
+    try:
+        step = np.linalg.solve(np.diag(is_state / tau) - jac, f)
+    except np.linalg.LinAlgError:
+        return y, None
+    if not np.all(np.isfinite(step)):
+        return y, None
+    trial = y.copy()
+    trial[unknown] += step
+    f_new = rates.value(trial)[unknown]
+    return trial, (f_new if np.all(np.isfinite(f_new)) else None)

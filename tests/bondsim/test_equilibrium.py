@@ -84,7 +84,8 @@ def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
     push = sys.add(Force("load", F=load))
     sys.connect(ground.flange, strut.flange_a)
     sys.connect(push.flange, rod.flange, strut.flange_b)
-    res = sys.compile().simulate(0.5, equilibrium=True)
+    model = sys.compile()
+    res = model.simulate(0.5, equilibrium=True)
     area = 0.0100  # pneumatic area of naval_two_stage.toml [m^2]
     assert res["strut.primary.p"][0] * area == pytest.approx(load, rel=1e-9)  # the gas carries the load
     if load * 1.0 / area > 15.0e6:  # above the secondary precharge the floating piston has moved off its stop
@@ -92,3 +93,10 @@ def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
     assert 0.0 < res["rod.s"][0] < 0.44  # inside the stroke
     assert np.ptp(res["rod.s"]) < 1e-9  # and at rest
     assert res["strut.primary.T"][0] == pytest.approx(293.15, abs=1e-9)  # temperatures keep their start
+    # the oil that left the lower chamber sits under the primary gas: the oil mass is that of the start
+    # (to 3 %: the equilibrium conditions do not contain the conservation law; the solve follows the dynamics)
+    start = model.simulate(1e-6, output=2)
+    oil = res["strut.lower.rho"] * res["strut.lower.V"] + res["strut.lower.rho"] * res["strut.primary.V_liquid"]
+    oil0 = start["strut.lower.rho"][0] * start["strut.lower.V"][0]
+    assert start["strut.primary.V_liquid"][0] == 0.0
+    assert oil[0] == pytest.approx(oil0, rel=0.03)
