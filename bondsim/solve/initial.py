@@ -110,7 +110,7 @@ def initial_modes(run: Any, t: float, y: np.ndarray, overrides: dict | None = No
         new = z.copy()
         for k, rel in enumerate(relations):
             new[model.mode_index[rel.mode]] = rel.initial_mode(g[k])
-        if np.array_equal(new, z):
+        if (new == z).all():
             return z, y
         z = new
     return z, y

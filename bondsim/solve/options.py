@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,7 @@ def mapping(value: Any, what: str) -> dict:
     """A dict from ``initial=``, ``params=`` or ``inputs=`` (None: empty)."""
     if value is None:
         return {}
-    if not isinstance(value, Mapping):
+    if type(value) is not dict and not isinstance(value, Mapping):
         raise ParameterError(f"{what}= must be a mapping {{name: value}}, got {type(value).__name__}")
     return dict(value)
 
@@ -55,12 +56,20 @@ def _number(value: Any, what: str, low: float | None = None, strict: bool = Fals
     return x
 
 
+@lru_cache(maxsize=256)
+def _grid(t_start: float, t_end: float, points: int) -> np.ndarray:
+    """Evenly spaced output times (read-only: shared by the runs that ask for the same grid)."""
+    grid = np.linspace(t_start, t_end, points)
+    grid.flags.writeable = False
+    return grid
+
+
 def _times(output: Any, t_start: float, t_end: float) -> np.ndarray:
     if output is None or np.isscalar(output):
         points = DEFAULT_POINTS if output is None else _number(output, "output (number of points)", 2)
         if points != int(points):
             raise ParameterError(f"output = {output!r}: give a whole number of points or an array of times")
-        return np.linspace(t_start, t_end, int(points))
+        return _grid(t_start, t_end, int(points))
     try:
         times = np.asarray(output, dtype=float)
     except (TypeError, ValueError):
