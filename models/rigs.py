@@ -48,7 +48,9 @@ def loading_curve(stroke, force, resolution=1e-9):
     return stroke[keep], force[keep]
 
 
-def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6, atol=1e-9, max_events=200000):
+def quasi_static_test(
+    strut, stroke=None, duration=6000.0, output=400, rtol=1e-6, atol=1e-9, max_events=200000, compiler=None
+):
     """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s).
 
     Slow enough means the gas stays near wall temperature, i.e. the duration is
@@ -65,6 +67,8 @@ def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6
     events — hence ``max_events`` well above the solver's default of 20000.
     ``stroke``: a number (ramp target), a sympy expression of bondsim.t, a
     callable, or a (times, strokes) table.
+    ``compiler``: every rig takes it: a callable System -> CompiledModel used instead of
+    ``system.compile()`` (bondsim.sweep passes one that reuses a model compiled for the same structure).
     """
     system = bs.System("quasi_static")
     system.add(strut)
@@ -75,7 +79,7 @@ def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6
     drive = system.add(Position("drive", s=value))
     system.connect(ground.flange, strut.flange_a)
     system.connect(drive.flange, strut.flange_b)
-    model = system.compile()
+    model = system.compile() if compiler is None else compiler(system)
     # (the seals' initial-mode rule starts them slipping: a kinematically driven strut cannot stick)
     res = model.simulate(duration, output=output, rtol=rtol, atol=atol, max_events=max_events)
     res = _channels(res, strut)
@@ -95,7 +99,7 @@ def default_dynamic_force(F_max=250e3, rise=0.010, hold=0.300, fall=0.050):
     )
 
 
-def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450, rtol=1e-6, atol=1e-9):
+def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450, rtol=1e-6, atol=1e-9, compiler=None):
     """Prescribed force history drives the strut's piston with a moving mass [kg]."""
     system = bs.System("dynamic")
     system.add(strut)
@@ -104,7 +108,7 @@ def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450,
     actuator = system.add(Force("actuator", F=default_dynamic_force() if force is None else force))
     system.connect(ground.flange, strut.flange_a)
     system.connect(actuator.flange, mass.flange, strut.flange_b)
-    model = system.compile()
+    model = system.compile() if compiler is None else compiler(system)
     res = model.simulate(duration, output=output, rtol=rtol, atol=atol)
     res = _channels(res, strut)
     res.add_channel("force", res["actuator.F"], "N")
@@ -123,6 +127,7 @@ def drop_test(
     rtol=1e-6,
     atol=1e-9,
     g=9.81,
+    compiler=None,
 ):
     """Drop mass with gravity and wing lift (lift = lift_factor·m·g) touching
     down at ``sink_speed`` [m/s].  ``tyre``: None (rigid) or a dict with
@@ -153,7 +158,7 @@ def drop_test(
         damper = system.add(Damper("tyre_damper", tyre.get("damping", 2e3)))
         system.connect(strut.flange_b, axle.flange, spring.flange_b, damper.flange_b)
         system.connect(ground.flange, spring.flange_a, damper.flange_a)
-    model = system.compile()
+    model = system.compile() if compiler is None else compiler(system)
     # at touchdown the whole strut, floating piston included, moves at the sink speed
     # (index reduction may keep the friction's relative velocity as the state instead: then 0 says the same)
     piston_v = f"{strut.name}.floating_piston.v"
