@@ -106,8 +106,9 @@ def latin_hypercube(ranges: dict, samples: int | None, seed: int = 0) -> list[di
 def plan(strut: str, rig: str, points: list[dict], fixed: dict) -> list[Run]:
     """The runs of a design: keys checked, each point merged with ``fixed``, and the keys
     whose value changes the model structure (bondsim.models.keys.route) marked."""
-    from .models.keys import EOS_KEY, STRUCTURAL, check_key, route
+    from .models.keys import EOS_KEY, STRUCTURAL, check_key, rig_function, route
 
+    rig_function(rig)
     varied = {k for p in points for k in p}
     for key in varied & set(fixed):
         raise ParameterError(f"{key} is both varied and fixed")
