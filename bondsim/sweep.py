@@ -377,3 +377,32 @@ def sweep(
     order = {run.run_id: k for k, run in enumerate(runs)}
     table = table[table["run_id"].isin(order)].drop_duplicates("run_id", keep="last")
     return table.sort_values("run_id", key=lambda ids: ids.map(order)).reset_index(drop=True)
+
+
+def plot_sweep(
+    table: pd.DataFrame, x: str, y: str, hue: str | None = None, path: str | os.PathLike = "sweep.png"
+) -> None:
+    """``y`` against ``x`` from the successful rows of a sweep table, one line per value of ``hue``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for column in (x, y, hue):
+        if column is not None and column not in table.columns:
+            raise ParameterError(f"the sweep table has no column {column!r}; columns: {', '.join(table.columns)}")
+    ok = table[table["status"] == STATUS_OK] if "status" in table else table
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    groups = ok.groupby(hue, sort=True) if hue else [(None, ok)]
+    for value, part in groups:
+        part = part.sort_values(x)
+        label = None if hue is None else f"{hue} = {value[0] if isinstance(value, tuple) else value}"
+        ax.plot(part[x], part[y], "o-", ms=4, label=label)
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    ax.grid(True, alpha=0.3)
+    if hue:
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -156,6 +156,11 @@ def test_latex_writes_a_document_that_compiles(tmp_path, flat):
         (["simulate", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
         (["latex", "naval_two_stage", "--eos", "steam"], "unknown equation of state 'steam'"),
         (["study", "nonsense"], "invalid choice: 'nonsense'"),
+        (["sweep", "naval_two_stage", "--vary", "primary.pressure=2e6:3e6"], "expected LO:HI:N"),
+        (["sweep", "naval_two_stage", "--vary", "geometry.strok=1:2:2"], "unknown key 'geometry.strok'"),
+        (["sweep", "naval_two_stage", "--vary", "rig.speed=1,2"], "the drop rig has no argument 'speed'"),
+        (["sweep-plot", "missing.parquet", "--x", "a", "--y", "b"], "no sweep table 'missing.parquet'"),
+        (["fit", "naval_two_stage", "--data", "m.csv", "--free", "primary.pressure=1"], "expected LO:HI"),
         (["frobnicate"], "invalid choice: 'frobnicate'"),
         ([], "required"),
     ],
@@ -198,14 +203,21 @@ def test_unwritable_output_gives_a_message_not_a_traceback(tmp_path):
 # ---------------------------------------------------------------------------- help
 
 
-@pytest.mark.parametrize("sub", [[], ["study"], ["simulate"], ["latex"], ["info"]], ids=lambda s: s[0] if s else "top")
+@pytest.mark.parametrize(
+    "sub",
+    [[], ["study"], ["simulate"], ["latex"], ["info"], ["sweep"], ["sweep-plot"], ["fit"]],
+    ids=lambda s: s[0] if s else "top",
+)
 def test_help(tmp_path, sub):
     run = bondsim(*sub, "--help", cwd=tmp_path, timeout=60)
     assert run.returncode == 0, run.stderr
     assert run.stdout.startswith("usage: bondsim")
     expected = {
-        "": ["study", "simulate", "latex", "info"],
-        "study": ["eos", "--out"],
+        "": ["study", "simulate", "latex", "info", "sweep", "sweep-plot", "fit"],
+        "study": ["eos", "servicing", "--out"],
+        "sweep": ["--vary", "--lhs", "--seed", "--dask", "--out", "--workers", "--set"],
+        "sweep-plot": ["--x", "--y", "--hue", "--output"],
+        "fit": ["--rig", "--data", "--free", "--set", "quasi_static"],
         "simulate": ["--rig", "--eos", "--set", "--out", "quasi-static", "drop"],
         "latex": ["--flat", "--output", "--eos"],
         "info": ["--eos"],
@@ -291,3 +303,90 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
         assert 0.3 < row["drop max stroke [m]"] < 0.45
         assert row["F_qs@0.30m [kN]"] < row["F_qs@0.40m [kN]"] < row["F_qs@0.44m [kN]"]
     assert "drop stroke vs Span [%]" not in pr  # no Span reference in the list
+
+
+# --------------------------------------------------------------- sweep, fit, servicing
+
+SHORT_DROP = ["--set", "rig.duration=0.15", "--set", "rig.output=150"]
+
+
+def test_sweep_writes_parquet_rows_equal_to_direct_calls_and_plots(tmp_path):
+    import pandas as pd
+
+    args = ["sweep", "naval_two_stage", "--rig", "drop", "--eos", "ideal", "--vary", "primary.pressure=2e6:3e6:3"]
+    run = bondsim(*args, *SHORT_DROP, "--workers", "2", "--out", "s.parquet", "--quiet", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    table = pd.read_parquet(tmp_path / "s.parquet")
+    assert sorted(table["primary.pressure"]) == [2e6, 2.5e6, 3e6] and (table["status"] == "ok").all()
+    row = table[table["primary.pressure"] == 3e6].iloc[0]
+    res = drop_test(
+        load_strut("naval_two_stage", eos="ideal", overrides={"primary.pressure": 3e6}), duration=0.15, output=150
+    )
+    assert row["max_stroke"] == pytest.approx(res.info["max_stroke"], rel=1e-12)
+    plot = bondsim(
+        "sweep-plot", "s.parquet", "--x", "primary.pressure", "--y", "max_stroke", "-o", "f.png", cwd=tmp_path
+    )
+    assert plot.returncode == 0, plot.stderr
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_sweep_interrupted_keeps_finished_rows_and_a_rerun_completes_them(tmp_path):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) during a 60-run Latin hypercube."""
+    import os
+    import signal
+    import time
+
+    import pandas as pd
+
+    args = [sys.executable, "-m", "bondsim.cli", "sweep", "naval_two_stage", "--eos", "ideal", "--lhs", "60"]
+    args += ["--vary", "rig.sink_speed=3:7", *SHORT_DROP, "--workers", "2", "--out", "s.parquet", "--quiet"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 240
+    while not (tmp_path / "s.parquet").exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    kept = pd.read_parquet(tmp_path / "s.parquet")
+    assert proc.returncode == 130, err.decode()[-2000:]
+    assert "Traceback" not in err.decode()
+    assert 1 <= len(kept) < 60 and (kept["status"] == "ok").all()
+    rerun = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    done = pd.read_parquet(tmp_path / "s.parquet")
+    assert len(done) == 60 and done["run_id"].is_unique
+    merged = done.set_index("run_id").loc[kept["run_id"]]
+    assert merged["seconds"].tolist() == kept["seconds"].tolist()  # the kept rows were not run again
+
+
+def test_fit_recovers_a_discharge_coefficient_from_a_measured_csv(tmp_path):
+    truth = load_strut("naval_two_stage", eos="ideal", overrides={"orifice.discharge_coefficient": 0.72})
+    res = drop_test(truth, duration=0.15, output=150)
+    with open(tmp_path / "measured.csv", "w") as fh:
+        fh.write(
+            "t,force\n"
+            + "".join(f"{float(t)!r},{float(f)!r}\n" for t, f in zip(res.t[::3], res["force"][::3], strict=True))
+        )
+    args = ["fit", "naval_two_stage", "--rig", "drop", "--eos", "ideal", "--data", "measured.csv", *SHORT_DROP]
+    run = bondsim(*args, "--free", "orifice.discharge_coefficient=0.5:0.95", "--out", "fit", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    line = next(x for x in run.stdout.splitlines() if "orifice.discharge_coefficient =" in x)
+    assert float(line.split("=")[1].split("±")[0]) == pytest.approx(0.72, rel=0.01)
+    assert (tmp_path / "fit" / "fit.png").stat().st_size > 10_000
+    header, cols = read_csv(tmp_path / "fit" / "fitted.csv")
+    assert header == ["t", "force"] and np.allclose(
+        cols["force"], res["force"][::3], rtol=0.0, atol=0.01 * res["force"].max()
+    )
+
+
+def test_study_servicing_writes_chart_and_table(tmp_path):
+    run = bondsim("study", "servicing", "--out", "serv", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "serv" / "servicing.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    header, _ = read_csv_text(tmp_path / "serv" / "servicing.csv")
+    assert header[:4] == ["eos", "ambient_temperature", "charge_pressure", "load"]
+
+
+def read_csv_text(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], rows[1:]
