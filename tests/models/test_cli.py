@@ -361,11 +361,10 @@ def test_sweep_interrupted_keeps_finished_rows_and_a_rerun_completes_them(tmp_pa
 def test_fit_recovers_a_discharge_coefficient_from_a_measured_csv(tmp_path):
     truth = load_strut("naval_two_stage", eos="ideal", overrides={"orifice.discharge_coefficient": 0.72})
     res = drop_test(truth, duration=0.15, output=150)
+    _, first = np.unique(res.t, return_index=True)  # event instants appear twice: keep one sample each
+    t, force = res.t[first][::3], res["force"][first][::3]
     with open(tmp_path / "measured.csv", "w") as fh:
-        fh.write(
-            "t,force\n"
-            + "".join(f"{float(t)!r},{float(f)!r}\n" for t, f in zip(res.t[::3], res["force"][::3], strict=True))
-        )
+        fh.write("t,force\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(t, force, strict=True)))
     args = ["fit", "naval_two_stage", "--rig", "drop", "--eos", "ideal", "--data", "measured.csv", *SHORT_DROP]
     run = bondsim(*args, "--free", "orifice.discharge_coefficient=0.5:0.95", "--out", "fit", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
@@ -373,9 +372,7 @@ def test_fit_recovers_a_discharge_coefficient_from_a_measured_csv(tmp_path):
     assert float(line.split("=")[1].split("±")[0]) == pytest.approx(0.72, rel=0.01)
     assert (tmp_path / "fit" / "fit.png").stat().st_size > 10_000
     header, cols = read_csv(tmp_path / "fit" / "fitted.csv")
-    assert header == ["t", "force"] and np.allclose(
-        cols["force"], res["force"][::3], rtol=0.0, atol=0.01 * res["force"].max()
-    )
+    assert header == ["t", "force"] and np.allclose(cols["force"], force, rtol=0.0, atol=0.01 * force.max())
 
 
 def test_study_servicing_writes_chart_and_table(tmp_path):
