@@ -66,7 +66,9 @@ class FitResult:
             ax.set_ylabel(channel)
             ax.grid(True, alpha=0.3)
         axes[0, 0].legend()
-        axes[0, 0].set_title(", ".join(f"{k} = {v:.4g} ± {self.stderr[k]:.2g}" for k, v in self.values.items()))
+        axes[0, 0].set_title(
+            "\n".join(f"{k} = {v:.4g} ± {self.stderr[k]:.2g}" for k, v in self.values.items()), fontsize=9
+        )
         axes[-1, 0].set_xlabel(self.abscissa)
         fig.tight_layout()
         fig.savefig(path, dpi=110)

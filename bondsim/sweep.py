@@ -396,13 +396,14 @@ def plot_sweep(
     groups = ok.groupby(hue, sort=True) if hue else [(None, ok)]
     for value, part in groups:
         part = part.sort_values(x)
-        label = None if hue is None else f"{hue} = {value[0] if isinstance(value, tuple) else value}"
+        value = value[0] if isinstance(value, tuple) else value
+        label = None if hue is None else f"{hue} = {value:g}" if _is_number(value) else f"{hue} = {value}"
         ax.plot(part[x], part[y], "o-", ms=4, label=label)
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     ax.grid(True, alpha=0.3)
     if hue:
-        ax.legend()
+        ax.legend(fontsize=8, loc="best", framealpha=0.8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
