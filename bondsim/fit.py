@@ -169,6 +169,23 @@ def _bounds(free: dict) -> tuple[list[str], np.ndarray, np.ndarray]:
     return keys, np.array(lo), np.array(hi)
 
 
+def _structural_keys(strut: Any, rig: str, keys: list[str], fixed: dict) -> tuple[str, ...]:
+    """The free keys whose values change the equations (each value compiled, from the code cache)."""
+    from .models.keys import EOS_KEY, STRUCTURAL, route
+
+    if not isinstance(strut, (str, os.PathLike)):
+        return tuple(keys)  # a strut object: no parameter file to probe, so every value is compiled
+    eos = str(fixed.get(EOS_KEY, "pr"))
+    return tuple(k for k in keys if route(str(strut), rig, eos, k) == STRUCTURAL)
+
+
+def standard_errors(residuals: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
+    """Standard errors of the fitted variables: sqrt(diag(s²·(JᵀJ)⁻¹)), s² = |r|²/(m − n)."""
+    n_res, n_free = residuals.size, jacobian.shape[1]
+    variance = float(residuals @ residuals) / max(n_res - n_free, 1)
+    return np.sqrt(np.diag(variance * np.linalg.pinv(jacobian.T @ jacobian)))
+
+
 def fit(
     strut: Any,
     rig: str,
@@ -191,7 +208,7 @@ def fit(
     """
     from scipy.optimize import least_squares
 
-    from .models.keys import EOS_KEY, STRUCTURAL, check_key, route
+    from .models.keys import check_key
 
     rig = rig.replace("-", "_")
     measured = read_measured(data, rig)
@@ -199,11 +216,7 @@ def fit(
     fixed = dict(fixed or {})
     for key in [*keys, *fixed]:
         check_key(key, rig)
-    structural = tuple(keys)  # a strut object: every free value is compiled (from the code cache)
-    if isinstance(strut, (str, os.PathLike)):
-        eos = str(fixed.get(EOS_KEY, "pr"))
-        structural = tuple(k for k in keys if route(str(strut), rig, eos, k) == STRUCTURAL)
-    model = CurveModel(strut, rig, measured, fixed, structural)
+    model = CurveModel(strut, rig, measured, fixed, _structural_keys(strut, rig, keys, fixed))
     scale = {c: float(np.ptp(measured[c])) or 1.0 for c in model.channels}
 
     def values_at(z: np.ndarray) -> dict[str, float]:
@@ -217,10 +230,7 @@ def fit(
         [(float((start or {}).get(k, 0.5 * (a + b))) - a) / (b - a) for k, a, b in zip(keys, lo, hi, strict=True)]
     )
     opt = least_squares(residuals, np.clip(z0, 0.0, 1.0), bounds=(0.0, 1.0), diff_step=diff_step, max_nfev=max_nfev)
-    n_res, n_free = opt.fun.size, len(keys)
-    variance = float(opt.fun @ opt.fun) / max(n_res - n_free, 1)
-    cov_z = variance * np.linalg.pinv(opt.jac.T @ opt.jac)
-    stderr = np.sqrt(np.diag(cov_z)) * (hi - lo)
+    stderr = standard_errors(opt.fun, opt.jac) * (hi - lo)
     fitted = model(values_at(opt.x))
     by_channel = {c: float(np.sqrt(np.mean((fitted[c] - measured[c]) ** 2))) for c in model.channels}
     rms = by_channel[model.channels[0]] if len(by_channel) == 1 else float(np.sqrt(np.mean(opt.fun**2)))

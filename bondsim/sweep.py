@@ -26,7 +26,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Generator, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -228,13 +228,13 @@ def _cell(value: Any) -> Any:
 # ---------------------------------------------------------------------- execution
 
 
-def run_serial(runs: list[Run]) -> Iterator[dict[str, Any]]:
+def run_serial(runs: list[Run]) -> Generator[dict[str, Any], None, None]:
     """Rows in this process, one after the other."""
     for run in runs:
         yield execute(run)
 
 
-def run_local(runs: list[Run], workers: int) -> Iterator[dict[str, Any]]:
+def run_local(runs: list[Run], workers: int) -> Generator[dict[str, Any], None, None]:
     """Rows from a local process pool, as they finish."""
     from concurrent.futures.process import BrokenProcessPool
 
@@ -254,7 +254,7 @@ def run_local(runs: list[Run], workers: int) -> Iterator[dict[str, Any]]:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def run_dask(runs: list[Run], scheduler: Any) -> Iterator[dict[str, Any]]:
+def run_dask(runs: list[Run], scheduler: Any) -> Generator[dict[str, Any], None, None]:
     """Rows from a Dask cluster (a ``dask.distributed.Client`` or a scheduler address)."""
     try:
         from dask.distributed import Client
@@ -297,7 +297,8 @@ class Recorder:
     def __init__(self, out: str | os.PathLike | None, previous: pd.DataFrame, total: int, progress: bool):
         from tqdm.auto import tqdm
 
-        self.out, self.previous, self.rows = out, previous, []
+        self.out, self.previous = out, previous
+        self.rows: list[dict[str, Any]] = []
         self.failed, self.flushed = 0, time.monotonic()
         self.bar = tqdm(total=total, unit="run", desc="sweep", disable=not progress, dynamic_ncols=True)
 

@@ -1,7 +1,9 @@
 """Strut models, test rigs and studies (installed as ``bondsim.models``)."""
 
+from .keys import model_values, rig_function, route
 from .params import SCHEMA, load_parameters, load_strut
 from .rigs import drop_test, dynamic_test, quasi_static_test
+from .servicing import servicing_chart, servicing_table
 from .strut import SingleStageStrut, TwoStageStrut
 
 __all__ = [
@@ -11,6 +13,11 @@ __all__ = [
     "drop_test",
     "dynamic_test",
     "quasi_static_test",
+    "model_values",
+    "rig_function",
+    "route",
+    "servicing_chart",
+    "servicing_table",
     "SingleStageStrut",
     "TwoStageStrut",
 ]

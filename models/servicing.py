@@ -110,7 +110,7 @@ def stroke_at_pressure(strut: ChargedStrut, p: float, T: float) -> tuple[float, 
     return x, y
 
 
-def static_point(strut: ChargedStrut, load: float, T: float) -> dict[str, float]:
+def static_point(strut: ChargedStrut, load: float, T: float) -> dict[str, Any]:
     """Static equilibrium under ``load`` [N] at ambient T [K]: stroke, extension, pressures."""
     p = load / strut.A_p
     x, y = stroke_at_pressure(strut, p, T)
