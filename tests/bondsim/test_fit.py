@@ -67,3 +67,16 @@ def test_bad_fits_are_refused_by_name(measured, kwargs, message):
     args = {"strut": "naval_two_stage", "rig": "drop", "data": measured, "free": FREE, **kwargs}
     with pytest.raises(ParameterError, match=message):
         fit(**args, fixed=FIXED)
+
+
+def test_a_strut_object_is_rebuilt_with_the_free_values_like_a_parameter_file():
+    from bondsim.fit import build_strut
+
+    strut = load_strut("naval_two_stage", eos="ideal")
+    rebuilt = build_strut(strut, strut.primary.eos, TRUTH | {"primary.pressure": 2.2e6})
+    from_file = load_strut("naval_two_stage", eos="ideal", overrides=TRUTH | {"primary.pressure": 2.2e6})
+    assert rebuilt.params == from_file.params and rebuilt is not strut
+    assert rebuilt.primary.parameters["m"].value == from_file.primary.parameters["m"].value
+    assert strut.params["primary"]["pressure"] == 2.5e6  # the given strut is left as it was
+    with pytest.raises(ParameterError, match="primary.pressure"):
+        build_strut(strut, strut.primary.eos, {"primary.pressure": -1.0})
