@@ -82,7 +82,7 @@ class ModelValues:
     ---------
     parameters [-]: flat parameter name -> value (in the parameter's own unit)
     starts [-]: flat variable name -> declared start value
-    structure [-]: fingerprint of the declarations, modes and connections
+    structure [-]: fingerprint of the declarations (with their bounds), modes and connections
     """
 
     parameters: dict[str, float]
@@ -110,8 +110,8 @@ def model_values(root: Component) -> ModelValues:
             (
                 prefix,
                 type(comp).__qualname__,
-                tuple(comp.parameters),
-                tuple(comp.variables),
+                tuple((n, p.min, p.max) for n, p in comp.parameters.items()),
+                tuple((n, v.min, v.max) for n, v in comp.variables.items()),
                 tuple((n, m.initial) for n, m in comp.modes.items()),
                 tuple(comp.ports),
                 tuple(tuple(p.path for p in conn) for conn in comp.connections),
@@ -164,12 +164,22 @@ def nudged(key: str, value: float) -> float:
     return value * 1.001
 
 
+def _split(inputs: dict) -> tuple[dict, dict]:
+    """(parameter-file overrides, rig arguments) of a dict of study keys."""
+    strut_keys = {k: v for k, v in inputs.items() if not k.startswith(RIG_PREFIX)}
+    rig_args = {k[len(RIG_PREFIX) :]: v for k, v in inputs.items() if k.startswith(RIG_PREFIX)}
+    return strut_keys, rig_args
+
+
+@lru_cache(maxsize=32)
+def _reference_text(strut: str, rig: str, eos: str, base: tuple) -> tuple:
+    return _equation_text(build_system(strut, rig, eos, *_split(dict(base))))
+
+
 @lru_cache(maxsize=256)
 def _route_cached(strut: str, rig: str, eos: str, key: str, base: tuple) -> str:
-    overrides = dict(base)
-    strut_keys = {k: v for k, v in overrides.items() if not k.startswith(RIG_PREFIX)}
-    rig_args = {k[len(RIG_PREFIX) :]: v for k, v in overrides.items() if k.startswith(RIG_PREFIX)}
-    reference = _equation_text(build_system(strut, rig, eos, strut_keys, rig_args))
+    strut_keys, rig_args = _split(dict(base))
+    reference = _reference_text(strut, rig, eos, base)
     if key.startswith(RIG_PREFIX):
         argument = key[len(RIG_PREFIX) :]
         value = rig_args.get(argument, inspect.signature(rig_function(rig)).parameters[argument].default)

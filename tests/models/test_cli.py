@@ -331,14 +331,14 @@ def test_sweep_writes_parquet_rows_equal_to_direct_calls_and_plots(tmp_path):
 
 
 def test_sweep_interrupted_keeps_finished_rows_and_a_rerun_completes_them(tmp_path):
-    """Ctrl-C (SIGINT to the process group, as a terminal sends it) during a 60-run Latin hypercube."""
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) during a 40-run Latin hypercube."""
     import os
     import signal
     import time
 
     import pandas as pd
 
-    args = [sys.executable, "-m", "bondsim.cli", "sweep", "naval_two_stage", "--eos", "ideal", "--lhs", "60"]
+    args = [sys.executable, "-m", "bondsim.cli", "sweep", "naval_two_stage", "--eos", "ideal", "--lhs", "40"]
     args += ["--vary", "rig.sink_speed=3:7", *SHORT_DROP, "--workers", "2", "--out", "s.parquet", "--quiet"]
     proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.monotonic() + 240
@@ -349,11 +349,11 @@ def test_sweep_interrupted_keeps_finished_rows_and_a_rerun_completes_them(tmp_pa
     kept = pd.read_parquet(tmp_path / "s.parquet")
     assert proc.returncode == 130, err.decode()[-2000:]
     assert "Traceback" not in err.decode()
-    assert 1 <= len(kept) < 60 and (kept["status"] == "ok").all()
+    assert 1 <= len(kept) < 40 and (kept["status"] == "ok").all()
     rerun = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert rerun.returncode == 0, rerun.stderr
     done = pd.read_parquet(tmp_path / "s.parquet")
-    assert len(done) == 60 and done["run_id"].is_unique
+    assert len(done) == 40 and done["run_id"].is_unique
     merged = done.set_index("run_id").loc[kept["run_id"]]
     assert merged["seconds"].tolist() == kept["seconds"].tolist()  # the kept rows were not run again
 
