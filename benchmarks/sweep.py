@@ -33,15 +33,24 @@ def fresh_cache() -> str:
     return where
 
 
-def local_pool(runs: int) -> float:
+def cpu_seconds() -> float:
+    """CPU time of this process and its finished children (the pool's workers) [s]."""
+    import resource
+
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def local_pool(runs: int) -> tuple[float, float]:
+    """(wall time, CPU time) of the sweep on a 2-worker local pool, compile included [s]."""
     from bondsim.sweep import sweep
 
     fresh_cache()
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), cpu_seconds()
     table = sweep(ranges=RANGES, samples=runs, seed=1, fixed=FIXED, workers=2, progress=False)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, cpu_seconds() - cpu0
     assert (table["status"] == "ok").all(), table["error"].dropna().unique()
-    return seconds
+    return seconds, cpu
 
 
 def overhead(n: int = 20) -> tuple[float, float]:
@@ -83,9 +92,12 @@ def dask_cluster(runs: int) -> float:
 
 def main(runs: int) -> None:
     print(f"{runs}-run drop sweep, naval_two_stage, Peng-Robinson, Latin hypercube over {', '.join(RANGES)}")
-    local = local_pool(runs)
+    local, cpu = local_pool(runs)
     verdict = "met" if local <= 30 else "MISSED"
     print(f"  local pool, 2 workers, compile included: {local:6.1f} s   (goal <= 30 s: {verdict})")
+    # on a shared machine the wall time includes waiting for the cores: CPU time / 2 is the idle-machine bound
+    idle = "met" if cpu / 2 <= 30 else "MISSED"
+    print(f"    CPU time {cpu:.1f} s: {cpu / 2:.1f} s on 2 otherwise idle cores (goal <= 30 s: {idle})")
     swept, bare = overhead()
     ratio = swept / bare - 1
     print(
