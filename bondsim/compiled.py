@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 from typing import Any
 
@@ -218,6 +219,19 @@ class CompiledModel:
         from .latex import to_latex
 
         return to_latex(self, flat=flat, document=document)
+
+    def _repr_latex_(self) -> str:
+        """Notebook view: the reduced equations."""
+        return self.latex()
+
+    @functools.cached_property
+    def symbol_names(self) -> dict:
+        """Each component's own variable symbols (``body.s`` in user code) -> flat name ("body.s")."""
+        return {
+            info.symbol: f"{path}.{local}" if path else local
+            for path, comp in self.flat.components.items()
+            for local, info in comp.variables.items()
+        }
 
     def __repr__(self):
         kind = "ODE" if not self.layout.tears else "DAE"

@@ -89,7 +89,8 @@ def result(run: Any, track: Track, until: int | None = None, checked: bool = Fal
     units = {v.name: v.unit for v in run.model.flat.variables.values()}
     info = {"solver": run.options.solver, "params": run.parameter_values(), "stats": dict(run.stats)}
     events = [e for e in track.events if until is None or len(t_all) and e.time <= t_all[-1]]
-    return Result(t_all, dict(zip(names, columns, strict=True)), events, units, info)
+    series = dict(zip(names, columns, strict=True))
+    return Result(t_all, series, events, units, info, symbol_names=run.model.symbol_names)
 
 
 def _check(run: Any, track: Track, t_all: np.ndarray, names: list[str], columns: np.ndarray) -> None:
