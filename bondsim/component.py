@@ -15,6 +15,7 @@ import keyword
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import sympy
 
@@ -22,6 +23,8 @@ from . import units
 from .domains import Domain
 from .errors import ConnectionError, EquationError, ParameterError, UnitError, did_you_mean
 from .symbols import ParamInfo, VarInfo
+
+ComponentT = TypeVar("ComponentT", bound="Component")  # add() returns what it was given
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -300,7 +303,7 @@ class Component:
         self.ports[name] = p
         return p
 
-    def add(self, child: Component) -> Component:
+    def add(self, child: ComponentT) -> ComponentT:
         """Add a subcomponent; returns it."""
         if not isinstance(child, Component):
             raise ConnectionError(f"{self.name}: can only add components, got {child!r}")

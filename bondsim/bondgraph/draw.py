@@ -63,8 +63,10 @@ def draw(system: Component, path: str | Path) -> Path:
         _bond(ax, pos[u], pos[v], None if setter is None else setter == u, span)
     for node, data in bg.graph.nodes(data=True):
         label = data["kind"] if data["component"] is None else f"{data['kind']}:{data['component']}"
+        x, y = pos[node]
         ax.text(
-            *pos[node],
+            x,
+            y,
             label,
             ha="center",
             va="center",

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import sympy
 
-from ..component import Component, Equation
+from ..component import Component, Equation, Port
 from ..domains import Domain
 from ..signals import as_signal
 from ..symbols import der
@@ -310,6 +310,13 @@ class _Junction(BondElement):
         ins = [self.bond_port(f"in{k + 1}", bond, "in", "bond into the junction") for k in range(inputs)]
         outs = [self.bond_port(f"out{k + 1}", bond, "out", "bond out of the junction") for k in range(outputs)]
         self.signed = [(1, p) for p in ins] + [(-1, p) for p in outs]  # +1: power in along the bond
+
+    def __getattr__(self, name: str) -> Port:
+        """The junction's ports by name: ``junction.in1``, ``junction.out2``."""
+        ports = self.__dict__.get("ports", {})
+        if name in ports:
+            return ports[name]
+        raise AttributeError(f"{type(self).__name__} {self.__dict__.get('name')!r} has no port {name!r}")
 
 
 class ZeroJunction(_Junction):
