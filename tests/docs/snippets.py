@@ -3,7 +3,7 @@
 A Markdown document is read as a sequence of fenced blocks:
 
 * a ```` ```python ```` block is executed; all Python blocks of one document share one namespace and
-  run in order, in a scratch working directory;
+  run in order, in a scratch working directory (where ``docs/`` links to the repository's, for its data);
 * a ```` ```console ```` block holds shell commands, each on a line starting with ``$ ``, followed by
   the output it prints;
 * a plain fence (```` ``` ```` or ```` ```text ````) right after a Python block is that block's
@@ -151,6 +151,8 @@ def compare(expected: str, actual: str, rtol: float) -> str | None:
 def document_outputs(path: Path, workdir: Path) -> list[tuple[Block, Block | None, str]]:
     """Run every block of one document: [(code block, pasted output block, printed text)]."""
     namespace: dict = {"__name__": "__snippet__"}
+    if not (workdir / "docs").exists():  # snippets read shipped data by its repo path (docs/data/...)
+        (workdir / "docs").symlink_to(ROOT / "docs", target_is_directory=True)
     results = []
     for block in parse(path.read_text(encoding="utf-8")):
         if "skip" in block.options:
