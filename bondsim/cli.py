@@ -59,7 +59,11 @@ def main(argv=None):
     info.add_argument(
         "--eos", default="pr", help="equation of state of both gases: ideal, vdw, rks, pr, span (default pr)"
     )
+    cache_cmd = sub.add_parser("cache", help="the generated-code cache: where it is, what it holds; clear it")
+    cache_cmd.add_argument("action", choices=["info", "clear"])
     args = ap.parse_args(argv)
+    if args.command == "cache":
+        return _cache(args.action)
     try:
         return _run(args)
     except BondsimError as exc:
@@ -81,6 +85,16 @@ def main(argv=None):
             file=sys.stderr,
         )
         return 3
+
+
+def _cache(action: str) -> int:
+    from .codegen.cache import cache_info, clear_cache
+
+    if action == "clear":
+        print(f"removed {clear_cache()} files from the code cache")
+    for key, value in cache_info().items():
+        print(f"{key:>10}: {value}")
+    return 0
 
 
 def _run(args):

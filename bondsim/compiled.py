@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .codegen import GeneratedCode, Layout
+from .codegen import Layout, generate
 from .errors import ParameterError
 from .structure import ReducedModel, TornBlock
 
@@ -27,7 +27,7 @@ class CompiledModel:
         self._inputs = {
             a.func.bondsim_base: a.func.bondsim_default for a in atoms if getattr(a.func, "bondsim_input", False)
         }
-        self.code = GeneratedCode(reduced, self.layout, functions or {a.func.__name__: a._imp_ for a in atoms}, atoms)
+        self.code = generate(reduced, self.layout, functions or {a.func.__name__: a._imp_ for a in atoms}, atoms)
         self.param_index = {s: k for k, s in enumerate(self.layout.params)}
         self.mode_index = {s: k for k, s in enumerate(self.layout.modes)}
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}

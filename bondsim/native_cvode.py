@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import hashlib
 import re
-import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from . import cache
-from .native import NativeCode, _compile, _get_ffi, compiler
+from .codegen.build import NativeCode, compiler, load_library
+from .codegen.build import ffi as ffi_
 
 _DRIVER_CDEF = """
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
@@ -87,16 +86,9 @@ def cvode_driver():
     libs, index = found
     source = (Path(__file__).with_name("cvode_driver.c")).read_text()
     digest = hashlib.sha256("\0".join([source, index, *libs]).encode()).hexdigest()[:16]
-    folder = cache.cache_dir()
-    target = (folder / f"cvode_driver.{digest}.so") if folder else Path(tempfile.mkdtemp()) / "cvode_driver.so"
-    try:
-        if not target.is_file():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            flags = [f"-DSUNINDEX={index}", *libs, *sorted({f"-Wl,-rpath,{Path(p).parent}" for p in libs})]
-            _compile(source, target, cc, flags)
-        ffi = _get_ffi()
-        ffi.cdef(_DRIVER_CDEF)
-        _driver = (ffi, ffi.dlopen(str(target)))
+    flags = [f"-DSUNINDEX={index}", *libs, *sorted({f"-Wl,-rpath,{Path(p).parent}" for p in libs})]
+    try:  # (kept in the code cache, verified by its sha256; with the cache off, no folder is left behind)
+        _driver = (ffi_(), load_library(f"cvode_driver.{digest}.so", source, cc, flags, _DRIVER_CDEF))
     except (OSError, RuntimeError) as exc:
         warnings.warn(f"bondsim: CVODE driver unavailable ({exc}); using scikit-sundae's interface", stacklevel=2)
         return None

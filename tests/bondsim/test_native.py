@@ -13,7 +13,7 @@ from bondsim.components import EndStop, Fixed, Force, GasChamber, KarnoppFrictio
 from bondsim.components.media import SpanNitrogen
 
 import bondsim as bs
-import bondsim.native as native
+import bondsim.codegen.build as native
 from bondsim.native_cvode import cvode_driver
 
 pytestmark = pytest.mark.skipif(native.compiler() is None, reason="no C compiler (or cffi) on this machine")

@@ -1,0 +1,211 @@
+"""Compiling generated C and loading the library with cffi.
+
+The compiler is ``$CC`` or ``cc`` (``gcc`` as a last resort); without one, or
+with ``BONDSIM_NATIVE=off``, models run on their generated Python code alone
+(same results to rounding, slower).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import cache
+
+_CDEF = """
+void rhs(double t, const double *y, const double *p, const double *z, double *out);
+void residual(double t, const double *y, const double *yp, const double *p, const double *z, double *out);
+void jacobian(double t, const double *y, const double *p, const double *z, double *out);
+void indicators(double t, const double *y, const double *p, const double *z, double *out);
+void bondsim_set_callback(double (*cb)(int, int, const double *));
+const char *bondsim_callback_name(int k);
+void values(double t, const double *y, const double *p, const double *z, double *out);
+const char *bondsim_output_name(int k);
+int bondsim_jacobian_nnz(void);
+const int *bondsim_jacobian_colptr(void);
+const int *bondsim_jacobian_rowind(void);
+"""
+_ffi: Any = None
+
+#: Above this many lines of C the optimiser is switched off: gcc -O1 needs 19 s for the 41000
+#: lines of a 1000-mass chain, -O0 1.6 s, and a model that large spends its time in linear algebra.
+OPTIMISE_LINES = 10000
+
+
+def ffi() -> Any:
+    """The process's one cffi.FFI, with the declarations of a model library."""
+    global _ffi
+    if _ffi is None:
+        import cffi
+
+        _ffi = cffi.FFI()
+        _ffi.cdef(_CDEF)
+    return _ffi
+
+
+def compiler() -> str | None:
+    """Path of the C compiler native code is built with, or None (then: Python only)."""
+    if native_disabled():
+        return None
+    try:
+        import cffi  # noqa: F401
+    except ImportError:
+        return None
+    cc = os.environ.get("CC") or "cc"
+    return shutil.which(cc) or shutil.which("gcc")
+
+
+def native_disabled() -> bool:
+    """Whether the user switched native code off (``BONDSIM_NATIVE=off``)."""
+    return os.environ.get("BONDSIM_NATIVE", "").lower() in ("off", "0", "no", "false")
+
+
+def _run(cmd: list[str]) -> None:
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+
+
+def compile_library(source: str | Sequence[str], target: Path, cc: str, extra: Sequence[str] = ()) -> None:
+    """Compile C ``source`` into the shared library ``target`` (written atomically).
+    ``source`` may be several translation units: they are compiled in parallel,
+    then linked.  ``extra``: further compiler and linker arguments."""
+    units = [source] if isinstance(source, str) else list(source)
+    with tempfile.TemporaryDirectory(prefix="bondsim-cc-") as tmp:
+        so_file = Path(tmp) / "library.so"
+        files = []
+        for k, text in enumerate(units):
+            files.append(Path(tmp) / f"unit{k}.c")
+            files[-1].write_text(text)
+        levels = ["-O1" if text.count("\n") <= OPTIMISE_LINES else "-O0" for text in units]
+        if len(units) == 1:
+            _run([cc, levels[0], "-fPIC", "-shared", "-o", str(so_file), str(files[0]), *extra, "-lm"])
+        else:
+            jobs = [[cc, lv, "-fPIC", "-c", "-o", f"{c}.o", str(c)] for lv, c in zip(levels, files, strict=True)]
+            with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
+                list(pool.map(_run, jobs))
+            _run([cc, "-shared", "-o", str(so_file), *(f"{c}.o" for c in files), *extra, "-lm"])
+        cache.write_atomic(target, so_file.read_bytes())
+
+
+def load_library(name: str, source: str, cc: str, extra: Sequence[str] = (), cdef: str = "") -> Any:
+    """The cffi library compiled from ``source``, kept in the code cache as ``name``
+    with its sha256 beside it (a damaged copy is rebuilt, never loaded).  With the
+    cache off it is built in a temporary folder, removed once loaded.  ``cdef``:
+    declarations to add to :func:`ffi` first."""
+    f = ffi()
+    if cdef:
+        f.cdef(cdef)
+    folder = cache.cache_dir()
+    if folder is None:
+        with tempfile.TemporaryDirectory(prefix="bondsim-lib-") as tmp:
+            compile_library(source, Path(tmp) / name, cc, extra)
+            return f.dlopen(str(Path(tmp) / name))
+    target, stamp = folder / name, folder / f"{name}.sha256"
+    recorded = stamp.read_text().strip() if stamp.is_file() else None
+    if not cache.verified_bytes(target, recorded):
+        compile_library(source, target, cc, extra)
+        cache.write_atomic(stamp, cache.sha256(target.read_bytes()))
+    return f.dlopen(str(target))
+
+
+def _strings(get: Callable) -> list[str]:
+    """The NULL-terminated list of names a library function returns one by one."""
+    f, out = ffi(), list[str]()
+    while (name := get(len(out))) != f.NULL:
+        out.append(f.string(name).decode())
+    return out
+
+
+class NativeCode:
+    """The compiled library of one model, with Python-callable wrappers (a code backend).
+
+    ``bind(p, z)`` returns the per-segment callables the solvers take:
+    rhs(t, y, out), residual(t, y, yp, out), jacobian(t, y, out) (dense,
+    row-major n×n) and indicators(t, y, out).
+    """
+
+    def __init__(self, path: Path, functions: dict, n: int):
+        f = ffi()
+        self.lib = f.dlopen(str(path))
+        self.functions = functions  # looked up at call time: Input signals can be swapped
+        names = self.callback_names = _strings(self.lib.bondsim_callback_name)
+        self.output_names = _strings(self.lib.bondsim_output_name)
+        self._values = np.empty(len(self.output_names))
+        self.error: BaseException | None = None
+        self.last_stats: dict = {}
+        nnz = self.lib.bondsim_jacobian_nnz()
+        self.colptr = np.array(f.unpack(self.lib.bondsim_jacobian_colptr(), n + 1), dtype=np.intc)
+        self.rowind = np.array(f.unpack(self.lib.bondsim_jacobian_rowind(), max(nnz, 1))[:nnz], dtype=np.intc)
+        self.jac_rows = self.rowind.astype(np.intp)
+        self.jac_cols = np.repeat(np.arange(n), np.diff(self.colptr)).astype(np.intp)
+        if names:
+
+            def dispatch(k: int, n_args: int, args: Any) -> float:
+                return float(self.functions[names[k]](*(args[i] for i in range(n_args))))
+
+            def onerror(exc_type: type, exc_value: BaseException, tb: object) -> None:
+                # a trial point outside a function's domain is NaN (the step is rejected);
+                # anything else is a bug in the function, raised after the solver returns
+                if not issubclass(exc_type, (ArithmeticError, ValueError)) and self.error is None:
+                    self.error = exc_value
+
+            self._callback = f.callback(
+                "double(int, int, const double *)", dispatch, error=float("nan"), onerror=onerror
+            )
+            self.lib.bondsim_set_callback(self._callback)
+
+    def values(self, t: float, y: np.ndarray, p: np.ndarray, z: np.ndarray) -> dict:
+        """Every variable at one instant: {name: value} (NaN or inf where the
+        modes make a value undefined)."""
+        f = ffi()
+        fb, D = f.from_buffer, f.typeof("double[]")
+        self.lib.values(
+            float(t),
+            fb(D, np.ascontiguousarray(y, dtype=float)),
+            fb(D, p),
+            fb(D, np.ascontiguousarray(z, dtype=float)),
+            fb(D, self._values),
+        )
+        self.raise_pending()
+        return dict(zip(self.output_names, self._values.tolist(), strict=True))
+
+    def raise_pending(self) -> None:
+        """Raise an exception a called-back Python function raised during a solver run."""
+        if self.error is not None:
+            err, self.error = self.error, None
+            raise err
+
+    def bind(self, p: np.ndarray, z: np.ndarray) -> dict:
+        """rhs or residual, jacobian (dense) and indicators with ``p`` and ``z`` bound."""
+        f, lib = ffi(), self.lib
+        fb, D = f.from_buffer, f.typeof("double[]")
+        pp, zp = fb(D, p), fb(D, z)
+        out: dict = {}
+        try:
+            f_rhs = lib.rhs
+            out["rhs"] = lambda t, y, yp: f_rhs(t, fb(D, y), pp, zp, fb(D, yp))
+        except AttributeError:  # a DAE library has a residual instead
+            f_res = lib.residual
+            out["residual"] = lambda t, y, yp, res: f_res(t, fb(D, y), fb(D, yp), pp, zp, fb(D, res))
+        f_jac, f_ind = lib.jacobian, lib.indicators
+        values = np.empty(len(self.rowind))
+        rows, cols = self.jac_rows, self.jac_cols
+
+        def jacobian(t: float, y: np.ndarray, jj: np.ndarray) -> None:  # dense n×n from the compressed columns
+            f_jac(t, fb(D, y), pp, zp, fb(D, values))
+            jj[:, :] = 0.0
+            jj[rows, cols] = values
+
+        out["jacobian"] = jacobian
+        # (pp and zp keep p and z alive as long as the callables hold them)
+        out["indicators"] = lambda t, y, ev: f_ind(t, fb(D, y), pp, zp, fb(D, ev))
+        return out

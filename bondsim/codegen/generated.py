@@ -1,0 +1,159 @@
+"""The generated code of one model, from the code cache or freshly generated.
+
+:func:`generate` is the one entry point: it looks the model up in the cache
+(bondsim.codegen.cache), else builds the :class:`Plan` and prints it; the
+Python code always runs (result series, initialisation), the C library serves
+the solvers wherever a compiler is available.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import warnings
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+import sympy
+
+from ..structure import ReducedModel
+from . import build, cache
+from .c import c_source
+from .plan import Layout, Plan
+from .python import PythonCode, python_source
+
+
+class Backend(Protocol):
+    """What the solvers need of generated code, Python or native."""
+
+    def bind(self, p: np.ndarray, z: np.ndarray) -> dict:
+        """rhs(t, y, out) or residual(t, y, yp, out), jacobian(t, y, jj), indicators(t, y, out)."""
+        ...
+
+    def values(self, t: float, y: np.ndarray, p: np.ndarray, z: np.ndarray) -> dict:
+        """Every variable at one instant: {name: value}."""
+        ...
+
+    def raise_pending(self) -> None:
+        """Raise an error a called-back Python function left during a solver run."""
+        ...
+
+
+class GeneratedCode:
+    """The code of one model: ``python`` (always) and ``native`` (the C library, or
+    None without a compiler).  The Python functions are also reachable directly
+    (``rhs``, ``residual``, ``jacobian``, ``indicators``, ``values``, ``outputs``).
+    ``from_cache`` tells whether the code came from the code cache."""
+
+    def __init__(self, layout: Layout, functions: dict, source: str, native: build.NativeCode | None, cached: bool):
+        self.layout, self.functions, self.source = layout, functions, source
+        self.python = PythonCode(source, functions, "<bondsim generated code>")
+        self.native = native
+        self.from_cache = cached
+        self.digest = cache.sha256(source.encode())[:16]
+        py = self.python
+        self.rhs, self.residual, self.indicators = py.rhs, py.residual, py.indicators
+        self.jacobian, self.values, self.outputs = py.jacobian, py.values, py.outputs
+
+    def bind(self, p: np.ndarray, z: np.ndarray, guard: bool = True) -> dict:
+        """The Python code's solver callables (see PythonCode.bind)."""
+        return self.python.bind(p, z, guard)
+
+    def raise_pending(self) -> None:
+        self.python.raise_pending()
+
+
+def register_derivatives(functions: dict, atoms: Iterable[sympy.Basic]) -> None:
+    """With cached source, the Jacobian's calls of first partial derivatives of
+    implemented functions (e.g. (∂p/∂T)_v of an opaque EOS) need registering."""
+    for atom in atoms:
+        for i in range(1, len(atom.args) + 1):
+            try:
+                d = atom.fdiff(i)  # type: ignore[attr-defined]
+            except (TypeError, ValueError, IndexError, AttributeError, sympy.ArgumentIndexError):
+                continue
+            for g in d.atoms(sympy.Function):
+                if hasattr(g, "_imp_"):
+                    functions.setdefault(g.func.__name__, g._imp_)
+
+
+_warned: set[str] = set()
+
+
+def warn_once(kind: str, message: str) -> None:
+    """One warning of each kind per process."""
+    if kind not in _warned:
+        _warned.add(kind)
+        warnings.warn(message, stacklevel=4)
+
+
+def generate(
+    reduced: ReducedModel, layout: Layout, functions: dict, atoms: Iterable[sympy.Basic] = ()
+) -> GeneratedCode:
+    """The generated code of ``reduced``: from the code cache where an intact entry
+    exists, else generated (and stored).  A damaged entry is discarded and rebuilt
+    with one warning."""
+    functions = dict(functions)
+    key = cache.model_key(reduced, layout)
+    entry, problem = cache.load(key)
+    plans: list[Plan] = []
+
+    def plan() -> Plan:
+        if not plans:
+            plans.append(Plan(reduced, layout))
+        return plans[0]
+
+    if entry is not None:
+        source = entry.source
+        register_derivatives(functions, atoms)
+    else:
+        source = python_source(plan(), functions)
+    native, library_sha, lib_problem = _native(key, entry, plan, functions, len(layout.y))
+    if entry is None or library_sha != entry.library_sha256:
+        cache.store(key, source, library_sha)
+    problems = [p for p in (problem, lib_problem) if p]
+    if problems:
+        warnings.warn(f"bondsim: damaged code cache entry discarded and rebuilt: {'; '.join(problems)}", stacklevel=3)
+    return GeneratedCode(layout, functions, source, native, entry is not None and not lib_problem)
+
+
+def _native(
+    key: str, entry: cache.Entry | None, plan: Callable[[], Plan], functions: dict, n: int
+) -> tuple[build.NativeCode | None, str | None, str | None]:
+    """(library or None, its sha256, what was wrong with the cached one)."""
+    cc = build.compiler()
+    if cc is None:
+        if not build.native_disabled():
+            warn_once("cc", "bondsim: no C compiler found (set $CC); models run on the slower generated Python code")
+        return None, entry.library_sha256 if entry else None, None
+    target = cache.library_path(key)
+    problem = None
+    if target is not None and entry is not None and entry.library_sha256 is not None:
+        if cache.verified_bytes(target, entry.library_sha256):
+            try:
+                return build.NativeCode(target, functions, n), entry.library_sha256, None
+            except OSError as exc:
+                problem = f"{target.name} does not load ({exc})"
+        else:
+            problem = f"{target.name} is missing or does not match its sha256"
+    try:
+        return _compile(key, target, plan(), functions, n, cc) + (problem,)
+    except (OSError, RuntimeError) as exc:
+        warn_once("native", f"bondsim: native code unavailable ({exc}); using generated Python code")
+        return None, None, problem
+
+
+def _compile(
+    key: str, target: Path | None, plan: Plan, functions: dict, n: int, cc: str
+) -> tuple[build.NativeCode, str | None]:
+    source = c_source(plan)
+    if target is None:  # no cache: build in a temporary folder, deleted once the library is loaded
+        with tempfile.TemporaryDirectory(prefix="bondsim-native-") as tmp:
+            path = Path(tmp) / "model.so"
+            build.compile_library(source, path, cc)
+            return build.NativeCode(path, functions, n), None
+    cache.write_atomic(target.with_suffix(".c"), source)  # kept beside the library, for reading
+    build.compile_library(source, target, cc)
+    digest = cache.sha256(target.read_bytes())
+    return build.NativeCode(target, functions, n), digest

@@ -1,0 +1,88 @@
+"""What the Python and C printers share: symbols by their plan names, and sums and
+products printed in linear time.
+
+sympy's code printers order the terms of every sum and the factors of every
+product before printing them (``as_ordered_terms``), which dominated code
+generation for large models.  Here a sum or product is printed in the order
+sympy stores its arguments — deterministic, so a cached and a regenerated
+source are the same text — and numbers are printed as the shortest decimal
+that reads back as the same double.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import sympy
+from sympy.printing.precedence import PRECEDENCE
+
+
+class NamedPrinting:
+    """Mixin for a sympy code printer (put it first among the bases).
+
+    ``names``: printed name of each symbol; a symbol not in it (cse temporaries,
+    gradient symbols) prints as its own name.
+    """
+
+    names: dict = {}
+
+    if TYPE_CHECKING:  # provided by the sympy printer this is mixed into
+
+        def parenthesize(self, item: sympy.Basic, level: int, strict: bool = False) -> str: ...
+
+        def _print(self, expr: sympy.Basic) -> str: ...
+
+    def int_literal(self, n: int) -> str:
+        """An integer constant in a position where integer division must not happen."""
+        return str(n)
+
+    def _print_Symbol(self, expr: sympy.Symbol) -> str:
+        return self.names.get(expr) or expr.name
+
+    def _print_Float(self, expr: sympy.Float) -> str:
+        return repr(float(expr))
+
+    def _print_Add(self, expr: sympy.Add, order: str | None = None) -> str:
+        out = ""
+        for a in expr.args:
+            term = self.parenthesize(a, PRECEDENCE["Add"], strict=True)
+            if not out:
+                out = term
+            elif term.startswith("-"):
+                out += " - " + term[1:]
+            else:
+                out += " + " + term
+        return out
+
+    def _print_Mul(self, expr: sympy.Mul) -> str:
+        prec = PRECEDENCE["Mul"]
+        num: list[str] = []
+        den: list = []
+        sign = ""
+        for a in expr.args:
+            if a.is_Number:
+                if a.is_negative:
+                    sign, a = "-", -a
+                if a == 1:
+                    continue
+                if a.is_Rational and a.q != 1:
+                    if a.p != 1:
+                        num.append(self.int_literal(int(a.p)))
+                    den.append(sympy.Integer(a.q))
+                    continue
+            elif a.is_Pow and a.exp.is_Rational and a.exp.is_negative:
+                den.append(sympy.Pow(a.base, -a.exp))
+                continue
+            num.append(self.parenthesize(a, prec, strict=True))
+        text = "*".join(num) or self.int_literal(1)
+        if den:
+            text = f"{text}/{self._divisor(den)}"
+        return sign + text
+
+    def _divisor(self, den: list) -> str:
+        prec = PRECEDENCE["Mul"]
+        if len(den) == 1:
+            d = den[0]
+            return self.int_literal(int(d)) if d.is_Integer else self.parenthesize(d, prec)
+        parts = [self.int_literal(int(d)) if d.is_Integer else self.parenthesize(d, prec, strict=True) for d in den]
+        return "(" + "*".join(parts) + ")"
