@@ -18,6 +18,7 @@ read half a file.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -179,12 +180,38 @@ def clear_cache() -> int:
     return len(files)
 
 
+@functools.cache
+def _symbol_token(sym: sympy.Symbol) -> str:
+    return f"S{sym.name!r}{sorted(sym.assumptions0.items())!r}"
+
+
+def _serial(expr: object) -> str:
+    """An exact, unambiguous text of an expression tree in prefix form (class and
+    arity of every node; symbol names, exact numbers): what sympy's ``srepr``
+    gives, in linear time."""
+    if not isinstance(expr, sympy.Basic):
+        return repr(expr)
+    out, stack = [], [expr]
+    while stack:
+        node = stack.pop()
+        if node.args:
+            out.append(f"{type(node).__name__}/{len(node.args)}")
+            stack.extend(reversed(node.args))
+        elif isinstance(node, sympy.Float):
+            out.append(f"F{node._mpf_!r}")
+        elif isinstance(node, sympy.Symbol):
+            out.append(_symbol_token(node))
+        else:
+            out.append(f"{type(node).__name__}:{node}")
+    return " ".join(out)
+
+
 def model_key(reduced: ReducedModel, layout: Layout) -> str:
     """sha256 over everything the generated code depends on."""
     h = hashlib.sha256(f"bondsim-codegen-{FORMAT}".encode())
 
     def add(obj: object) -> None:
-        h.update(sympy.srepr(obj).encode() if isinstance(obj, sympy.Basic) else repr(obj).encode())
+        h.update(_serial(obj).encode())
         h.update(b"\0")
 
     for group in (layout.states, layout.tears, layout.params, layout.modes):

@@ -9,8 +9,10 @@ the solvers wherever a compiler is available.
 from __future__ import annotations
 
 import tempfile
+import time
 import warnings
 from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Protocol
 
@@ -46,12 +48,21 @@ class GeneratedCode:
     (``rhs``, ``residual``, ``jacobian``, ``indicators``, ``values``, ``outputs``).
     ``from_cache`` tells whether the code came from the code cache."""
 
-    def __init__(self, layout: Layout, functions: dict, source: str, native: build.NativeCode | None, cached: bool):
+    def __init__(
+        self,
+        layout: Layout,
+        functions: dict,
+        source: str,
+        python: PythonCode,
+        native: build.NativeCode | None,
+        cached: bool,
+    ):
         self.layout, self.functions, self.source = layout, functions, source
-        self.python = PythonCode(source, functions, "<bondsim generated code>")
+        self.python = python
         self.native = native
         self.from_cache = cached
         self.digest = cache.sha256(source.encode())[:16]
+        self.timings: dict = {}  # seconds per stage of generate()
         py = self.python
         self.rhs, self.residual, self.indicators = py.rhs, py.residual, py.indicators
         self.jacobian, self.values, self.outputs = py.jacobian, py.values, py.outputs
@@ -95,65 +106,109 @@ def generate(
     exists, else generated (and stored).  A damaged entry is discarded and rebuilt
     with one warning."""
     functions = dict(functions)
+    times = Stopwatch()
     key = cache.model_key(reduced, layout)
     entry, problem = cache.load(key)
+    times.lap("key")
     plans: list[Plan] = []
 
     def plan() -> Plan:
         if not plans:
             plans.append(Plan(reduced, layout))
+            plans[0].functions()
+            times.lap("plan")
         return plans[0]
 
+    finish = _native(key, entry, plan, functions, len(layout.y), times)
     if entry is not None:
         source = entry.source
         register_derivatives(functions, atoms)
     else:
         source = python_source(plan(), functions)
-    native, library_sha, lib_problem = _native(key, entry, plan, functions, len(layout.y))
+        times.lap("python")
+    python = PythonCode(source, functions, "<bondsim generated code>")
+    times.lap("load")
+    native, library_sha, lib_problem = finish()
     if entry is None or library_sha != entry.library_sha256:
         cache.store(key, source, library_sha)
     problems = [p for p in (problem, lib_problem) if p]
     if problems:
         warnings.warn(f"bondsim: damaged code cache entry discarded and rebuilt: {'; '.join(problems)}", stacklevel=3)
-    return GeneratedCode(layout, functions, source, native, entry is not None and not lib_problem)
+    code = GeneratedCode(layout, functions, source, python, native, entry is not None and not lib_problem)
+    times.lap("load")
+    code.timings = dict(times)
+    return code
+
+
+class Stopwatch(dict):
+    """Seconds spent in each named stage: ``lap(name)`` books the time since the last lap."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._last = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self[name] = self.get(name, 0.0) + now - self._last
+        self._last = now
+
+
+NativeResult = tuple[build.NativeCode | None, str | None, str | None]
+_compilers = ThreadPoolExecutor(max_workers=2, thread_name_prefix="bondsim-cc")
 
 
 def _native(
-    key: str, entry: cache.Entry | None, plan: Callable[[], Plan], functions: dict, n: int
-) -> tuple[build.NativeCode | None, str | None, str | None]:
-    """(library or None, its sha256, what was wrong with the cached one)."""
+    key: str, entry: cache.Entry | None, plan: Callable[[], Plan], functions: dict, n: int, times: Stopwatch
+) -> Callable[[], NativeResult]:
+    """A function that gives (library or None, its sha256, what was wrong with the
+    cached one).  A library to build is compiled in the background meanwhile."""
     cc = build.compiler()
     if cc is None:
         if not build.native_disabled():
             warn_once("cc", "bondsim: no C compiler found (set $CC); models run on the slower generated Python code")
-        return None, entry.library_sha256 if entry else None, None
+        recorded = entry.library_sha256 if entry else None
+        return lambda: (None, recorded, None)
     target = cache.library_path(key)
     problem = None
     if target is not None and entry is not None and entry.library_sha256 is not None:
         if cache.verified_bytes(target, entry.library_sha256):
             try:
-                return build.NativeCode(target, functions, n), entry.library_sha256, None
+                lib = build.NativeCode(target, functions, n)
+                return lambda: (lib, entry.library_sha256, None)
             except OSError as exc:
                 problem = f"{target.name} does not load ({exc})"
         else:
             problem = f"{target.name} is missing or does not match its sha256"
-    try:
-        return _compile(key, target, plan(), functions, n, cc) + (problem,)
-    except (OSError, RuntimeError) as exc:
-        warn_once("native", f"bondsim: native code unavailable ({exc}); using generated Python code")
-        return None, None, problem
+    units = c_source(plan())
+    times.lap("c")
+    return _start(units, target, functions, n, cc, times, problem)
 
 
-def _compile(
-    key: str, target: Path | None, plan: Plan, functions: dict, n: int, cc: str
-) -> tuple[build.NativeCode, str | None]:
-    source = c_source(plan)
+def _start(
+    units: list[str], target: Path | None, functions: dict, n: int, cc: str, times: Stopwatch, problem: str | None
+) -> Callable[[], NativeResult]:
+    """Compile ``units`` in a background thread (the compiler runs while Python
+    prints and loads its own code); the returned function waits and loads."""
+    tmp = None
     if target is None:  # no cache: build in a temporary folder, deleted once the library is loaded
-        with tempfile.TemporaryDirectory(prefix="bondsim-native-") as tmp:
-            path = Path(tmp) / "model.so"
-            build.compile_library(source, path, cc)
-            return build.NativeCode(path, functions, n), None
-    cache.write_atomic(target.with_suffix(".c"), source)  # kept beside the library, for reading
-    build.compile_library(source, target, cc)
-    digest = cache.sha256(target.read_bytes())
-    return build.NativeCode(target, functions, n), digest
+        tmp = tempfile.TemporaryDirectory(prefix="bondsim-native-")
+        path = Path(tmp.name) / "model.so"
+    else:
+        path = target
+        cache.write_atomic(target.with_suffix(".c"), "\n".join(units))  # kept beside the library, for reading
+    job = _compilers.submit(build.compile_library, units, path, cc)
+
+    def finish() -> NativeResult:
+        try:
+            job.result()
+            times.lap("cc")
+            digest = None if tmp is not None else cache.sha256(path.read_bytes())
+            return build.NativeCode(path, functions, n), digest, problem
+        except (OSError, RuntimeError) as exc:
+            warn_once("native", f"bondsim: native code unavailable ({exc}); using generated Python code")
+            return None, None, problem
+        finally:
+            if tmp is not None:
+                tmp.cleanup()
+
+    return finish

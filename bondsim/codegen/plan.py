@@ -140,33 +140,36 @@ def derivative(expr: sympy.Basic, s: sympy.Symbol) -> sympy.Basic:
     model are differentiated without building ``Derivative`` objects."""
     if expr == s:
         return sympy.Integer(1)
-    if not expr.args or not expr.has(s):
+    if not expr.args or s not in expr.free_symbols:
         return sympy.Integer(0)
     if expr.is_Add:
-        return sympy.Add(*[derivative(a, s) for a in expr.args])
+        return sympy.Add(*[d for d in (derivative(a, s) for a in expr.args) if d != 0])
     if expr.is_Mul:
         args, terms = expr.args, []
         for i, f in enumerate(args):
             df = derivative(f, s)
             if df != 0:
-                terms.append(sympy.Mul(*args[:i], df, *args[i + 1 :]))
+                terms.append(
+                    sympy.Mul(*args[:i], *args[i + 1 :]) if df == 1 else sympy.Mul(*args[:i], df, *args[i + 1 :])
+                )
         return sympy.Add(*terms)
-    if expr.is_Pow and not expr.exp.has(s):
+    if expr.is_Pow and s not in expr.exp.free_symbols:
         base, n = expr.args
-        return n * base ** (n - 1) * derivative(base, s)
+        return sympy.Mul(n, sympy.Pow(base, n - 1), derivative(base, s))
     return sympy.diff(expr, s)
 
 
 def _gradient(expr: sympy.Basic, grad: dict) -> dict:
     """{column: d expr / d y_column} through the gradients ``grad`` of its symbols."""
-    out: dict = {}
+    terms: dict = {}
     for s in expr.free_symbols:
         if s in grad:
             ds = derivative(expr, s)
             if ds == 0:
                 continue
             for k, gk in grad[s].items():
-                out[k] = out.get(k, 0) + ds * gk
+                terms.setdefault(k, []).append(ds if gk == 1 else sympy.Mul(ds, gk))
+    out = {k: sympy.Add(*ts) for k, ts in terms.items()}
     return {k: e for k, e in out.items() if e != 0}
 
 
@@ -199,6 +202,7 @@ class Plan:
             (e.indicator, e.active) for e in reduced.events
         ]
         self.outputs = _outputs(reduced, self.names)
+        self._functions: list[FunctionSpec] | None = None
 
     def _forward_gradients(self, keep: set) -> tuple[dict, list[Statement]]:
         """Gradients {symbol: {column: symbol}} of the assigned variables in ``keep``
@@ -213,6 +217,9 @@ class Plan:
             temps, values = cse(list(entries.values()), f"d{i}_")
             steps += temps
             for k, e in zip(entries, values, strict=True):
+                if not e.args:  # a number or a symbol: used as it is, no statement
+                    grad[a.var][k] = e
+                    continue
                 sym = sympy.Symbol(f"g_{self.names[a.var]}_{k}")
                 steps.append((sym, e))
                 grad[a.var][k] = sym
@@ -257,6 +264,11 @@ class Plan:
     def functions(self) -> list[FunctionSpec]:
         """The generated functions: rhs (ODE) or residual (DAE), jacobian (values in
         the order of :meth:`pattern`), indicators and values (every output)."""
+        if self._functions is None:
+            self._functions = self._layout_functions()
+        return self._functions
+
+    def _layout_functions(self) -> list[FunctionSpec]:
         f = [sympy.sympify(d) for d in self.derivs]
         body = self.body(self.derivs + self.residuals)
         if self.layout.tears:

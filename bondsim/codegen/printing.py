@@ -32,6 +32,15 @@ class NamedPrinting:
 
         def _print(self, expr: sympy.Basic) -> str: ...
 
+    def text(self, expr: sympy.Basic) -> str:
+        """The printed expression, printed once per printer (the sequence's
+        statements recur in several generated functions)."""
+        memo = self.__dict__.setdefault("_texts", {})
+        out = memo.get(expr)
+        if out is None:
+            out = memo[expr] = self._print(expr)
+        return out
+
     def int_literal(self, n: int) -> str:
         """An integer constant in a position where integer division must not happen."""
         return str(n)

@@ -91,8 +91,8 @@ def _function(spec: FunctionSpec, printer: NamedPrinting, name: str, broadcast: 
         if n:
             part = f"{vec}[:{n}]" if vec == "yp" else vec
             lines.append(f"    {', '.join(f'{prefix}{k}' for k in range(n))}, = {part}")
-    lines += [f"    {target.name} = {printer._print(expr)}" for target, expr in spec.body]
-    lines += [f"    out[{k}] = {printer._print(value)}{broadcast}" for k, value in enumerate(spec.results)]
+    lines += [f"    {target.name} = {printer.text(expr)}" for target, expr in spec.body]
+    lines += [f"    out[{k}] = {printer.text(value)}{broadcast}" for k, value in enumerate(spec.results)]
     return lines + [""]
 
 
