@@ -16,7 +16,7 @@ class CompiledModel:
     order), ``parameters`` (name → default value), ``reduced``, ``flat``.
     """
 
-    def __init__(self, reduced: ReducedModel, functions=None):
+    def __init__(self, reduced: ReducedModel, functions=None, code_key: str | None = None):
         self.reduced, self.flat = reduced, reduced.flat
         flat = self.flat
         modes = [r.mode for r in reduced.relations] + [m.symbol for m in flat.modes.values()]
@@ -27,7 +27,9 @@ class CompiledModel:
         self._inputs = {
             a.func.bondsim_base: a.func.bondsim_default for a in atoms if getattr(a.func, "bondsim_input", False)
         }
-        self.code = generate(reduced, self.layout, functions or {a.func.__name__: a._imp_ for a in atoms}, atoms)
+        self.code = generate(
+            reduced, self.layout, functions or {a.func.__name__: a._imp_ for a in atoms}, atoms, key=code_key
+        )
         self.param_index = {s: k for k, s in enumerate(self.layout.params)}
         self.mode_index = {s: k for k, s in enumerate(self.layout.modes)}
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}

@@ -23,6 +23,7 @@ import hashlib
 import json
 import os
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -119,6 +120,26 @@ def store(key: str, source: str, library_sha256: str | None) -> None:
         write_atomic(folder / f"{key}.json", json.dumps(entry))
 
 
+def write_checked(path: Path, payload: bytes) -> None:
+    """Store ``payload`` with its sha256 in front (see :func:`read_checked`)."""
+    with contextlib.suppress(OSError):
+        write_atomic(path, sha256(payload).encode() + b"\n" + payload)
+
+
+def read_checked(path: Path) -> bytes | None:
+    """The payload :func:`write_checked` stored at ``path``; None if absent, and None
+    with a warning if it does not match its sha256 (then it is rebuilt)."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return None
+    recorded, _, payload = data.partition(b"\n")
+    if recorded.decode(errors="replace") != sha256(payload):
+        warnings.warn(f"bondsim: damaged code cache entry discarded and rebuilt: {path.name}", stacklevel=3)
+        return None
+    return payload
+
+
 def verified_bytes(path: Path, expected: str | None) -> bool:
     """Whether the file at ``path`` exists and has the sha256 ``expected``."""
     if expected is None:
@@ -149,7 +170,7 @@ def store_text(name: str, text: str) -> None:
             write_atomic(folder / f"{name}.json", json.dumps({"sha256": sha256(text.encode()), "text": text}))
 
 
-_PATTERNS = ("*.json", "*.so", "*.c", "*.sha256", "functions/*.json", ".*.part", "functions/.*.part")
+_PATTERNS = ("*.json", "*.so", "*.c", "*.sha256", "*.reduced", "functions/*.json", ".*.part", "functions/.*.part")
 
 
 def _files(folder: Path) -> list[Path]:
@@ -181,11 +202,22 @@ def clear_cache() -> int:
 
 
 @functools.cache
+def sources_digest() -> str:
+    """sha256 of the source files of the structural passes and of the code generator:
+    a changed generator never meets code it generated before."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for path in sorted([*root.joinpath("structure").glob("*.py"), *root.joinpath("codegen").glob("*.py")]):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
+@functools.cache
 def _symbol_token(sym: sympy.Symbol) -> str:
     return f"S{sym.name!r}{sorted(sym.assumptions0.items())!r}"
 
 
-def _serial(expr: object) -> str:
+def serial(expr: object) -> str:
     """An exact, unambiguous text of an expression tree in prefix form (class and
     arity of every node; symbol names, exact numbers): what sympy's ``srepr``
     gives, in linear time."""
@@ -208,10 +240,10 @@ def _serial(expr: object) -> str:
 
 def model_key(reduced: ReducedModel, layout: Layout) -> str:
     """sha256 over everything the generated code depends on."""
-    h = hashlib.sha256(f"bondsim-codegen-{FORMAT}".encode())
+    h = hashlib.sha256(f"bondsim-codegen-{FORMAT}-{sources_digest()}".encode())
 
     def add(obj: object) -> None:
-        h.update(_serial(obj).encode())
+        h.update(serial(obj).encode())
         h.update(b"\0")
 
     for group in (layout.states, layout.tears, layout.params, layout.modes):

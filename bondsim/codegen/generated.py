@@ -63,6 +63,7 @@ class GeneratedCode:
         self.from_cache = cached
         self.digest = cache.sha256(source.encode())[:16]
         self.timings: dict = {}  # seconds per stage of generate()
+        self.key = ""  # the code cache key
         py = self.python
         self.rhs, self.residual, self.indicators = py.rhs, py.residual, py.indicators
         self.jacobian, self.values, self.outputs = py.jacobian, py.values, py.outputs
@@ -100,14 +101,19 @@ def warn_once(kind: str, message: str) -> None:
 
 
 def generate(
-    reduced: ReducedModel, layout: Layout, functions: dict, atoms: Iterable[sympy.Basic] = ()
+    reduced: ReducedModel,
+    layout: Layout,
+    functions: dict,
+    atoms: Iterable[sympy.Basic] = (),
+    key: str | None = None,
 ) -> GeneratedCode:
     """The generated code of ``reduced``: from the code cache where an intact entry
     exists, else generated (and stored).  A damaged entry is discarded and rebuilt
-    with one warning."""
+    with one warning.  ``key``: the code's cache key where known (a cached reduced
+    structure records it), else computed from ``reduced``."""
     functions = dict(functions)
     times = Stopwatch()
-    key = cache.model_key(reduced, layout)
+    key = key or cache.model_key(reduced, layout)
     entry, problem = cache.load(key)
     times.lap("key")
     plans: list[Plan] = []
@@ -136,7 +142,7 @@ def generate(
         warnings.warn(f"bondsim: damaged code cache entry discarded and rebuilt: {'; '.join(problems)}", stacklevel=3)
     code = GeneratedCode(layout, functions, source, python, native, entry is not None and not lib_problem)
     times.lap("load")
-    code.timings = dict(times)
+    code.timings, code.key = dict(times), key
     return code
 
 
