@@ -68,7 +68,7 @@ def main(repeats):
             show("warm", r)
             warm.append(r["total"])
     med = statistics.median(warm)
-    print(f"goal (issue 11): warm-cache compile in a fresh process {med * 1e3:.0f} ms (median of {repeats}; goal <= 100 ms)")
+    print(f"goal (issue 11): warm-cache compile in a fresh process {med * 1e3:.0f} ms, median of {repeats} (<= 100 ms)")
     print(f"cold / warm = {cold['total'] / med:.1f}")
 
 

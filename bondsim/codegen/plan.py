@@ -12,7 +12,7 @@ arguments of every function: changing one never regenerates code.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 import sympy
@@ -122,7 +122,10 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
         if not e.args:
             return e
         args = [rebuild(a) for a in e.args]
-        new = e.func(*args) if any(a is not b for a, b in zip(args, e.args, strict=True)) else e
+        if any(a is not b for a, b in zip(args, e.args, strict=True)):
+            new = e.func(*args, evaluate=False) if isinstance(e, sympy.Piecewise) else e.func(*args)
+        else:
+            new = e
         if counts.get(e, 0) > 1 and _extractable(e):
             sym = sympy.Symbol(f"{prefix}{len(statements)}")
             statements.append((sym, new))
@@ -135,28 +138,50 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
 
 
 def derivative(expr: sympy.Basic, s: sympy.Symbol) -> sympy.Basic:
-    """d expr / d s, by the sum, product and power rules where they apply
-    (sympy's ``diff`` for anything else): the common, linear rows of a large
-    model are differentiated without building ``Derivative`` objects."""
-    if expr == s:
-        return sympy.Integer(1)
-    if not expr.args or s not in expr.free_symbols:
-        return sympy.Integer(0)
-    if expr.is_Add:
-        return sympy.Add(*[d for d in (derivative(a, s) for a in expr.args) if d != 0])
-    if expr.is_Mul:
-        args, terms = expr.args, []
-        for i, f in enumerate(args):
-            df = derivative(f, s)
-            if df != 0:
+    """d expr / d s, by the sum, product, power and branch rules where they apply
+    (sympy's ``diff`` for anything else): the rows of a large model are
+    differentiated without building ``Derivative`` objects, each shared subtree
+    once, and a Piecewise keeps its conditions as they are (sympy re-evaluates
+    them, which is costly)."""
+    memo: dict = {}
+
+    def d(e: sympy.Basic) -> sympy.Basic:
+        done = memo.get(e)
+        if done is None:
+            done = memo[e] = _rule(e, s, d)
+        return done
+
+    return d(expr)
+
+
+_ZERO, _ONE = sympy.Integer(0), sympy.Integer(1)
+
+
+def _rule(e: sympy.Basic, s: sympy.Symbol, d: Callable[[sympy.Basic], sympy.Basic]) -> sympy.Basic:
+    if not e.args:
+        return _ONE if e == s else _ZERO
+    if isinstance(e, sympy.Piecewise):
+        branches = [(d(v), c) for v, c in e.args]
+        return _ZERO if all(b == 0 for b, _ in branches) else sympy.Piecewise(*branches, evaluate=False)
+    if not (e.is_Add or e.is_Mul or e.is_Pow):
+        return sympy.diff(e, s) if e.has(s) else _ZERO
+    ds = [d(a) for a in e.args]
+    if all(x == 0 for x in ds):
+        return _ZERO
+    if e.is_Add:
+        return sympy.Add(*[x for x in ds if x != 0])
+    if e.is_Mul:
+        args, terms = e.args, []
+        for i, x in enumerate(ds):
+            if x != 0:
                 terms.append(
-                    sympy.Mul(*args[:i], *args[i + 1 :]) if df == 1 else sympy.Mul(*args[:i], df, *args[i + 1 :])
+                    sympy.Mul(*args[:i], *args[i + 1 :]) if x == 1 else sympy.Mul(*args[:i], x, *args[i + 1 :])
                 )
         return sympy.Add(*terms)
-    if expr.is_Pow and s not in expr.exp.free_symbols:
-        base, n = expr.args
-        return sympy.Mul(n, sympy.Pow(base, n - 1), derivative(base, s))
-    return sympy.diff(expr, s)
+    base, n = e.args
+    if ds[1] == 0:
+        return sympy.Mul(n, sympy.Pow(base, n - 1), ds[0])
+    return sympy.diff(e, s)
 
 
 def _gradient(expr: sympy.Basic, grad: dict) -> dict:
