@@ -144,7 +144,17 @@ def c_source(plan: Plan) -> list[str]:
         "static const char *cb_names[] = {" + "".join(f"{_c_string(c)}, " for c in callbacks) + "0};",
         "const char *bondsim_callback_name(int k) { return cb_names[k]; }",
     ]
-    head = _HEAD + "\n" + "".join(static.values()) + "\n"
     if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
-        return [head + "\n".join(functions + data) + "\n"]
-    return [head + functions[0] + "\n" + "\n".join(data) + "\n"] + [head + f + "\n" for f in functions[1:]]
+        return [_unit("\n".join(functions + data), static)]
+    return [_unit(functions[0] + "\n" + "\n".join(data), static)] + [_unit(f, static) for f in functions[1:]]
+
+
+def _unit(body: str, static: dict) -> str:
+    """A translation unit: the head, the static functions ``body`` calls (directly
+    or through each other; a large EOS function is compiled only where it is used), ``body``."""
+    used, text = [], body
+    for cname in reversed(static):  # (a function is entered after the ones its body calls)
+        if re.search(rf"\b{cname}\(", text):
+            used.append(cname)
+            text += static[cname]
+    return _HEAD + "\n" + "".join(static[c] for c in reversed(used)) + "\n" + body + "\n"

@@ -14,7 +14,7 @@ import warnings
 from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import sympy
@@ -26,6 +26,7 @@ from .plan import Layout, Plan
 from .python import PythonCode, python_source
 
 
+@runtime_checkable
 class Backend(Protocol):
     """What the solvers need of generated code, Python or native."""
 
@@ -160,7 +161,6 @@ class Stopwatch(dict):
 
 
 NativeResult = tuple[build.NativeCode | None, str | None, str | None]
-_compilers = ThreadPoolExecutor(max_workers=2, thread_name_prefix="bondsim-cc")
 
 
 def _native(
@@ -202,7 +202,10 @@ def _start(
     else:
         path = target
         cache.write_atomic(target.with_suffix(".c"), "\n".join(units))  # kept beside the library, for reading
-    job = _compilers.submit(build.compile_library, units, path, cc)
+    # (a pool per build: a process forked by a worker pool never inherits a pool whose thread it lacks)
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="bondsim-cc")
+    job = pool.submit(build.compile_library, units, path, cc)
+    pool.shutdown(wait=False)
 
     def finish() -> NativeResult:
         try:

@@ -10,6 +10,7 @@ import sympy
 from bondsim.components import EndStop, Fixed, Force, KarnoppFriction, Mass
 
 import bondsim as bs
+from bondsim.codegen import Backend
 
 
 def _block_on_stop(F=800.0):
@@ -52,3 +53,20 @@ def test_a_changed_model_misses_the_structure_cache(tmp_path, monkeypatch):
     assert other.structure_from_cache is False
     same_structure = _block_on_stop().compile()
     assert same_structure.structure_from_cache is True
+
+
+def test_python_and_native_code_are_one_kind_of_backend(tmp_path, monkeypatch):
+    monkeypatch.setenv("BONDSIM_CACHE", str(tmp_path / "cache"))
+    model = _block_on_stop().compile()
+    backends = [model.code.python] + ([model.code.native] if model.code.native is not None else [])
+    y, p, z = model.initial_vector({}), model._p, model.initial_mode_vector()
+    rates = []
+    for backend in backends:
+        assert isinstance(backend, Backend)
+        out = np.zeros(len(y))
+        backend.bind(p, z)["rhs"](0.0, y, out)
+        backend.raise_pending()
+        rates.append(out)
+        assert backend.values(0.0, y, p, z)["body.s"] == y[model.states.index("body.s")]
+    for other in rates[1:]:
+        assert np.allclose(other, rates[0], rtol=1e-12, atol=0)
