@@ -64,63 +64,86 @@ def template(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, str,
     env = {**os.environ, "BONDSIM_CACHE": str(folder)}
     fresh = _run(env, "msd")
     (msd,) = [e.name for e in folder.glob("*.json")]
+    (structure,) = [e.name for e in folder.glob("*.reduced")]
     assert _run(env, "ms")["ms"]["cached"] is False
     (ms,) = [e.name for e in folder.glob("*.json") if e.name != msd]
     assert fresh["msd"]["cached"] is False and fresh["msd"]["native"] is True
-    return folder, fresh, msd, ms
+    return folder, fresh, msd, ms, structure
 
 
-def _copy(template: tuple[Path, dict, str, str], tmp_path: Path) -> tuple[dict, Path, Path]:
+def _copy(template: tuple, tmp_path: Path) -> tuple[dict, Path, Path, Path]:
     folder = tmp_path / "cache"
     shutil.copytree(template[0], folder)
-    return {**os.environ, "BONDSIM_CACHE": str(folder)}, folder / template[2], folder / template[3]
+    env = {**os.environ, "BONDSIM_CACHE": str(folder)}
+    return env, folder / template[2], folder / template[3], folder / template[4]
 
 
-def _truncate(entry: Path, other: Path) -> None:
+def _truncate(entry: Path, other: Path, structure: Path) -> None:
     so = entry.with_suffix(".so")
     so.write_bytes(so.read_bytes()[:1000])
 
 
-def _zero(entry: Path, other: Path) -> None:
+def _zero(entry: Path, other: Path, structure: Path) -> None:
     so = entry.with_suffix(".so")
     so.write_bytes(bytes(so.stat().st_size))
 
 
-def _swap(entry: Path, other: Path) -> None:
+def _swap(entry: Path, other: Path, structure: Path) -> None:
     shutil.copy(other.with_suffix(".so"), entry.with_suffix(".so"))
 
 
-def _remove_library(entry: Path, other: Path) -> None:
+def _remove_library(entry: Path, other: Path, structure: Path) -> None:
     entry.with_suffix(".so").unlink()
 
 
-def _edit_source(entry: Path, other: Path) -> None:
+def _edit_source(entry: Path, other: Path, structure: Path) -> None:
     data = json.loads(entry.read_text())
     data["source"] = data["source"].replace("out[1] = ", "out[1] = 2.0*", 1)  # a wrong rhs, same hash field
     entry.write_text(json.dumps(data))
 
 
-def _truncate_entry(entry: Path, other: Path) -> None:
+def _truncate_entry(entry: Path, other: Path, structure: Path) -> None:
     entry.write_bytes(entry.read_bytes()[:100])
 
 
-def _zero_entry(entry: Path, other: Path) -> None:
+def _zero_entry(entry: Path, other: Path, structure: Path) -> None:
     entry.write_bytes(bytes(entry.stat().st_size))
+
+
+def _truncate_structure(entry: Path, other: Path, structure: Path) -> None:
+    structure.write_bytes(structure.read_bytes()[:200])
+
+
+def _edit_structure(entry: Path, other: Path, structure: Path) -> None:
+    data = bytearray(structure.read_bytes())
+    data[-10] ^= 0xFF  # one flipped byte in the pickled structure
+    structure.write_bytes(bytes(data))
 
 
 @needs_cc
 @pytest.mark.parametrize(
-    "damage", [_truncate, _zero, _swap, _remove_library, _edit_source, _truncate_entry, _zero_entry]
+    "damage",
+    [
+        _truncate,
+        _zero,
+        _swap,
+        _remove_library,
+        _edit_source,
+        _truncate_entry,
+        _zero_entry,
+        _truncate_structure,
+        _edit_structure,
+    ],
 )
 def test_a_damaged_entry_is_rebuilt_with_one_warning(template, tmp_path, damage):
-    env, entry, other = _copy(template, tmp_path)
-    damage(entry, other)
+    env, entry, other, structure = _copy(template, tmp_path)
+    damage(entry, other, structure)
     damaged = _run(env, "msd")
     assert len(damaged["warnings"]) == 1 and "damaged code cache entry" in damaged["warnings"][0]
     first = damaged["msd"]
     assert first["native"] is True
     assert first["s"] == template[1]["msd"]["s"]  # bit-identical to the fresh compile: nothing stale
-    assert first["cached"] is False
+    assert first["cached"] is (damage in (_truncate_structure, _edit_structure))  # (the code itself was intact)
     healed = _run(env, "msd")
     assert healed["msd"]["cached"] is True and healed["warnings"] == []  # the rebuilt entry serves, silently
     assert healed["msd"]["s"] == template[1]["msd"]["s"]
