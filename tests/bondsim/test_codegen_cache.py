@@ -144,8 +144,15 @@ def test_a_damaged_entry_is_rebuilt_with_one_warning(template, tmp_path, damage)
     assert first["native"] is True
     assert first["s"] == template[1]["msd"]["s"]  # bit-identical to the fresh compile: nothing stale
     assert first["cached"] is (damage in (_truncate_structure, _edit_structure))  # (the code itself was intact)
+
+
+@needs_cc
+def test_a_rebuilt_entry_serves_the_next_process_silently(template, tmp_path):
+    env, entry, other, structure = _copy(template, tmp_path)
+    _truncate(entry, other, structure)
+    assert len(_run(env, "msd")["warnings"]) == 1
     healed = _run(env, "msd")
-    assert healed["msd"]["cached"] is True and healed["warnings"] == []  # the rebuilt entry serves, silently
+    assert healed["msd"]["cached"] is True and healed["warnings"] == []
     assert healed["msd"]["s"] == template[1]["msd"]["s"]
 
 
