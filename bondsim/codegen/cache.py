@@ -20,12 +20,15 @@ from __future__ import annotations
 import contextlib
 import functools
 import hashlib
+import importlib.util
 import json
+import marshal
 import os
 import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from types import CodeType
 
 import platformdirs
 import sympy
@@ -140,6 +143,31 @@ def read_checked(path: Path) -> bytes | None:
     return payload
 
 
+def _code_path(key: str) -> Path | None:
+    folder = cache_dir()
+    return folder / f"{key}.{importlib.util.MAGIC_NUMBER.hex()}.pyc" if folder else None
+
+
+def load_code(key: str, source: str) -> CodeType | None:
+    """The compiled Python ``source`` of entry ``key`` for this Python version, if kept and intact."""
+    path = _code_path(key)
+    payload = read_checked(path) if path is not None else None
+    if payload is None or payload[:64] != sha256(source.encode()).encode():
+        return None
+    try:
+        code = marshal.loads(payload[64:])
+    except (EOFError, ValueError, TypeError):
+        return None
+    return code if isinstance(code, CodeType) else None
+
+
+def store_code(key: str, source: str, code: CodeType) -> None:
+    """Keep ``code``, compiled from ``source`` (compiling a large source costs more than loading it)."""
+    path = _code_path(key)
+    if path is not None:
+        write_checked(path, sha256(source.encode()).encode() + marshal.dumps(code))
+
+
 def verified_bytes(path: Path, expected: str | None) -> bool:
     """Whether the file at ``path`` exists and has the sha256 ``expected``."""
     if expected is None:
@@ -170,7 +198,17 @@ def store_text(name: str, text: str) -> None:
             write_atomic(folder / f"{name}.json", json.dumps({"sha256": sha256(text.encode()), "text": text}))
 
 
-_PATTERNS = ("*.json", "*.so", "*.c", "*.sha256", "*.reduced", "functions/*.json", ".*.part", "functions/.*.part")
+_PATTERNS = (
+    "*.json",
+    "*.so",
+    "*.c",
+    "*.sha256",
+    "*.reduced",
+    "*.pyc",
+    "functions/*.json",
+    ".*.part",
+    "functions/.*.part",
+)
 
 
 def _files(folder: Path) -> list[Path]:

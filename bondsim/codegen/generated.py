@@ -133,7 +133,10 @@ def generate(
     else:
         source = python_source(plan(), functions)
         times.lap("python")
-    python = PythonCode(source, functions, "<bondsim generated code>")
+    compiled = cache.load_code(key, source) if entry is not None else None
+    python = PythonCode(source, functions, "<bondsim generated code>", compiled)
+    if compiled is None:
+        cache.store_code(key, source, python.code)
     times.lap("load")
     native, library_sha, lib_problem = finish()
     if entry is None or library_sha != entry.library_sha256:
