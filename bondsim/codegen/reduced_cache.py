@@ -50,12 +50,23 @@ def flat_key(flat: FlatModel) -> str:
     return h.hexdigest()
 
 
+def unevaluated(cls: type, args: tuple) -> sympy.Basic:
+    """A sum, product or power from its stored (canonical) arguments, without sympy's
+    evaluation: what pickle rebuilds, equal to the expression that was stored."""
+    return cls(*args, evaluate=False)
+
+
 class _Pickler(pickle.Pickler):
     """Stores the flat model and implemented functions as references, resolved on loading."""
 
     def __init__(self, file: io.BytesIO, flat: FlatModel):
         super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
         self.flat = flat
+
+    def reducer_override(self, obj: object) -> object:
+        if isinstance(obj, (sympy.Add, sympy.Mul, sympy.Pow)):  # canonical already: rebuilt as they are
+            return unevaluated, (type(obj), obj.args)
+        return NotImplemented
 
     def persistent_id(self, obj: object) -> tuple | None:
         if obj is self.flat:
