@@ -74,10 +74,17 @@ def _run(cmd: list[str]) -> None:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
 
 
-def compile_library(source: str | Sequence[str], target: Path, cc: str, extra: Sequence[str] = ()) -> None:
+def compile_library(
+    source: str | Sequence[str],
+    target: Path,
+    cc: str,
+    extra: Sequence[str] = (),
+    optimise: Sequence[bool] | None = None,
+) -> None:
     """Compile C ``source`` into the shared library ``target`` (written atomically).
     ``source`` may be several translation units: they are compiled in parallel,
-    then linked.  ``extra``: further compiler and linker arguments."""
+    then linked.  ``extra``: further compiler and linker arguments.  ``optimise``:
+    per unit, whether it is worth the optimiser (a unit above OPTIMISE_LINES never is)."""
     units = [source] if isinstance(source, str) else list(source)
     with tempfile.TemporaryDirectory(prefix="bondsim-cc-") as tmp:
         so_file = Path(tmp) / "library.so"
@@ -85,7 +92,10 @@ def compile_library(source: str | Sequence[str], target: Path, cc: str, extra: S
         for k, text in enumerate(units):
             files.append(Path(tmp) / f"unit{k}.c")
             files[-1].write_text(text)
-        levels = ["-O1" if text.count("\n") <= OPTIMISE_LINES else "-O0" for text in units]
+        wanted = list(optimise) if optimise is not None else [True] * len(units)
+        levels = [
+            "-O1" if w and text.count("\n") <= OPTIMISE_LINES else "-O0" for w, text in zip(wanted, units, strict=True)
+        ]
         if len(units) == 1:
             _run([cc, levels[0], "-fPIC", "-shared", "-o", str(so_file), str(files[0]), *extra, "-lm"])
         else:

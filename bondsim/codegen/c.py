@@ -16,6 +16,7 @@ Implemented functions with a symbolic body (opaque EOS properties expose
 from __future__ import annotations
 
 import re
+from typing import NamedTuple
 
 import sympy
 from sympy.printing.c import C99CodePrinter
@@ -121,11 +122,19 @@ static double _cb(int k, int n, const double *a) { return bondsim_cb_python ? bo
 SPLIT_LINES = 4000
 
 
-def c_source(plan: Plan) -> list[str]:
+class Unit(NamedTuple):
+    """A C translation unit; ``hot``: called in the solver's inner loop (worth optimising)."""
+
+    text: str
+    hot: bool
+
+
+def c_source(plan: Plan) -> list[Unit]:
     """C99 translation units of rhs (or residual), jacobian (compressed columns),
     indicators and values of ``plan``, with the Jacobian's pattern and the names of
     the outputs and of the functions called back into Python: one unit, or one
-    per function for a large model (compiled in parallel)."""
+    per function for a large model (compiled in parallel; values, called once
+    per event, is not hot)."""
     static: dict = {}
     callbacks: list = []
     printer = CPrinter(plan.names, static, callbacks)
@@ -145,8 +154,10 @@ def c_source(plan: Plan) -> list[str]:
         "const char *bondsim_callback_name(int k) { return cb_names[k]; }",
     ]
     if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
-        return [_unit("\n".join(functions + data), static)]
-    return [_unit(functions[0] + "\n" + "\n".join(data), static)] + [_unit(f, static) for f in functions[1:]]
+        return [Unit(_unit("\n".join(functions + data), static), True)]
+    names = [spec.name for spec in plan.functions()]
+    units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), static), True)]
+    return units + [Unit(_unit(f, static), name != "values") for f, name in zip(functions[1:], names[1:], strict=True)]
 
 
 def _unit(body: str, static: dict) -> str:

@@ -21,7 +21,7 @@ import sympy
 
 from ..structure import ReducedModel
 from . import build, cache
-from .c import c_source
+from .c import Unit, c_source
 from .plan import Layout, Plan
 from .python import PythonCode, python_source
 
@@ -194,7 +194,7 @@ def _native(
 
 
 def _start(
-    units: list[str], target: Path | None, functions: dict, n: int, cc: str, times: Stopwatch, problem: str | None
+    units: list[Unit], target: Path | None, functions: dict, n: int, cc: str, times: Stopwatch, problem: str | None
 ) -> Callable[[], NativeResult]:
     """Compile ``units`` in a background thread (the compiler runs while Python
     prints and loads its own code); the returned function waits and loads."""
@@ -204,10 +204,12 @@ def _start(
         path = Path(tmp.name) / "model.so"
     else:
         path = target
-        cache.write_atomic(target.with_suffix(".c"), "\n".join(units))  # kept beside the library, for reading
+        cache.write_atomic(
+            target.with_suffix(".c"), "\n".join(u.text for u in units)
+        )  # kept beside the library, for reading
     # (a pool per build: a process forked by a worker pool never inherits a pool whose thread it lacks)
     pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="bondsim-cc")
-    job = pool.submit(build.compile_library, units, path, cc)
+    job = pool.submit(build.compile_library, [u.text for u in units], path, cc, (), [u.hot for u in units])
     pool.shutdown(wait=False)
 
     def finish() -> NativeResult:

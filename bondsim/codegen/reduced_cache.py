@@ -17,6 +17,7 @@ import dataclasses
 import hashlib
 import io
 import pickle
+from typing import Any
 
 import sympy
 
@@ -63,7 +64,7 @@ class _Pickler(pickle.Pickler):
         super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
         self.flat = flat
 
-    def reducer_override(self, obj: object) -> object:
+    def reducer_override(self, obj: object) -> Any:
         if isinstance(obj, (sympy.Add, sympy.Mul, sympy.Pow)):  # canonical already: rebuilt as they are
             return unevaluated, (type(obj), obj.args)
         return NotImplemented
