@@ -184,6 +184,16 @@ def cmd_latex(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_cache(args: argparse.Namespace) -> int:
+    from .codegen.cache import cache_info, clear_cache
+
+    if args.action == "clear":
+        print(f"removed {clear_cache()} files from the code cache")
+    for key, value in cache_info().items():
+        print(f"{key:>10}: {value}")
+    return 0
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     from .flatten import flatten
     from .models.params import SCHEMA, load_strut
@@ -280,6 +290,8 @@ def _add_model_commands(sub: Any) -> None:
     info = sub.add_parser("info", help="parameters, states and equation count of a strut")
     info.add_argument("strut", help="strut TOML path or shipped name")
     info.add_argument("--eos", default="pr", help=EOS_HELP)
+    cache = sub.add_parser("cache", help="the generated-code cache: where it is, what it holds; clear it")
+    cache.add_argument("action", choices=["info", "clear"])
 
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
@@ -290,6 +302,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "fit": cmd_fit,
     "latex": cmd_latex,
     "info": cmd_info,
+    "cache": cmd_cache,
 }
 
 

@@ -110,7 +110,7 @@ def registry() -> pint.UnitRegistry:
     parsed definitions are cached on disk)."""
     import pint
 
-    from .cache import cache_dir
+    from .codegen.cache import cache_dir
 
     folder = cache_dir()
     if folder is not None:

@@ -1,6 +1,6 @@
 """CVODE segments in C: the driver ``cvode_driver.c`` integrates one smooth
 segment of an ODE model with SUNDIALS CVODE on the model's native functions
-(bondsim.native), so no Python runs per right-hand side, Jacobian or
+(bondsim.codegen), so no Python runs per right-hand side, Jacobian or
 indicator evaluation — only once per segment, i.e. per event.
 
 The driver is compiled once per machine (into the code cache) against the
@@ -15,15 +15,14 @@ from __future__ import annotations
 
 import hashlib
 import re
-import tempfile
 import threading
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from .. import cache
-from ..native import _compile, _get_ffi, compiler
+from ..codegen.build import compiler, load_library
+from ..codegen.build import ffi as ffi_
 from .segment import Segment, SegmentFailed, SegmentTask
 
 _DRIVER_CDEF = """
@@ -121,16 +120,9 @@ def _build_driver():
     libs, index = found
     source = (Path(__file__).parent.parent / "cvode_driver.c").read_text()
     digest = hashlib.sha256("\0".join([source, index, *libs]).encode()).hexdigest()[:16]
-    folder = cache.cache_dir()
-    target = (folder / f"cvode_driver.{digest}.so") if folder else Path(tempfile.mkdtemp()) / "cvode_driver.so"
-    try:
-        if not target.is_file():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            flags = [f"-DSUNINDEX={index}", *libs, *sorted({f"-Wl,-rpath,{Path(p).parent}" for p in libs})]
-            _compile(source, target, cc, flags)
-        ffi = _get_ffi()
-        ffi.cdef(_DRIVER_CDEF)
-        _driver = (ffi, ffi.dlopen(str(target)))
+    flags = [f"-DSUNINDEX={index}", *libs, *sorted({f"-Wl,-rpath,{Path(p).parent}" for p in libs})]
+    try:  # (kept in the code cache, verified by its sha256; with the cache off, no folder is left behind)
+        _driver = (ffi_(), load_library(f"cvode_driver.{digest}.so", source, cc, flags, _DRIVER_CDEF))
         _one_thread({str(Path(p).parent) for p in libs})
     except (OSError, RuntimeError) as exc:
         warnings.warn(f"bondsim: CVODE driver unavailable ({exc}); using scikit-sundae's interface", stacklevel=2)

@@ -129,7 +129,7 @@ class OpaqueProperties:
                 return r"\mathrm{" + name + r"}^{\mathrm{eos}}" + marks + "(" + args + ")"
 
             def c_expression():
-                # the symbolic body, for native code (bondsim.native prints it as a C function)
+                # the symbolic body, for native code (bondsim.codegen.c prints it as a C function)
                 return factory.expression(key, suffix), factory._args
 
             keys = group_keys(key)

@@ -1,0 +1,171 @@
+"""The plan printed as C99: the solver's hot functions in native code.
+
+An implicit solver calls the right-hand side (or residual), the Jacobian and
+the event indicators hundreds of thousands of times in a long run; interpreted
+Python pays tens of microseconds per call for a strut, far more for the Span
+reference EOS.  The same :class:`Plan` as the Python code is printed here, so
+both compute the same sequence of operations.
+
+Implemented functions with a symbolic body (opaque EOS properties expose
+``c_expression``) become static C functions; any other implemented function
+(tables, user callables, Input signals) is called back into Python through
+``_cb``.  The Jacobian's values are written in the compressed-column order of
+:meth:`Plan.pattern`, which the library exports with them.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import NamedTuple
+
+import sympy
+from sympy.printing.c import C99CodePrinter
+
+from . import cache
+from .plan import FunctionSpec, Plan, cse
+from .printing import NamedPrinting
+
+FORMAT = 4  # bump when the C printed for the same plan changes
+
+
+class CPrinter(NamedPrinting, C99CodePrinter):
+    """C99 printer that knows bondsim's implemented functions; ``static`` (C name →
+    source) and ``callbacks`` (names called back into Python) are shared by the
+    printers of one library."""
+
+    def __init__(self, names: dict, static: dict, callbacks: list):
+        super().__init__()
+        self.names, self.static, self.callbacks = names, static, callbacks
+
+    def int_literal(self, n: int) -> str:
+        return f"{n}.0"
+
+    def _print_Piecewise(self, expr: sympy.Piecewise) -> str:
+        # nested conditional expressions; a Piecewise without a True branch gives NaN
+        out = "NAN"
+        for value, cond in reversed(expr.args):
+            if cond is sympy.true:
+                out = self._print(value)
+            else:
+                out = f"(({self._print(cond)}) ? ({self._print(value)}) : ({out}))"
+        return out
+
+    def _print_Function(self, expr: sympy.Function) -> str:
+        if not hasattr(expr, "_imp_"):
+            return super()._print_Function(expr)
+        name = expr.func.__name__
+        args = [self._print(a) for a in expr.args]
+        body = getattr(expr.func, "c_expression", None)
+        if body is not None:
+            cname = "f_" + re.sub(r"\W", "_", name)
+            if cname not in self.static:  # (a function its body calls is entered first: C order)
+                self.static[cname] = static_function(cname, body, self.static, self.callbacks)
+            return f"{cname}({', '.join(args)})"
+        if name not in self.callbacks:
+            self.callbacks.append(name)
+        return f"_cb({self.callbacks.index(name)}, {len(args)}, (const double[]){{{', '.join(args)}}})"
+
+
+_functions_printed: dict = {}  # C name -> source, within this process
+
+
+def static_function(cname: str, body: object, static: dict, callbacks: list) -> str:
+    """C source of an implemented function with a symbolic body (``body()`` gives
+    (expression, arguments)).  The name of such a function carries a digest of
+    its defining expressions (an opaque EOS property, see components.media.opaque),
+    so its source is kept in the code cache by name and printed once per
+    machine: every model with that EOS needs the same ones."""
+    if cname in _functions_printed:
+        return _functions_printed[cname]
+    name = f"functions/{cname}.v{FORMAT}.c"
+    text = cache.load_text(name)
+    if text is None:
+        expr, args = body()  # type: ignore[operator]
+        printer = CPrinter({a: f"a{i}" for i, a in enumerate(args)}, static, callbacks)
+        temps, (value,) = cse([expr], "c")
+        lines = [f"    const double {s.name} = {printer._print(e)};" for s, e in temps]
+        params = ", ".join(f"double a{i}" for i in range(len(args)))
+        text = (
+            f"static double {cname}({params})\n{{\n" + "\n".join(lines) + f"\n    return {printer.text(value)};\n}}\n"
+        )
+        if "_cb(" not in text:  # a call-back index belongs to one model only
+            cache.store_text(name, text)
+    if "_cb(" not in text:
+        _functions_printed[cname] = text
+    return text
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _function(spec: FunctionSpec, printer: CPrinter) -> list[str]:
+    args = ", ".join(f"const double *{vec}" for vec, _, _ in spec.inputs)
+    lines = [f"void {spec.name}(double t, {args}, double *out)", "{"]
+    lines += [f"    const double {prefix}{k} = {vec}[{k}];" for vec, prefix, n in spec.inputs for k in range(n)]
+    lines += [f"    const double {target.name} = {printer.text(expr)};" for target, expr in spec.body]
+    lines += [f"    out[{k}] = {printer.text(value)};" for k, value in enumerate(spec.results)]
+    return lines + ["}", ""]
+
+
+_HEAD = """/* generated by bondsim from the reduced model; do not edit */
+#include <math.h>
+#include <stdbool.h>
+#include <string.h>
+
+typedef double (*bondsim_cb)(int, int, const double *);
+extern bondsim_cb bondsim_cb_python;
+static double _cb(int k, int n, const double *a) { return bondsim_cb_python ? bondsim_cb_python(k, n, a) : NAN; }
+"""
+
+#: Above this many lines the functions are compiled as separate translation units, in parallel.
+SPLIT_LINES = 4000
+
+
+class Unit(NamedTuple):
+    """A C translation unit; ``hot``: called in the solver's inner loop (worth optimising)."""
+
+    text: str
+    hot: bool
+
+
+def c_source(plan: Plan) -> list[Unit]:
+    """C99 translation units of rhs (or residual), jacobian (compressed columns),
+    indicators and values of ``plan``, with the Jacobian's pattern and the names of
+    the outputs and of the functions called back into Python: one unit, or one
+    per function for a large model (compiled in parallel; values, called once
+    per event, is not hot)."""
+    static: dict = {}
+    callbacks: list = []
+    printer = CPrinter(plan.names, static, callbacks)
+    functions = ["\n".join(_function(spec, printer)) for spec in plan.functions()]
+    pattern = plan.pattern()
+    data = [
+        "bondsim_cb bondsim_cb_python = 0;",
+        "void bondsim_set_callback(bondsim_cb f) { bondsim_cb_python = f; }",
+        f"static const int jac_colptr[] = {{{', '.join(map(str, pattern.colptr))}}};",
+        f"static const int jac_rowind[] = {{{', '.join(map(str, pattern.rowind)) or '0'}}};",
+        f"int bondsim_jacobian_nnz(void) {{ return {len(pattern.rowind)}; }}",
+        "const int *bondsim_jacobian_colptr(void) { return jac_colptr; }",
+        "const int *bondsim_jacobian_rowind(void) { return jac_rowind; }",
+        "static const char *output_names[] = {" + "".join(f"{_c_string(o)}, " for o in plan.outputs) + "0};",
+        "const char *bondsim_output_name(int k) { return output_names[k]; }",
+        "static const char *cb_names[] = {" + "".join(f"{_c_string(c)}, " for c in callbacks) + "0};",
+        "const char *bondsim_callback_name(int k) { return cb_names[k]; }",
+    ]
+    if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
+        return [Unit(_unit("\n".join(functions + data), static), True)]
+    names = [spec.name for spec in plan.functions()]
+    units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), static), True)]
+    return units + [Unit(_unit(f, static), name != "values") for f, name in zip(functions[1:], names[1:], strict=True)]
+
+
+def _unit(body: str, static: dict) -> str:
+    """A translation unit: the head, the static functions ``body`` calls (directly
+    or through each other; a large EOS function is compiled only where it is used), ``body``."""
+    used, text = [], body
+    for cname in reversed(static):  # (a function is entered after the ones its body calls)
+        if re.search(rf"\b{cname}\(", text):
+            used.append(cname)
+            text += static[cname]
+    return _HEAD + "\n" + "".join(static[c] for c in reversed(used)) + "\n" + body + "\n"
