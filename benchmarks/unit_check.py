@@ -10,9 +10,10 @@ from __future__ import annotations
 import sys
 import time
 
-import bondsim as bs
 from bondsim.components import Fixed, Force, Mass
 from bondsim.models import load_strut
+
+import bondsim as bs
 
 
 def build() -> bs.System:

@@ -72,9 +72,7 @@ def implementations(value, name):
         return of_order
     if isinstance(value, (tuple, list)) and len(value) == 2:
         spline = _spline(value[0], value[1], name)
-        return lambda k: (
-            lambda tt, sp=spline.derivative(k) if k else spline: float(sp(tt)) if np.isscalar(tt) else sp(tt)
-        )
+        return lambda k: _evaluator(spline.derivative(k) if k else spline)
     raise ParameterError(
         f"{name}: expected a number, a sympy expression of bondsim.t, a callable "
         f"or a (times, values) table, got {type(value).__name__}"
@@ -124,6 +122,11 @@ def Input(name, unit, default=0.0):
     if not isinstance(name, str) or not name.isidentifier():
         raise ParameterError(f"Input name {name!r} must be an identifier")
     return _chain(name, unit, implementations(default, name), is_input=True)(t)
+
+
+def _evaluator(spline):
+    """A float for a scalar time, an array for an array of times."""
+    return lambda tt: float(spline(tt)) if np.isscalar(tt) else spline(tt)
 
 
 def as_signal(value, unit, name):

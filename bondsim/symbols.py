@@ -22,7 +22,7 @@ class der(sympy.Function):
     is_real = True
 
     def _latex(self, printer):
-        return r"\dot{%s}" % printer._print(self.args[0])
+        return r"\dot{" + printer._print(self.args[0]) + "}"
 
 
 @dataclass

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import sympy
 from bondsim.components.interfaces import PartialCompliant
 from bondsim.components.mechanical import Damper, Fixed, Mass
@@ -82,7 +81,7 @@ def test_nonlinear_loop_between_components():
     res = model.simulate(1.0, initial=init, rtol=1e-10, atol=1e-12)
     assert res.info["solver"] == "ida"
     vn = res[node_v]
-    ref = np.array([brentq(lambda x: d * (vm - x) - c * x**3, -10, 10, xtol=1e-15) for vm in res["body.v"]])
+    ref = np.array([brentq(lambda x, vm=vm: d * (vm - x) - c * x**3, -10, 10, xtol=1e-15) for vm in res["body.v"]])
     assert np.max(np.abs(vn - ref)) <= 1e-8
     # Newton's law on the body with the damper force
     assert np.max(np.abs(m * res["der(body.v)"] + d * (res["body.v"] - vn))) <= 1e-8
