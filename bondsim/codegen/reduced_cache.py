@@ -132,7 +132,9 @@ def store(key: str, reduced: ReducedModel, code_key: str) -> None:
     folder = cache.cache_dir()
     if folder is None:
         return
-    bare = dataclasses.replace(reduced, events=[], start_rules=[])  # (their affects are live callables)
+    # events hold their affects (live callables): stored without them, reconnected from the flat model
+    structure = reduced.structure and dataclasses.replace(reduced.structure, events=[], start_rules=[])
+    bare = dataclasses.replace(reduced, events=[], start_rules=[], structure=structure)
     state = {"reduced": bare, "indicators": [e.indicator for e in reduced.events], "code_key": code_key}
     out = io.BytesIO()
     try:
@@ -158,5 +160,7 @@ def load(key: str, flat: FlatModel) -> tuple[ReducedModel, str] | None:
     watched = [ev for ev in flat.events if not ev.at_start]
     events = [dataclasses.replace(ev, indicator=ind) for ev, ind in zip(watched, state["indicators"], strict=True)]
     start_rules = [ev for ev in flat.events if ev.at_start]
-    reduced = dataclasses.replace(state["reduced"], events=events, start_rules=start_rules)
+    stored = state["reduced"]
+    structure = stored.structure and dataclasses.replace(stored.structure, events=events, start_rules=start_rules)
+    reduced = dataclasses.replace(stored, events=events, start_rules=start_rules, structure=structure)
     return reduced, state["code_key"]
