@@ -1,6 +1,6 @@
 """bondsim component library (installed as ``bondsim.components``)."""
 
-from .contact import EndStop
+from .contact import EndStop, Tyre
 from .friction import KarnoppFriction
 from .gas import GasChamber, PolytropicGasChamber
 from .hydraulic import MeteringPin, OilChamber, Orifice
@@ -10,6 +10,7 @@ from .thermal import FixedTemperature, HeatCapacitor, HeatTransfer
 
 __all__ = [
     "EndStop",
+    "Tyre",
     "KarnoppFriction",
     "GasChamber",
     "PolytropicGasChamber",

@@ -121,54 +121,94 @@ class MeteringPin:
         return self.kind != "constant"
 
 
+def check_valve_weight(dp: sympy.Expr, dp_transition: sympy.Expr) -> sympy.Expr:
+    """Smooth 0…1 weight of a flow direction: ½(1 + Δp/√(Δp² + Δp_t²)) → 1 for Δp ≫ Δp_t,
+    → 0 for −Δp ≫ Δp_t (no event: a flow reversal at rest would chatter)."""
+    return (1 + dp / sympy.sqrt(dp**2 + dp_transition**2)) / 2
+
+
 class Orifice(Component):
     """Turbulent orifice, seed eq. 44: ṁ = c_q·A·sqrt(2ρ|Δp|)·sign(Δp), Δp = p_a − p_b.
 
     Regularised near Δp = 0 as ṁ = c_q·A·sqrt(2ρ)·Δp/(Δp² + Δp_t²)^¼, which is
     smooth (finite Jacobian) and within (Δp_t/Δp)²/4 of eq. 44 for |Δp| ≫ Δp_t.
+    With ``recoil_area`` the flow from b to a (the strut's extension) passes a
+    recoil path of that area only: a flapper (check) valve closes the rest, so
+    A_flow = A_recoil + (A − A_recoil)·w(Δp) with the smooth check_valve_weight w.
 
-    Parameters: Cd [-] discharge coefficient; rho [kg/m³]; dp_transition [Pa];
-    area parameters A_ext, A_comp [m²] and stroke [m] for a linear pin, A0 for constant.
-    Ports: port_a, port_b (hydraulic); stroke_a, stroke_b (translational,
-    force-free position sensing, only when the area depends on stroke: x = s_b − s_a).
-    Variables: m_flow [kg/s] from a to b, dp [Pa], A [m²].
+    Parameters
+    ----------
+    Cd [1]: discharge coefficient
+    rho [kg/m^3]: liquid density
+    dp_transition [Pa]: laminar transition pressure
+    A0 [m^2]: flow area (constant pin)
+    A_ext [m^2]: area at zero stroke (linear pin)
+    A_comp [m^2]: area at full stroke (linear pin)
+    stroke [m]: metering-pin length (linear pin)
+    recoil_area [m^2]: flow area from b to a (with ``recoil_area``)
+
+    Variables
+    ---------
+    m_flow [kg/s]: mass flow from port_a to port_b
+    dp [Pa]: pressure drop p_a − p_b
+    A [m^2]: metering-pin net area
+    A_flow [m^2]: area open to the flow (A without a recoil path)
+    x [m]: stroke seen by the metering pin (stroke-dependent pins)
+
+    Ports
+    -----
+    port_a (Hydraulic): inlet in compression
+    port_b (Hydraulic): outlet in compression
+    stroke_a (Translational): force-free stroke sensing, cylinder side (stroke-dependent pins)
+    stroke_b (Translational): force-free stroke sensing, piston side (x = s_b − s_a)
     """
 
-    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3):
+    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3, recoil_area=None):
         super().__init__(name)
         self.pin = pin or MeteringPin.constant(1e-5)
         self.Cd = self.parameter("Cd", Cd, "1", "discharge coefficient", positive=True, max=1.0)
         self.rho = self.parameter("rho", rho, "kg/m^3", "liquid density", positive=True)
-        self.dp_t = self.parameter("dp_transition", dp_transition, "Pa", "laminar transition pressure", positive=True)
-        self.port_a = self.port("port_a", Hydraulic)
-        self.port_b = self.port("port_b", Hydraulic)
+        self.dp_transition = self.parameter(
+            "dp_transition", dp_transition, "Pa", "laminar transition pressure", positive=True
+        )
+        self.port_a = self.port("port_a", Hydraulic, "inlet in compression")
+        self.port_b = self.port("port_b", Hydraulic, "outlet in compression")
         self.m_flow = self.variable("m_flow", "kg/s", "mass flow from port_a to port_b")
         self.dp = self.variable("dp", "Pa", "pressure drop p_a - p_b")
         self.A = self.variable("A", "m^2", "net flow area", min=0.0)
+        self.A_flow = self.variable("A_flow", "m^2", "area open to the flow", min=0.0)
+        self.recoil_area = None
+        if recoil_area is not None:
+            self.recoil_area = self.parameter("recoil_area", recoil_area, "m^2", "flow area from b to a", positive=True)
         kind, data = self.pin.kind, self.pin.data
         if kind == "constant":
             self.A0 = self.parameter("A0", data[0], "m^2", "flow area", positive=True)
         else:
-            self.stroke_a = self.port("stroke_a", Translational)
-            self.stroke_b = self.port("stroke_b", Translational)
+            self.stroke_a = self.port("stroke_a", Translational, "stroke sensing, cylinder side")
+            self.stroke_b = self.port("stroke_b", Translational, "stroke sensing, piston side")
             self.x = self.variable("x", "m", "stroke seen by the metering pin")
             if kind == "linear":
                 self.A_ext = self.parameter("A_ext", data[0], "m^2", "area at zero stroke", positive=True)
                 self.A_comp = self.parameter("A_comp", data[1], "m^2", "area at full stroke", positive=True)
-                self.L = self.parameter("stroke", data[2], "m", "metering-pin length", positive=True)
+                self.stroke = self.parameter("stroke", data[2], "m", "metering-pin length", positive=True)
 
     def area_law(self):
         kind, data = self.pin.kind, self.pin.data
         if kind == "constant":
             return self.A0
         if kind == "linear":
-            xi = sympy.Min(sympy.Max(self.x / self.L, 0), 1)
+            xi = sympy.Min(sympy.Max(self.x / self.stroke, 0), 1)
             return self.A_ext + (self.A_comp - self.A_ext) * xi
         return _table(data[0], data[1], "m^2", f"{self.name}_pin_area", arg=self.x, arg_unit="m")
 
+    def flow_area(self) -> sympy.Expr:
+        """Area open to the flow [m²]: the pin's, or the recoil path's in reverse flow."""
+        if self.recoil_area is None:
+            return self.A
+        return self.recoil_area + (self.A - self.recoil_area) * check_valve_weight(self.dp, self.dp_transition)
+
     def equations(self):
         eqs = []
-        area = self.area_law()
         if self.pin.depends_on_stroke:
             eqs += [
                 sympy.Eq(self.x, self.stroke_b.s - self.stroke_a.s),
@@ -176,15 +216,16 @@ class Orifice(Component):
                 sympy.Eq(self.stroke_b.f, 0),
             ]
         eqs += [
-            Equation(self.A, area, "metering-pin area law"),
+            Equation(self.A, self.area_law(), "metering-pin area law"),
             sympy.Eq(self.dp, self.port_a.p - self.port_b.p),
+            Equation(self.A_flow, self.flow_area(), "open flow area"),
             Equation(
                 self.m_flow,
                 self.Cd
-                * self.A
+                * self.A_flow
                 * sympy.sqrt(2 * self.rho)
                 * self.dp
-                / (self.dp**2 + self.dp_t**2) ** sympy.Rational(1, 4),
+                / (self.dp**2 + self.dp_transition**2) ** sympy.Rational(1, 4),
                 "orifice flow (eq. 44, regularised)",
             ),
             sympy.Eq(self.port_a.m_flow, self.m_flow),

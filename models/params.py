@@ -38,6 +38,7 @@ SCHEMA = {
     "orifice.discharge_coefficient": ("1", "0..1", "discharge coefficient c_q"),
     "orifice.area_extended": ("m^2", ">0", "net orifice area at full extension"),
     "orifice.area_compressed": ("m^2", ">0", "net orifice area at full stroke"),
+    "orifice.recoil_area": ("m^2", ">0", "recoil (extension) flow area behind the flapper valve"),
     "oil.density": ("kg/m^3", ">0", "oil density"),
     "oil.bulk_modulus": ("Pa", ">0", "isothermal bulk modulus"),
     "oil.expansion": ("1/K", ">0", "volumetric expansion coefficient"),
@@ -54,6 +55,10 @@ SCHEMA = {
     "end_stops.damping": ("N*s/m", ">=0", "end-stop damping Db"),
     "end_stops.penetration": ("m", ">0", "penetration for full damping Pd"),
     "thermal.wall_temperature": ("K", ">0", "wall temperature for heat transfer"),
+}
+#: keys a file may omit, with the value used then (None: the feature is absent)
+OPTIONAL_DEFAULTS: dict[str, float | None] = {
+    "orifice.recoil_area": None,  # no recoil path: the extension flow passes the metering pin
 }
 SINGLE_STAGE_OPTIONAL = tuple(
     k for k in SCHEMA if k.startswith(("secondary.", "floating_piston.", "friction.floating_piston."))
@@ -79,6 +84,27 @@ def _set(tree, dotted, value):
     node[parts[-1]] = value
 
 
+def _may_be_missing(key: str, kind: str) -> bool:
+    if key in ("name", "kind", "description") or key in OPTIONAL_DEFAULTS:
+        return True
+    return kind == "single_stage" and key in SINGLE_STAGE_OPTIONAL
+
+
+def _check_value(params: dict, key: str, value, unit: str, rule: str, source: str) -> None:
+    """One key's value against its rule; numbers are stored back as floats."""
+    if rule == "str":
+        if not isinstance(value, str):
+            raise ParameterError(f"{source}: {key} must be a string, got {type(value).__name__}")
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{source}: {key} must be a number [{unit}], got {value!r}")
+    value = float(value)
+    ok = math.isfinite(value) and {">0": value > 0, ">=0": value >= 0, "0..1": 0 < value <= 1}[rule]
+    if not ok:
+        raise ParameterError(f"{source}: {key} = {value} [{unit}] is unphysical (must be {rule})")
+    _set(params, key, value)
+
+
 def validate(params: dict, source="parameters") -> dict:
     """Check every key against SCHEMA; returns the params (floats normalised)."""
     flat = dict(_flatten(params))
@@ -90,22 +116,10 @@ def validate(params: dict, source="parameters") -> dict:
     if kind not in ("two_stage", "single_stage"):
         raise ParameterError(f"{source}: kind must be 'two_stage' or 'single_stage', got {kind!r}")
     for key, (unit, rule, _) in SCHEMA.items():
-        if key not in flat:
-            if key in ("name", "kind", "description") or (kind == "single_stage" and key in SINGLE_STAGE_OPTIONAL):
-                continue
+        if key in flat:
+            _check_value(params, key, flat[key], unit, rule, source)
+        elif not _may_be_missing(key, kind):
             raise ParameterError(f"{source}: missing key {key!r} [{unit}]")
-        value = flat[key]
-        if rule == "str":
-            if not isinstance(value, str):
-                raise ParameterError(f"{source}: {key} must be a string, got {type(value).__name__}")
-            continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f"{source}: {key} must be a number [{unit}], got {value!r}")
-        value = float(value)
-        ok = math.isfinite(value) and {">0": value > 0, ">=0": value >= 0, "0..1": 0 < value <= 1}[rule]
-        if not ok:
-            raise ParameterError(f"{source}: {key} = {value} [{unit}] is unphysical (must be {rule})")
-        _set(params, key, value)
     fr = params.get("friction", {})
     for part, f in fr.items():
         if f["coulomb"] > f["stiction"]:

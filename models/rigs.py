@@ -8,11 +8,51 @@ and returns a Result with the standard channels: stroke [m], stroke_rate
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import sympy
-from bondsim.components import Damper, Fixed, Force, Mass, Position, Spring
+from bondsim.components import Fixed, Force, Mass, Position, Tyre
 
 import bondsim as bs
+from bondsim import Component, ParameterError
+
+#: tyre keys of ``drop_test(tyre={...})`` and their defaults
+TYRE_DEFAULTS = {
+    "stiffness": 2e6,  # N/m, linear load-deflection law
+    "damping": 2e3,  # N s/m
+    "unsprung_mass": 100.0,  # kg: axle, wheel and the strut's sliding part
+    "ramp": 5e-3,  # m, deflection over which the damping ramps in
+    "table": None,  # (deflections [m], loads [N]): a tabulated law instead of the stiffness
+}
+
+
+class BottomingWarning(UserWarning):
+    """The stroke reached the strut's compression stop."""
+
+
+def mount(system: bs.System, strut: Component) -> Component:
+    """Add ``strut`` to a rig's ``system``, detaching it from a rig it served before:
+    one strut object serves any number of rigs, one after the other."""
+    previous = strut.parent
+    if previous is not None:
+        del previous.children[strut.name]
+        strut.parent = None
+    return system.add(strut)
+
+
+def _report_bottoming(res, strut):
+    """res.info["bottomed"] (and a BottomingWarning) when the stroke reached the compression stop."""
+    x_max = strut.stops.parameters["x_max"].value
+    reached = float(np.max(res["stroke"]))
+    res.info.update(bottomed=bool(reached >= x_max), stroke_limit=float(x_max))
+    if reached >= x_max:
+        warnings.warn(
+            f"{strut.name}: the stroke reached {reached:.4f} m, past the compression stop at {x_max} m "
+            "(the strut bottomed: the stop carried the load)",
+            BottomingWarning,
+            stacklevel=3,
+        )
 
 
 def _channels(res, strut):
@@ -22,6 +62,7 @@ def _channels(res, strut):
     if "p_secondary" not in res:  # single-stage strut
         res.add_channel("p_secondary", np.full_like(res.t, np.nan), "Pa")
         res.add_channel("T_secondary", np.full_like(res.t, np.nan), "K")
+    _report_bottoming(res, strut)
     return res
 
 
@@ -67,7 +108,7 @@ def quasi_static_test(strut, stroke=None, duration=6000.0, output=400, rtol=1e-6
     callable, or a (times, strokes) table.
     """
     system = bs.System("quasi_static")
-    system.add(strut)
+    mount(system, strut)
     ground = system.add(Fixed("ground"))
     if stroke is None or isinstance(stroke, (int, float)):  # a target: the default smooth ramp
         stroke = ramp_stroke(0.44 if stroke is None else stroke, duration)
@@ -98,7 +139,7 @@ def default_dynamic_force(F_max=250e3, rise=0.010, hold=0.300, fall=0.050):
 def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450, rtol=1e-6, atol=1e-9):
     """Prescribed force history drives the strut's piston with a moving mass [kg]."""
     system = bs.System("dynamic")
-    system.add(strut)
+    mount(system, strut)
     ground = system.add(Fixed("ground"))
     mass = system.add(Mass("rod", moving_mass, s_start=strut.static_extension))
     actuator = system.add(Force("actuator", F=default_dynamic_force() if force is None else force))
@@ -110,6 +151,27 @@ def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450,
     res.add_channel("force", res["actuator.F"], "N")
     res.model = model
     return res
+
+
+def _tyre_options(tyre):
+    unknown = set(tyre) - set(TYRE_DEFAULTS)
+    if unknown:
+        raise ParameterError(f"drop_test: unknown tyre key(s) {sorted(unknown)} (known: {sorted(TYRE_DEFAULTS)})")
+    return {**TYRE_DEFAULTS, **tyre}
+
+
+def _add_ground(system, strut, tyre, sink_speed, g):
+    """Rigid ground under the piston, or a one-sided tyre under an unsprung axle mass."""
+    ground = system.add(Fixed("ground", s0=strut.static_extension))
+    if tyre is None:
+        system.connect(strut.flange_b, ground.flange)
+        return
+    axle = system.add(
+        Mass("axle", tyre["unsprung_mass"], g=g, s_start=strut.static_extension, v_start=-float(sink_speed))
+    )
+    contact = system.add(Tyre("tyre", k=tyre["stiffness"], d=tyre["damping"], ramp=tyre["ramp"], table=tyre["table"]))
+    system.connect(strut.flange_b, axle.flange, contact.flange_b)
+    system.connect(ground.flange, contact.flange_a)
 
 
 def drop_test(
@@ -125,34 +187,22 @@ def drop_test(
     g=9.81,
 ):
     """Drop mass with gravity and wing lift (lift = lift_factor·m·g) touching
-    down at ``sink_speed`` [m/s].  ``tyre``: None (rigid) or a dict with
-    stiffness [N/m], damping [N·s/m], unsprung_mass [kg].
+    down at ``sink_speed`` [m/s].  ``tyre``: None (rigid ground) or a dict with
+    stiffness [N/m], damping [N·s/m], unsprung_mass [kg], ramp [m] and table
+    ((deflections [m], loads [N]), replacing the stiffness); missing keys take
+    TYRE_DEFAULTS.  The tyre is one-sided: the axle lifts off, the ground never pulls.
 
     Reports in ``res.info``: max_stroke, max_force, load_factor, efficiency
-    ∫F ds/(F_max·s_max), and the energy balance (energy in vs strut + tyre work).
+    ∫F ds/(F_max·s_max), the energy balance (energy in vs strut + tyre work), and
+    ``bottomed`` (with a BottomingWarning) when the stroke reached the compression stop.
     """
+    tyre = None if tyre is None else _tyre_options(tyre)
     system = bs.System("drop")
-    system.add(strut)
+    mount(system, strut)
     body = system.add(Mass("body", mass, g=g, s_start=0.0, v_start=-float(sink_speed)))
     lift = system.add(Force("lift", F=lift_factor * mass * g))
-    ground = system.add(Fixed("ground", s0=strut.static_extension))
     system.connect(body.flange, lift.flange, strut.flange_a)
-    if tyre is None:
-        system.connect(strut.flange_b, ground.flange)
-    else:
-        axle = system.add(
-            Mass(
-                "axle",
-                tyre.get("unsprung_mass", 100.0),
-                g=g,
-                s_start=strut.static_extension,
-                v_start=-float(sink_speed),
-            )
-        )
-        spring = system.add(Spring("tyre_spring", tyre.get("stiffness", 2e6)))
-        damper = system.add(Damper("tyre_damper", tyre.get("damping", 2e3)))
-        system.connect(strut.flange_b, axle.flange, spring.flange_b, damper.flange_b)
-        system.connect(ground.flange, spring.flange_a, damper.flange_a)
+    _add_ground(system, strut, tyre, sink_speed, g)
     model = system.compile()
     # at touchdown the whole strut, floating piston included, moves at the sink speed
     # (index reduction may keep the friction's relative velocity as the state instead: then 0 says the same)
@@ -162,7 +212,14 @@ def drop_test(
     res = _channels(res, strut)
     force = res[f"{strut.name}.flange_b.f"]
     res.add_channel("force", force, "N")
-    x, v = res["stroke"], res["stroke_rate"]
+    res.info.update(_drop_summary(res, strut, mass, sink_speed, lift_factor, tyre, g))
+    res.model = model
+    return res
+
+
+def _drop_summary(res, strut, mass, sink_speed, lift_factor, tyre, g):
+    """Peak values, efficiency and the energy balance up to the maximum stroke."""
+    force, x, v = res["force"], res["stroke"], res["stroke_rate"]
     i_max = int(np.argmax(x))
     s_max, f_max = float(x[i_max]), float(np.max(force))
     work = float(np.trapezoid(force[: i_max + 1], x[: i_max + 1]))
@@ -171,22 +228,21 @@ def drop_test(
     strut_work = np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] * v[1:] + force[:-1] * v[:-1]) * np.diff(res.t))])
     tyre_work = np.zeros_like(res.t)
     if tyre is not None:
-        va, fa = res["axle.v"], res["tyre_spring.f"] + res["tyre_damper.f"]
-        ma = tyre.get("unsprung_mass", 100.0)
+        va, fa = res["axle.v"], res["tyre.f"]  # fa: the ground's push on the axle, ≥ 0
+        ma = tyre["unsprung_mass"]
         e_in = e_in + 0.5 * ma * (sink_speed**2 - va**2) - ma * g * (res["axle.s"] - strut.static_extension)
-        tyre_work = np.concatenate([[0.0], np.cumsum(0.5 * (fa[1:] * -va[1:] + fa[:-1] * -va[:-1]) * np.diff(res.t))])
-    res.info.update(
-        max_stroke=s_max,
-        t_max_stroke=float(res.t[i_max]),
-        max_force=f_max,
-        load_factor=f_max / (mass * g),
-        efficiency=work / (f_max * s_max) if s_max > 0 else np.nan,
-        energy_in=float(e_in[i_max]),
-        strut_work=float(strut_work[i_max]),
-        tyre_work=float(tyre_work[i_max]),
-        energy_balance_error=float(
+        power = -fa * va  # the power the axle delivers into the tyre
+        tyre_work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(res.t))])
+    return {
+        "max_stroke": s_max,
+        "t_max_stroke": float(res.t[i_max]),
+        "max_force": f_max,
+        "load_factor": f_max / (mass * g),
+        "efficiency": work / (f_max * s_max) if s_max > 0 else np.nan,
+        "energy_in": float(e_in[i_max]),
+        "strut_work": float(strut_work[i_max]),
+        "tyre_work": float(tyre_work[i_max]),
+        "energy_balance_error": float(
             abs(e_in[i_max] - strut_work[i_max] - tyre_work[i_max]) / max(abs(e_in[i_max]), 1.0)
         ),
-    )
-    res.model = model
-    return res
+    }

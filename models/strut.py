@@ -52,6 +52,7 @@ class _Strut(Component):
                 MeteringPin.linear(orf["area_extended"], orf["area_compressed"], stroke),
                 Cd=orf["discharge_coefficient"],
                 rho=oil_p["density"],
+                recoil_area=orf.get("recoil_area"),
             )
         )
         walls = {}
@@ -75,6 +76,9 @@ class _Strut(Component):
         )
         self.wall_temperature = self.add(FixedTemperature("wall", p["thermal"]["wall_temperature"]))
         self.primary_heat = self.add(HeatTransfer("primary_heat", prim["heat_conductance"]))
+        # the stops first: their initial contact modes must be set before the friction's
+        # initial-mode rules read the force the seals would have to hold
+        self.stops = self.add(EndStop("stops", 0.0, stroke, st["stiffness"], st["damping"], st["penetration"]))
         seals = p["friction"]["seals"]
         self.seals = self.add(
             KarnoppFriction(
@@ -86,7 +90,6 @@ class _Strut(Component):
                 stuck=seals["stiction"] > 0,
             )
         )
-        self.stops = self.add(EndStop("stops", 0.0, stroke, st["stiffness"], st["damping"], st["penetration"]))
         a, b = self.flange_a, self.flange_b
         # the primary chamber has a housing port only when it has moving walls
         # (the floating piston, or an annulus when the pneumatic area exceeds the hydraulic one)
@@ -123,6 +126,9 @@ class _Strut(Component):
                 )
             )
             self.piston = self.add(Mass("floating_piston", fp["mass"], s_start=x0))
+            self.piston_stops = self.add(
+                EndStop("piston_stops", 0.0, fp["travel"], st["stiffness"], st["damping"], st["penetration"])
+            )
             fr = p["friction"]["floating_piston"]
             piston_parts = []
             if fr["stiction"] > 0 or fr["viscous"] > 0:  # zero friction: no component, no events
@@ -139,9 +145,6 @@ class _Strut(Component):
                     )
                 )
                 piston_parts = [self.piston_friction]
-            self.piston_stops = self.add(
-                EndStop("piston_stops", 0.0, fp["travel"], st["stiffness"], st["damping"], st["penetration"])
-            )
             self.secondary_heat = self.add(HeatTransfer("secondary_heat", sec["heat_conductance"]))
             self.connect(a, self.secondary.housing, self.piston_stops.flange_a, *[c.flange_a for c in piston_parts])
             self.connect(

@@ -146,7 +146,7 @@ def _plot(curves, out):
         ax.set_ylabel(yl)
         ax.grid(True, alpha=0.3)
         axes[name] = (fig, ax)
-    for key, (label, qs, dyn, (drop, drop_info)) in curves.items():
+    for label, qs, dyn, (drop, drop_info) in curves.values():
         axes["fig4_force_stroke.png"][1].plot(qs["stroke"], qs["force"] / 1e3, label=label)
         axes["fig6_stroke.png"][1].plot(dyn["t"], dyn["stroke"], label=label)
         axes["fig7_stroke_rate.png"][1].plot(dyn["t"], dyn["stroke_rate"], label=label)

@@ -65,7 +65,7 @@ def test_quasi_static_force_is_gas_pressure_times_area_and_secondary_engages_at_
     strut = load_strut("naval_two_stage", eos="ideal", overrides=ov)
     res = quasi_static_test(strut, duration=60.0, output=300)
     A = 0.0100
-    x, F, p1, p2 = res["stroke"], res["force"], res["p_primary"], res["p_secondary"]
+    x, F, p1 = res["stroke"], res["force"], res["p_primary"]
     sel = (x > 0.02) & (x < 0.43)
     assert np.max(np.abs(F[sel] / (p1[sel] * A) - 1)) < 5e-3
     # independent adiabatic ideal-gas calculation of the primary chamber before engagement
