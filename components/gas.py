@@ -15,29 +15,78 @@ Q̇ = 0 (ds = c_v/T dT + (∂p/∂T)_v dv = 0).
 from __future__ import annotations
 
 import sympy
-from bondsim.components.media import HelmholtzEOS, make_eos
+from bondsim.components.media import HelmholtzEOS, HydraulicOil, make_eos
 
-from bondsim import Component, Equation, Hydraulic, MediumRangeError, Thermal, Translational, der
+from bondsim import Component, Equation, Hydraulic, MediumRangeError, ParameterError, Thermal, der
+from bondsim.symbols import ParamInfo
+
+from .hydraulic import adiabatic_bulk_modulus, oil_temperature
+from .volumes import MovingWalls, WallSpec
 
 
 class GasChamber(Component):
-    """Closed gas volume with a moving wall, an optional liquid inflow, and a
-    heat port; internal-energy model with a replaceable EOS.
+    """Gas volume with moving walls, an optional oil fill, and heat ports; internal-energy
+    model (m, T) with a replaceable EOS.
 
-    Parameters: V0 [m³] gas volume with the walls at 0 (relative to the
-    housing) and no liquid in; area [m²] wall area; direction (+1: wall motion
-    in +s compresses the gas, −1: expands it); ``walls={name: (area, direction,
-    s0)}`` adds further walls, each its own port; p0 [Pa], T0 [K] precharge state (at the initial wall
-    position wall_s0 [m]) which fixes the gas mass m [kg]; liquid_density
-    [kg/m³] of liquid entering through ``liquid`` (it displaces gas).
-    eos: an EOS object or short name ("ideal", "vdw", "rks", "pr", "span");
-    inline_eos: True to write the EOS expressions into the equations, False
-    to call them as compiled functions (default: inline when they are small).
-    States: T [K] (and V_liquid [m³] with a liquid port).
-    Variables: V [m³], v [m³/kg], p [Pa], s_gas [J/(kg·K)] specific entropy, u [J/kg].
-    Ports: wall and housing (translational, if area is given; V = V0 − A·(wall.s − housing.s)),
-    one port per extra wall, heat (thermal),
-    liquid (hydraulic, if liquid=True).
+    The gas mass m is a state fixed by the initial equations p = p0, T = T0 (so ``params=``
+    on p0 or T0 takes effect without recompiling); its start value is the EOS density at
+    the declared p0, T0 times the initial gas volume.  With ``liquid=True`` the chamber
+    also holds compressible oil (mass m_liquid and volume V_liquid, tracked as states; its
+    temperature follows from the oil's density law at the chamber pressure).  Gas and oil
+    share the pressure, so their volume rates split by their stiffnesses: with K_s the gas's
+    adiabatic modulus −v·((∂p/∂v)_T − T·(∂p/∂T)_v²/c_v) and β_s the oil's,
+
+        dp/dt·(1 + K_s·V_liquid/(V·β_s)) = (∂p/∂T)_v·Q̇/(m·c_v) − K_s/V·(dV_walls/dt − D0),
+        dV_liquid/dt = D0 − V_liquid·(dp/dt)/β_s,   D0 = ṁ_liquid/ρ_l + α_P·Q̇_l/(ρ_l·c_p),
+        m·c_v·dT/dt = Q̇ − T·(∂p/∂T)_v·dV/dt,   dV/dt = dV_walls/dt − dV_liquid/dt
+
+    (the first law of the gas, eq. 16–25, with eq. 8 and 15 of the oil).  Gas and oil
+    exchange Q̇_go = G_gas_liquid·(T − T_liquid).
+
+    Parameters
+    ----------
+    V0 [m^3]: chamber volume with the walls at 0 (gas + initial oil)
+    p0 [Pa]: precharge pressure
+    T0 [K]: precharge temperature
+    area [m^2]: area of the wall ``wall`` (with ``area``)
+    area_<name> [m^2]: area of each further wall in ``walls``
+    V_liquid0 [m^3]: initial oil volume (with ``liquid``)
+    G_gas_liquid [W/K]: gas–oil heat conductance (with ``liquid``)
+
+    States
+    ------
+    m [kg]: gas mass
+    T [K]: gas temperature
+    m_liquid [kg]: oil mass (with ``liquid``)
+    V_liquid [m^3]: oil volume (with ``liquid``)
+
+    Variables
+    ---------
+    V [m^3]: gas volume
+    v [m^3/kg]: specific volume
+    p [Pa]: pressure
+    u [J/kg]: specific internal energy
+    s_gas [J/(kg*K)]: specific entropy (EOS reference)
+    T_liquid [K]: oil temperature (with ``liquid``)
+    rho_liquid [kg/m^3]: oil density (with ``liquid``)
+    dpdt [Pa/s]: pressure rate (with ``liquid``)
+    Q_gas_liquid [W]: heat from the gas to the oil (with ``liquid``)
+
+    Ports
+    -----
+    wall (Translational): moving wall (with ``area``; V = V0 − A·(wall.s − housing.s))
+    <name> (Translational): each further wall in ``walls``
+    housing (Translational): chamber body (with walls)
+    heat (Thermal): gas heat exchange with the wall
+    liquid (Hydraulic): oil entering the chamber (with ``liquid``)
+    heat_liquid (Thermal): the oil's heat exchange (with ``liquid``)
+
+    ``walls={name: WallSpec(area, direction, s0)}`` (or tuples) adds walls; ``direction`` +1:
+    wall motion in +s compresses; ``wall_s0`` [m] the initial position of ``wall``.
+    ``eos``: an EOS object or short name ("ideal", "vdw", "rks", "pr", "span");
+    ``inline_eos``: True to write the EOS expressions into the equations, False to call
+    them as compiled functions (default: inline when they are small).  ``oil``: the
+    HydraulicOil of the fill (default: HydraulicOil(rho0=liquid_density)).
     """
 
     def __init__(
@@ -54,126 +103,173 @@ class GasChamber(Component):
         liquid_density=850.0,
         walls=None,
         inline_eos=None,
+        oil=None,
+        V_liquid0=1e-5,
+        G_gas_liquid=0.0,
     ):
         super().__init__(name)
         self.inline_eos = inline_eos
         self.eos: HelmholtzEOS = make_eos(eos)
-        self.V0 = self.parameter("V0", V0, "m^3", "gas volume with the walls at 0 and no liquid in", positive=True)
+        self.V0 = self.parameter("V0", V0, "m^3", "chamber volume with the walls at 0", positive=True)
         self.p0 = self.parameter("p0", p0, "Pa", "precharge pressure", positive=True)
         self.T0 = self.parameter("T0", T0, "K", "precharge temperature", positive=True)
-        # walls: name -> (area symbol, direction, port); all move relative to one housing port
         spec = dict(walls or {})
         if area is not None:
-            spec = {"wall": (area, direction, wall_s0), **spec}
-        self.walls = {}
-        V_init = self.parameters["V0"].value
-        for wname, (w_area, w_dir, w_s0) in spec.items():
-            pname = "area" if wname == "wall" else f"area_{wname}"
-            sym = self.parameter(pname, w_area, "m^2", f"area of the moving wall {wname}", positive=True)
-            sign = 1 if w_dir >= 0 else -1
-            self.walls[wname] = (sym, sign, self.port(wname, Translational, f"moving wall {wname}"))
-            V_init -= sign * float(w_area) * float(w_s0)
-        if self.walls:
-            self.housing = self.port("housing", Translational, "chamber body (walls move relative to it)")
-            self.wall = self.walls.get("wall", (None, None, None))[2]
-        if V_init <= 0:
-            from bondsim import ParameterError
-
-            raise ParameterError(f"{name}: initial gas volume {V_init} m^3 must be positive")
-        # an impossible precharge (outside the EOS's range) must name this chamber and its
-        # parameters, not only the EOS (the bare MediumRangeError did not say which chamber)
-        p0_val, T0_val = self.parameters["p0"].value, self.parameters["T0"].value
-        try:
-            rho0 = float(self.eos.density(p0_val, T0_val))
-        except MediumRangeError as exc:
-            raise MediumRangeError(
-                f"{name}: precharge state p0 = {p0_val} Pa, T0 = {T0_val} K is outside "
-                f"the range of the {self.eos.name} EOS: {exc}"
-            ) from exc
-        self.m = self.parameter("m", rho0 * V_init, "kg", "gas mass (from the precharge state)", positive=True)
-        self.heat = self.port("heat", Thermal, "wall heat exchange")
-        self.T = self.variable(
-            "T", "K", "gas temperature", start=self.parameters["T0"].value, min=0.0, state_priority=1
-        )
+            spec = {"wall": WallSpec(area, direction, wall_s0), **spec}
+        self.walls = MovingWalls(self, spec)
+        self.housing = self.walls.housing
+        self.wall = self.walls["wall"].port if "wall" in self.walls else None
+        self.has_liquid = liquid
+        V_gas = self.walls.initial_volume(self.parameters["V0"].value)
+        if liquid:
+            V_gas -= self._declare_liquid(oil, liquid_density, V_liquid0, G_gas_liquid)
+            if not V_gas > 0:
+                raise ParameterError(f"{name}: V_liquid0 fills the whole chamber (gas volume {V_gas} m^3)")
+        self.heat = self.port("heat", Thermal, "gas heat exchange with the wall")
+        m_start = self._precharge_density() * V_gas
+        self.m = self.variable("m", "kg", "gas mass", start=m_start, min=0.0, state_priority=1)
+        T_start = self.parameters["T0"].value
+        self.T = self.variable("T", "K", "gas temperature", start=T_start, min=0.0, state_priority=1)
         self.V = self.variable("V", "m^3", "gas volume", min=0.0)
         self.v = self.variable("v", "m^3/kg", "specific volume", min=self.eos.v_min)
         self.p = self.variable("p", "Pa", "gas pressure")
         self.u = self.variable("u", "J/kg", "specific internal energy")
         self.s_gas = self.variable("s_gas", "J/(kg*K)", "specific entropy (EOS reference)")
-        self.has_liquid = liquid
-        if liquid:
-            self.rho_liquid = self.parameter(
-                "liquid_density", liquid_density, "kg/m^3", "density of the liquid displacing gas", positive=True
+
+    def _precharge_density(self) -> float:
+        # an impossible precharge (outside the EOS's range) must name this chamber and its parameters
+        p0, T0 = self.parameters["p0"].value, self.parameters["T0"].value
+        try:
+            return float(self.eos.density(p0, T0))
+        except MediumRangeError as exc:
+            raise MediumRangeError(
+                f"{self.name}: precharge state p0 = {p0} Pa, T0 = {T0} K is outside "
+                f"the range of the {self.eos.name} EOS: {exc}"
+            ) from exc
+
+    def _declare_liquid(self, oil, liquid_density, V_liquid0, G_gas_liquid) -> float:
+        """Oil fill: medium, parameters, ports and states; returns the initial oil volume [m³]."""
+        if oil is None:
+            rho0 = ParamInfo("liquid_density", 0.0, "kg/m^3", min=0.0, min_inclusive=False).check(
+                liquid_density, self.name
             )
-            self.liquid = self.port("liquid", Hydraulic, "liquid entering the chamber")
-            self.V_liquid = self.variable("V_liquid", "m^3", "liquid volume in the chamber", start=0.0)
+            oil = HydraulicOil(rho0=rho0)
+        self.oil = oil
+        self.V_liquid0 = self.parameter("V_liquid0", V_liquid0, "m^3", "initial oil volume", positive=True)
+        self.G_gas_liquid = self.parameter(
+            "G_gas_liquid", G_gas_liquid, "W/K", "gas-oil heat conductance", nonnegative=True
+        )
+        self.liquid = self.port("liquid", Hydraulic, "oil entering the chamber")
+        self.heat_liquid = self.port("heat_liquid", Thermal, "heat exchange of the oil")
+        V_l = self.parameters["V_liquid0"].value
+        p0, T0 = self.parameters["p0"].value, self.parameters["T0"].value
+        m_l = float(oil.density(p0, T0)) * V_l
+        self.m_liquid = self.variable("m_liquid", "kg", "oil mass", start=m_l, min=0.0, state_priority=1)
+        self.V_liquid = self.variable("V_liquid", "m^3", "oil volume", start=V_l, min=0.0, state_priority=1)
+        self.T_liquid = self.variable("T_liquid", "K", "oil temperature", start=T0, min=0.0)
+        self.rho_liquid = self.variable("rho_liquid", "kg/m^3", "oil density", min=0.0)
+        self.dpdt = self.variable("dpdt", "Pa/s", "pressure rate")
+        self.Q_gas_liquid = self.variable("Q_gas_liquid", "W", "heat from the gas to the oil")
+        return V_l
 
-    def volume_rate(self):
-        """dV/dt [m³/s] from the wall and the liquid inflow."""
-        rate = sympy.Integer(0)
-        for area, sign, port in self.walls.values():
-            rate -= sign * area * (der(port.s) - der(self.housing.s))
-        if self.has_liquid:
-            rate -= self.liquid.m_flow / self.rho_liquid
-        return rate
+    def volume_rate(self) -> sympy.Expr:
+        """dV/dt [m³/s] of the gas: the walls' rate less the oil's."""
+        rate = self.walls.rate()
+        return rate - der(self.V_liquid) if self.has_liquid else rate
 
-    def equations(self):
+    def _properties(self) -> dict:
         # small EOS inline (readable LaTeX); large ones (Span) as opaque compiled functions
         inline = self.inline_eos if self.inline_eos is not None else self.eos.is_compact
-        props = (self.eos.symbolic if inline else self.eos.property_functions)(self.T, self.v)
-        volume = self.V0
-        eqs = []
-        housing_force = sympy.Integer(0)
-        for area, sign, port in self.walls.values():
-            volume = volume - sign * area * (port.s - self.housing.s)
-            # the gas pushes each wall against its compression direction, the housing back
-            eqs.append(sympy.Eq(port.f, sign * self.p * area))
-            housing_force -= sign * self.p * area
-        if self.walls:
-            eqs.append(sympy.Eq(self.housing.f, housing_force))
-        if self.has_liquid:
-            volume = volume - self.V_liquid
-            eqs += [sympy.Eq(der(self.V_liquid), self.liquid.m_flow / self.rho_liquid), sympy.Eq(self.liquid.p, self.p)]
+        return (self.eos.symbolic if inline else self.eos.property_functions)(self.T, self.v)
+
+    def equations(self):
+        props = self._properties()
         medium = f"{self.eos.name} EOS"
-        eqs += [
+        volume = self.walls.volume(self.V0) - (self.V_liquid if self.has_liquid else 0)
+        Q_gas = self.heat.Q_flow - (self.Q_gas_liquid if self.has_liquid else 0)
+        eqs = self.walls.force_equations(self.p) + [
             sympy.Eq(self.V, volume),
             sympy.Eq(self.v, self.V / self.m),
             Equation(self.p, props["p"], f"pressure from the {medium}", check_units=False),
             Equation(self.u, props["u"], f"internal energy from the {medium}", check_units=False),
             Equation(self.s_gas, props["s"], f"entropy from the {medium}", check_units=False),
-            # first law, closed chamber (eq. 16-25 in (m, T) form)
+            sympy.Eq(der(self.m), 0),
+            # first law (eq. 16-25 in (m, T) form)
             Equation(
                 self.m * props["cv"] * der(self.T),
-                self.heat.Q_flow - self.T * props["dpdT_v"] * self.volume_rate(),
+                Q_gas - self.T * props["dpdT_v"] * self.volume_rate(),
                 "first law (internal energy)",
                 check_units=False,
             ),
             sympy.Eq(self.heat.T, self.T),
         ]
+        return eqs + (self._liquid_equations(props, Q_gas) if self.has_liquid else [])
+
+    def _liquid_equations(self, props, Q_gas) -> list:
+        oil, p, T_l, rho_l = self.oil, self.p, self.T_liquid, self.rho_liquid
+        oil_props = oil.symbolic(p, T_l)
+        beta_s = adiabatic_bulk_modulus(oil, p, T_l, rho_l)
+        K_s = -self.v * (props["dpdv_T"] - self.T * props["dpdT_v"] ** 2 / props["cv"])
+        Q_l = self.heat_liquid.Q_flow + self.Q_gas_liquid
+        D0 = self.liquid.m_flow / rho_l + oil_props["alpha"] * Q_l / (rho_l * oil_props["cp"])
+        stiff = 1 + K_s * self.V_liquid / (self.V * beta_s)
+        return [
+            sympy.Eq(rho_l, self.m_liquid / self.V_liquid),
+            Equation(T_l, oil_temperature(oil, p, rho_l), "oil temperature from its density law", check_units=False),
+            sympy.Eq(der(self.m_liquid), self.liquid.m_flow),
+            Equation(
+                self.dpdt * stiff,
+                props["dpdT_v"] * Q_gas / (self.m * props["cv"]) - K_s / self.V * (self.walls.rate() - D0),
+                "pressure rate of gas and oil in series",
+                check_units=False,
+            ),
+            Equation(der(self.V_liquid), D0 - self.V_liquid * self.dpdt / beta_s, "oil volume rate", check_units=False),
+            sympy.Eq(self.Q_gas_liquid, self.G_gas_liquid * (self.T - T_l)),
+            sympy.Eq(self.liquid.p, p),
+            sympy.Eq(self.heat_liquid.T, T_l),
+        ]
+
+    def initial_equations(self):
+        """The precharge state fixes the gas mass (and the oil's mass at its volume)."""
+        eqs = [sympy.Eq(self.p, self.p0), sympy.Eq(self.T, self.T0)]
+        if self.has_liquid:
+            eqs += [sympy.Eq(self.T_liquid, self.T0), sympy.Eq(self.V_liquid, self.V_liquid0)]
         return eqs
 
 
 class PolytropicGasChamber(Component):
-    """Gas spring p·V^n = p0·V_init^n (no energy equation).
+    """Gas spring p·V^n = p0·V0^n (no energy equation).
 
-    Parameters: V0 [m³], area [m²], p0 [Pa], n [-] polytropic exponent.
-    Variables: V [m³], p [Pa].  Ports: wall (translational).
+    Parameters
+    ----------
+    V0 [m^3]: gas volume with the wall at s = 0
+    p0 [Pa]: pressure at V0
+    area [m^2]: wall area
+    n [1]: polytropic exponent
+
+    Variables
+    ---------
+    V [m^3]: gas volume
+    p [Pa]: gas pressure
+
+    Ports
+    -----
+    wall (Translational): moving wall (relative to s = 0; direction +1: +s compresses)
     """
 
     def __init__(self, name, V0=1e-3, p0=1e6, area=1e-3, n=1.3, direction=1):
         super().__init__(name)
         self.V0 = self.parameter("V0", V0, "m^3", "gas volume with the wall at s = 0", positive=True)
         self.p0 = self.parameter("p0", p0, "Pa", "pressure at V0", positive=True)
-        self.area = self.parameter("area", area, "m^2", "wall area", positive=True)
-        self.n = self.parameter("n", n, "1", "polytropic exponent", positive=True)
         self.direction = 1 if direction >= 0 else -1
-        self.wall = self.port("wall", Translational)
+        self.walls = MovingWalls(self, {"wall": WallSpec(area, self.direction)}, housing=False)
+        self.area, self.wall = self.walls["wall"].area, self.walls["wall"].port
+        self.n = self.parameter("n", n, "1", "polytropic exponent", positive=True)
         self.V = self.variable("V", "m^3", "gas volume", min=0.0)
         self.p = self.variable("p", "Pa", "gas pressure")
 
     def equations(self):
-        return [
-            sympy.Eq(self.V, self.V0 - self.direction * self.area * self.wall.s),
+        return self.walls.force_equations(self.p) + [
+            sympy.Eq(self.V, self.walls.volume(self.V0)),
             sympy.Eq(self.p, self.p0 * (self.V0 / self.V) ** self.n),
-            sympy.Eq(self.wall.f, self.direction * self.p * self.area),
         ]

@@ -10,20 +10,66 @@ from bondsim import Component, Equation, Hydraulic, ParameterError, Thermal, Tra
 from bondsim.signals import table as _table
 from bondsim.symbols import ParamInfo
 
+from .volumes import MovingWalls, WallSpec
+
+
+def oil_temperature(oil: HydraulicOil, p: sympy.Expr, rho: sympy.Expr) -> sympy.Expr:
+    """T [K] at which ``oil`` has density ``rho`` [kg/m³] at ``p`` [Pa]: the density law solved
+    for T (ln ρ is linear in T, so the inverse is explicit and derived from the law itself)."""
+    T = sympy.Dummy("T", positive=True)
+    log_rho = sympy.expand_log(sympy.log(oil.symbolic(p, T)["rho"]), force=True)
+    (solution,) = sympy.solve(sympy.Eq(sympy.log(rho), log_rho), T)
+    return solution
+
+
+def adiabatic_bulk_modulus(oil: HydraulicOil, p: sympy.Expr, T: sympy.Expr, rho: sympy.Expr) -> sympy.Expr:
+    """β_s [Pa] with 1/β_s = 1/β_T − α_P²·T/(ρ·c_p): eq. 8 and 15 combined (no heat, no flow)."""
+    props = oil.symbolic(p, T)
+    return 1 / (1 / props["beta"] - props["alpha"] ** 2 * T / (rho * props["cp"]))
+
+
+def oil_enthalpy_difference(oil: HydraulicOil, p_a, T_a, p_b, T_b, rho: sympy.Expr) -> sympy.Expr:
+    """h(p_a, T_a) − h(p_b, T_b) [J/kg] from dh = c_p dT + (1 − α_P T) dp/ρ (eq. 11), to first
+    order about the upstream state (density ``rho``)."""
+    props = oil.symbolic(p_a, T_a)
+    return props["cp"] * (T_a - T_b) + (1 - props["alpha"] * T_a) * (p_a - p_b) / rho
+
 
 class OilChamber(Component):
-    """Compressible liquid volume with moving wall, flow ports and a heat port.
+    """Compressible oil volume tracked by mass, with a moving wall, flow ports and a heat port.
 
-    Pressure (seed eq. 8):  dp/dt = β_T·[ (ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt ]
-    Temperature (eq. 15, inflow at the chamber temperature):
-        ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt
-    ρ(p, T), β_T, α_P, c_p come from the ``oil`` medium (HydraulicOil).
+    The states are the oil mass m and the pressure p; the temperature follows from the
+    oil's density law at ρ = m/V, so mass is conserved exactly and (p, T, ρ) always obey
+    the law.  Eq. 8 with eq. 15 (heat Q̇ into the oil; a stream entering at another
+    enthalpy brings its enthalpy difference through the heat port, see Orifice):
 
-    Parameters: V0 [m³] volume with the wall at s = 0; area [m²] wall area
-    (optional); direction (+1: +s compresses); p_start [Pa]; T_start [K].
-    States: p [Pa], T [K].  Variables: V [m³], rho [kg/m³].
-    Ports: port_a, port_b (hydraulic), wall and housing (translational, with area;
-    V = V0 − A·(wall.s − housing.s)), heat (thermal).
+        dp/dt = β_s·[ṁ/m − (dV/dt)/V + α_P·Q̇/(m·c_p)],   1/β_s = 1/β_T − α_P²·T/(ρ·c_p)
+
+    (with Q̇ = 0 and ṁ = 0 this is the adiabatic compression of the liquid).
+
+    Parameters
+    ----------
+    V0 [m^3]: oil volume with the wall at s = 0
+    area [m^2]: wall area (with ``area``)
+
+    States
+    ------
+    m [kg]: oil mass
+    p [Pa]: oil pressure
+
+    Variables
+    ---------
+    T [K]: oil temperature
+    V [m^3]: oil volume
+    rho [kg/m^3]: oil density
+
+    Ports
+    -----
+    port_a (Hydraulic): flow port
+    port_b (Hydraulic): flow port
+    wall (Translational): moving wall (with ``area``; +s compresses for direction +1)
+    housing (Translational): chamber body (with ``area``)
+    heat (Thermal): heat exchange
     """
 
     def __init__(self, name, oil=None, V0=1e-3, area=None, direction=1, p_start=1e5, T_start=293.15):
@@ -31,53 +77,49 @@ class OilChamber(Component):
         self.oil = oil or HydraulicOil()
         self.V0 = self.parameter("V0", V0, "m^3", "oil volume with the wall at s = 0", positive=True)
         self.direction = 1 if direction >= 0 else -1
-        # start values are not parameters, so nothing checked them (T_start = -5 K or a nan
-        # pressure only failed inside the solver): validate them like parameters
-        p_start = ParamInfo("p_start", 0.0, "Pa").check(p_start, name)
+        # start values are not parameters, so nothing checked them: validate them like parameters
+        p_start = ParamInfo("p_start", 0.0, "Pa", min=0.0).check(p_start, name)
         T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
+        self.T_start = T_start
+        self.walls = MovingWalls(self, {} if area is None else {"wall": WallSpec(area, self.direction)})
         if area is not None:
-            self.area = self.parameter("area", area, "m^2", "wall area", positive=True)
-            self.wall = self.port("wall", Translational, "moving wall")
-            self.housing = self.port("housing", Translational, "chamber body")
-        self.port_a = self.port("port_a", Hydraulic)
-        self.port_b = self.port("port_b", Hydraulic)
-        self.heat = self.port("heat", Thermal)
+            self.area, self.wall, self.housing = self.walls["wall"].area, self.walls["wall"].port, self.walls.housing
+        self.port_a = self.port("port_a", Hydraulic, "flow port")
+        self.port_b = self.port("port_b", Hydraulic, "flow port")
+        self.heat = self.port("heat", Thermal, "heat exchange")
+        m_start = float(self.oil.density(p_start, T_start)) * self.walls.initial_volume(V0)
+        self.m = self.variable("m", "kg", "oil mass", start=m_start, min=0.0, state_priority=1)
         self.p = self.variable("p", "Pa", "oil pressure", start=p_start, state_priority=1)
-        self.T = self.variable("T", "K", "oil temperature", start=T_start, min=0.0, state_priority=1)
+        self.T = self.variable("T", "K", "oil temperature", start=T_start, min=0.0)
         self.V = self.variable("V", "m^3", "oil volume", min=0.0)
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
 
     def equations(self):
         props = self.oil.symbolic(self.p, self.T)
-        beta, alpha, cp = props["beta"], props["alpha"], props["cp"]
-        volume, dVdt, eqs = self.V0, sympy.Integer(0), []
-        if "area" in self.parameters:
-            volume = volume - self.direction * self.area * (self.wall.s - self.housing.s)
-            dVdt = -self.direction * self.area * (der(self.wall.s) - der(self.housing.s))
-            eqs += [
-                sympy.Eq(self.wall.f, self.direction * self.p * self.area),
-                sympy.Eq(self.housing.f, -self.direction * self.p * self.area),
-            ]
+        beta_s = adiabatic_bulk_modulus(self.oil, self.p, self.T, self.rho)
         m_flow = self.port_a.m_flow + self.port_b.m_flow
-        return eqs + [
-            sympy.Eq(self.V, volume),
-            Equation(self.rho, props["rho"], "density of the oil medium", check_units=False),
+        rate = beta_s * (
+            m_flow / self.m - self.walls.rate() / self.V + props["alpha"] * self.heat.Q_flow / (self.m * props["cp"])
+        )
+        return self.walls.force_equations(self.p) + [
+            sympy.Eq(self.V, self.walls.volume(self.V0)),
+            sympy.Eq(self.rho, self.m / self.V),
             Equation(
-                der(self.p),
-                beta * ((m_flow - self.rho * dVdt) / (self.rho * self.V) + alpha * der(self.T)),
-                "pressure dynamics (eq. 8)",
+                self.T,
+                oil_temperature(self.oil, self.p, self.rho),
+                "oil temperature from its density law",
                 check_units=False,
             ),
-            Equation(
-                self.rho * self.V * cp * der(self.T),
-                self.heat.Q_flow + alpha * self.T * self.V * der(self.p),
-                "temperature dynamics (eq. 15)",
-                check_units=False,
-            ),
+            sympy.Eq(der(self.m), m_flow),
+            Equation(der(self.p), rate, "pressure dynamics (eq. 8 with eq. 15)", check_units=False),
             sympy.Eq(self.port_a.p, self.p),
             sympy.Eq(self.port_b.p, self.p),
             sympy.Eq(self.heat.T, self.T),
         ]
+
+    def initial_equations(self):
+        # the mass follows from the start state (p_start, T_start) whatever V0 is given by params=
+        return [Equation(self.T, sympy.Float(self.T_start), "start temperature [K]", check_units=False)]
 
 
 class MeteringPin:
@@ -136,10 +178,16 @@ class Orifice(Component):
     recoil path of that area only: a flapper (check) valve closes the rest, so
     A_flow = A_recoil + (A − A_recoil)·w(Δp) with the smooth check_valve_weight w.
 
+    With an ``oil`` medium the density is the upstream oil's, ρ(p_u, T_u), read through the
+    thermal ports heat_a and heat_b (connected to the two oil volumes' heat ports), and the
+    stream's enthalpy is carried upwind: the downstream volume receives ṁ·(h_u − h_d)
+    through its heat port, which holds the dissipated power ṁ·Δp/ρ (eq. 15's inflow term).
+    The upstream state is blended with w(Δp), so a reversal at rest generates no event.
+
     Parameters
     ----------
     Cd [1]: discharge coefficient
-    rho [kg/m^3]: liquid density
+    rho [kg/m^3]: liquid density (without an ``oil`` medium)
     dp_transition [Pa]: laminar transition pressure
     A0 [m^2]: flow area (constant pin)
     A_ext [m^2]: area at zero stroke (linear pin)
@@ -154,6 +202,8 @@ class Orifice(Component):
     A [m^2]: metering-pin net area
     A_flow [m^2]: area open to the flow (A without a recoil path)
     x [m]: stroke seen by the metering pin (stroke-dependent pins)
+    rho_up [kg/m^3]: upstream density (with ``oil``)
+    enthalpy_flow [W]: ṁ·(h_a − h_b) delivered to the downstream oil (with ``oil``)
 
     Ports
     -----
@@ -161,13 +211,22 @@ class Orifice(Component):
     port_b (Hydraulic): outlet in compression
     stroke_a (Translational): force-free stroke sensing, cylinder side (stroke-dependent pins)
     stroke_b (Translational): force-free stroke sensing, piston side (x = s_b − s_a)
+    heat_a (Thermal): the oil at port_a (with ``oil``)
+    heat_b (Thermal): the oil at port_b (with ``oil``)
     """
 
-    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3, recoil_area=None):
+    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3, recoil_area=None, oil=None):
         super().__init__(name)
         self.pin = pin or MeteringPin.constant(1e-5)
+        self.oil = oil
         self.Cd = self.parameter("Cd", Cd, "1", "discharge coefficient", positive=True, max=1.0)
-        self.rho = self.parameter("rho", rho, "kg/m^3", "liquid density", positive=True)
+        if oil is None:
+            self.rho = self.parameter("rho", rho, "kg/m^3", "liquid density", positive=True)
+        else:
+            self.heat_a = self.port("heat_a", Thermal, "the oil at port_a")
+            self.heat_b = self.port("heat_b", Thermal, "the oil at port_b")
+            self.rho = self.variable("rho_up", "kg/m^3", "upstream density", min=0.0)
+            self.enthalpy_flow = self.variable("enthalpy_flow", "W", "m_flow (h_a - h_b) to the downstream oil")
         self.dp_transition = self.parameter(
             "dp_transition", dp_transition, "Pa", "laminar transition pressure", positive=True
         )
@@ -231,4 +290,20 @@ class Orifice(Component):
             sympy.Eq(self.port_a.m_flow, self.m_flow),
             sympy.Eq(self.port_b.m_flow, -self.m_flow),
         ]
-        return eqs
+        return eqs + (self.upwind_equations() if self.oil is not None else [])
+
+    def upwind_equations(self) -> list:
+        """Upstream density and the enthalpy flow, each volume's share by the flow direction."""
+        w = check_valve_weight(self.dp, self.dp_transition)
+        (p_a, T_a), (p_b, T_b) = (self.port_a.p, self.heat_a.T), (self.port_b.p, self.heat_b.T)
+        rho_a, rho_b = self.oil.symbolic(p_a, T_a)["rho"], self.oil.symbolic(p_b, T_b)["rho"]
+        dh = w * oil_enthalpy_difference(self.oil, p_a, T_a, p_b, T_b, rho_a) + (1 - w) * (
+            -oil_enthalpy_difference(self.oil, p_b, T_b, p_a, T_a, rho_b)
+        )
+        return [
+            Equation(self.rho, w * rho_a + (1 - w) * rho_b, "upstream oil density", check_units=False),
+            Equation(self.enthalpy_flow, self.m_flow * dh, "enthalpy carried upwind", check_units=False),
+            # flowing a -> b the stream heats b; flowing b -> a it heats a (through ports: into the orifice)
+            sympy.Eq(self.heat_b.Q_flow, -w * self.enthalpy_flow),
+            sympy.Eq(self.heat_a.Q_flow, -(1 - w) * self.enthalpy_flow),
+        ]

@@ -2,7 +2,7 @@
 
 from .params import SCHEMA, load_parameters, load_strut
 from .rigs import drop_test, dynamic_test, quasi_static_test
-from .strut import SingleStageStrut, TwoStageStrut
+from .strut import SeedTwoStageStrut, SingleStageStrut, TwoStageStrut
 
 __all__ = [
     "SCHEMA",
@@ -11,6 +11,7 @@ __all__ = [
     "drop_test",
     "dynamic_test",
     "quasi_static_test",
+    "SeedTwoStageStrut",
     "SingleStageStrut",
     "TwoStageStrut",
 ]

@@ -18,7 +18,7 @@ DATA = Path(__file__).parent / "data"
 # dotted key -> (unit, constraint, description); constraint: ">0", ">=0", "0..1", "str"
 SCHEMA = {
     "name": ("", "str", "parameter-set name"),
-    "kind": ("", "str", "two_stage or single_stage"),
+    "kind": ("", "str", "two_stage (floating piston), seed_two_stage (orifice support) or single_stage"),
     "description": ("", "str", "free text"),
     "geometry.stroke": ("m", ">0", "full stroke"),
     "geometry.pneumatic_area": ("m^2", ">0", "area compressing the primary gas"),
@@ -35,10 +35,16 @@ SCHEMA = {
     "floating_piston.area": ("m^2", ">0", "floating (separator) piston area"),
     "floating_piston.mass": ("kg", ">0", "floating piston mass"),
     "floating_piston.travel": ("m", ">0", "floating piston travel"),
+    "support.area": ("m^2", ">0", "secondary-chamber area A_HP closed by the orifice support"),
+    "support.mass": ("kg", ">0", "orifice support mass"),
+    "support.travel": ("m", ">0", "orifice support travel (second-stage stroke)"),
     "orifice.discharge_coefficient": ("1", "0..1", "discharge coefficient c_q"),
     "orifice.area_extended": ("m^2", ">0", "net orifice area at full extension"),
     "orifice.area_compressed": ("m^2", ">0", "net orifice area at full stroke"),
     "orifice.recoil_area": ("m^2", ">0", "recoil (extension) flow area behind the flapper valve"),
+    "primary.oil_volume": ("m^3", ">0", "oil under the primary gas at full extension"),
+    "primary.gas_oil_conductance": ("W/K", ">=0", "heat conductance between the primary gas and its oil"),
+    "thermal.oil_conductance": ("W/K", ">=0", "heat conductance of each oil volume to the housing wall"),
     "oil.density": ("kg/m^3", ">0", "oil density"),
     "oil.bulk_modulus": ("Pa", ">0", "isothermal bulk modulus"),
     "oil.expansion": ("1/K", ">0", "volumetric expansion coefficient"),
@@ -51,6 +57,10 @@ SCHEMA = {
     "friction.floating_piston.coulomb": ("N", ">=0", "floating piston Coulomb"),
     "friction.floating_piston.viscous": ("N*s/m", ">=0", "floating piston viscous coefficient"),
     "friction.floating_piston.stribeck_velocity": ("m/s", ">0", "floating piston Stribeck velocity"),
+    "friction.support.stiction": ("N", ">=0", "orifice support seal stiction (F_mu3)"),
+    "friction.support.coulomb": ("N", ">=0", "orifice support seal Coulomb"),
+    "friction.support.viscous": ("N*s/m", ">=0", "orifice support seal viscous coefficient"),
+    "friction.support.stribeck_velocity": ("m/s", ">0", "orifice support seal Stribeck velocity"),
     "end_stops.stiffness": ("N/m", ">0", "end-stop stiffness Kb"),
     "end_stops.damping": ("N*s/m", ">=0", "end-stop damping Db"),
     "end_stops.penetration": ("m", ">0", "penetration for full damping Pd"),
@@ -59,6 +69,32 @@ SCHEMA = {
 #: keys a file may omit, with the value used then (None: the feature is absent)
 OPTIONAL_DEFAULTS: dict[str, float | None] = {
     "orifice.recoil_area": None,  # no recoil path: the extension flow passes the metering pin
+    # 0.1 L: a thin oil layer over the orifice plate (a strut is serviced with oil above it)
+    "primary.oil_volume": 1.0e-4,
+    # free convection at the gas-oil interface, h ~ 200 W/(m^2 K), on ~0.01 m^2 (the bore)
+    "primary.gas_oil_conductance": 2.0,
+    # oil wets the housing: h ~ 200 W/(m^2 K) on ~0.1 m^2 of wall per oil volume
+    "thermal.oil_conductance": 20.0,
+}
+
+
+def setting(params: dict, dotted: str):
+    """The value of ``dotted`` in a validated parameter tree, or its OPTIONAL_DEFAULTS value."""
+    node = params
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return OPTIONAL_DEFAULTS[dotted]
+        node = node[part]
+    return node
+
+
+_FLOATING = ("floating_piston.", "friction.floating_piston.")
+_SUPPORT = ("support.", "friction.support.")
+#: the keys a kind of strut does without
+NOT_USED = {
+    "two_stage": tuple(k for k in SCHEMA if k.startswith(_SUPPORT)),
+    "seed_two_stage": tuple(k for k in SCHEMA if k.startswith(_FLOATING)),
+    "single_stage": tuple(k for k in SCHEMA if k.startswith(("secondary.", *_FLOATING, *_SUPPORT))),
 }
 SINGLE_STAGE_OPTIONAL = tuple(
     k for k in SCHEMA if k.startswith(("secondary.", "floating_piston.", "friction.floating_piston."))
@@ -87,7 +123,7 @@ def _set(tree, dotted, value):
 def _may_be_missing(key: str, kind: str) -> bool:
     if key in ("name", "kind", "description") or key in OPTIONAL_DEFAULTS:
         return True
-    return kind == "single_stage" and key in SINGLE_STAGE_OPTIONAL
+    return key in NOT_USED[kind]
 
 
 def _check_value(params: dict, key: str, value, unit: str, rule: str, source: str) -> None:
@@ -113,8 +149,8 @@ def validate(params: dict, source="parameters") -> dict:
             close = [k for k in SCHEMA if k.rsplit(".", 1)[-1] == key.rsplit(".", 1)[-1]]
             raise ParameterError(f"{source}: unknown key {key!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
     kind = flat.get("kind", "two_stage")
-    if kind not in ("two_stage", "single_stage"):
-        raise ParameterError(f"{source}: kind must be 'two_stage' or 'single_stage', got {kind!r}")
+    if kind not in NOT_USED:
+        raise ParameterError(f"{source}: kind must be one of {', '.join(NOT_USED)}, got {kind!r}")
     for key, (unit, rule, _) in SCHEMA.items():
         if key in flat:
             _check_value(params, key, flat[key], unit, rule, source)
@@ -124,7 +160,7 @@ def validate(params: dict, source="parameters") -> dict:
     for part, f in fr.items():
         if f["coulomb"] > f["stiction"]:
             raise ParameterError(f"{source}: friction.{part}.coulomb exceeds friction.{part}.stiction")
-    if kind == "two_stage" and params["secondary"]["pressure"] <= params["primary"]["pressure"]:
+    if kind != "single_stage" and params["secondary"]["pressure"] <= params["primary"]["pressure"]:
         raise ParameterError(f"{source}: secondary.pressure must exceed primary.pressure")
     return params
 
@@ -154,11 +190,12 @@ def load_strut(name_or_path, eos="pr", overrides=None, name="strut"):
     """A TwoStageStrut or SingleStageStrut component from a parameter file."""
     from bondsim.components.media import make_eos
 
-    from .strut import SingleStageStrut, TwoStageStrut
+    from .strut import SeedTwoStageStrut, SingleStageStrut, TwoStageStrut
 
     params = load_parameters(name_or_path, overrides)
     eos = make_eos(eos)  # one EOS object for both gas chambers: its expressions are built once
-    cls = TwoStageStrut if params.get("kind", "two_stage") == "two_stage" else SingleStageStrut
+    kinds = {"two_stage": TwoStageStrut, "seed_two_stage": SeedTwoStageStrut, "single_stage": SingleStageStrut}
+    cls = kinds[params.get("kind", "two_stage")]
     strut = cls(name, params, eos=eos)
     strut.params = params
     return strut

@@ -43,7 +43,7 @@ def mount(system: bs.System, strut: Component) -> Component:
 
 def _report_bottoming(res, strut):
     """res.info["bottomed"] (and a BottomingWarning) when the stroke reached the compression stop."""
-    x_max = strut.stops.parameters["x_max"].value
+    x_max = strut.stroke_limit
     reached = float(np.max(res["stroke"]))
     res.info.update(bottomed=bool(reached >= x_max), stroke_limit=float(x_max))
     if reached >= x_max:
@@ -57,7 +57,10 @@ def _report_bottoming(res, strut):
 
 def _channels(res, strut):
     for channel, name in strut.channels(strut.name).items():
-        res.add_channel(channel, res[name], res.units.get(name, ""))
+        if isinstance(name, tuple):  # a sum of variables (strokes of stages in series)
+            res.add_channel(channel, sum(res[n] for n in name), res.units.get(name[0], ""))
+        else:
+            res.add_channel(channel, res[name], res.units.get(name, ""))
     res.units["stroke_rate"] = "m/s"
     if "p_secondary" not in res:  # single-stage strut
         res.add_channel("p_secondary", np.full_like(res.t, np.nan), "Pa")
@@ -174,6 +177,22 @@ def _add_ground(system, strut, tyre, sink_speed, g):
     system.connect(ground.flange, contact.flange_a)
 
 
+def _touchdown(model, strut, sink_speed, tyre) -> dict:
+    """Start values at touchdown: the whole strut, floating piston included, moves at the sink
+    speed; on rigid ground the piston is stopped, so the stroke rate is the sink speed.  Index
+    reduction may keep a relative velocity (seals, stops, piston friction) as the state instead
+    of a mass's, so each candidate that is a state gets its value."""
+    rate = 0.0 if tyre is not None else float(sink_speed)
+    values = {
+        "floating_piston.v": -float(sink_speed),
+        "piston_friction.v": 0.0,
+        "piston_stops.v": 0.0,
+        "seals.v": rate,
+        "stops.v": rate,
+    }
+    return {f"{strut.name}.{k}": v for k, v in values.items() if f"{strut.name}.{k}" in model.states}
+
+
 def drop_test(
     strut,
     mass=6000.0,
@@ -204,11 +223,9 @@ def drop_test(
     system.connect(body.flange, lift.flange, strut.flange_a)
     _add_ground(system, strut, tyre, sink_speed, g)
     model = system.compile()
-    # at touchdown the whole strut, floating piston included, moves at the sink speed
-    # (index reduction may keep the friction's relative velocity as the state instead: then 0 says the same)
-    piston_v = f"{strut.name}.floating_piston.v"
-    initial = {piston_v: -float(sink_speed)} if piston_v in model.states else {}
-    res = model.simulate(duration, initial=initial, output=output, rtol=rtol, atol=atol)
+    res = model.simulate(
+        duration, initial=_touchdown(model, strut, sink_speed, tyre), output=output, rtol=rtol, atol=atol
+    )
     res = _channels(res, strut)
     force = res[f"{strut.name}.flange_b.f"]
     res.add_channel("force", force, "N")

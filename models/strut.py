@@ -21,64 +21,169 @@ from bondsim.components.hydraulic import MeteringPin, OilChamber, Orifice
 from bondsim.components.mechanical import Mass
 from bondsim.components.media import HydraulicOil
 from bondsim.components.thermal import FixedTemperature, HeatTransfer
+from bondsim.components.volumes import WallSpec
 
 from bondsim import Component, Translational
 
+from .params import setting
+
 
 class _Strut(Component):
-    """Shared parts: ports, lower chamber, orifice, primary gas, seals, main stops."""
+    """Shared parts: ports, lower chamber, orifice, primary gas and oil, seals, main stops."""
 
     def __init__(self, name, p, eos, secondary):
+        """``secondary``: False (single stage), True (floating piston) or "support" (the seed's
+        orifice support engaging a secondary chamber behind it)."""
         super().__init__(name)
         self.flange_a = self.port("flange_a", Translational, "cylinder (aircraft side)")
         self.flange_b = self.port("flange_b", Translational, "piston (axle side)")
-        g, oil_p, prim, st = p["geometry"], p["oil"], p["primary"], p["end_stops"]
-        A_h, A_p, stroke = g["hydraulic_area"], g["pneumatic_area"], g["stroke"]
-        oil = HydraulicOil(
+        oil_p = p["oil"]
+        self.oil = HydraulicOil(
             rho0=oil_p["density"],
             bulk_modulus=oil_p["bulk_modulus"],
             expansion=oil_p["expansion"],
             cp=oil_p["specific_heat"],
         )
-        self.lower = self.add(
-            OilChamber(
-                "lower", oil, V0=g["lower_oil_volume"], area=A_h, p_start=prim["pressure"], T_start=prim["temperature"]
+        self.wall_temperature = self.add(FixedTemperature("wall", p["thermal"]["wall_temperature"]))
+        # the stops first: their initial contact modes must be set before the friction's
+        # initial-mode rules read the force the seals would have to hold
+        st = p["end_stops"]
+        self.stops = self.add(
+            EndStop("stops", 0.0, p["geometry"]["stroke"], st["stiffness"], st["damping"], st["penetration"])
+        )
+        self.static_extension = -p["primary"]["pressure"] * p["geometry"]["pneumatic_area"] / st["stiffness"]
+        self.stroke_limit = p["geometry"]["stroke"]
+        self.housing = self.flange_a  # what the primary unit's chambers and stops are fixed to
+        if secondary == "support":
+            self._add_support(p, eos)
+        x0 = self._floating_piston_seat(p) if secondary is True else None
+        self._add_oil_path(p)
+        self._add_primary(p, eos, x0)
+        self._add_seals(p)
+        if secondary is True:
+            self._add_secondary(p, eos, x0)
+
+    def _add_support(self, p, eos):
+        """The seed's second stage: the orifice support carries the primary unit and closes a
+        high-pressure chamber (area A_HP, precharge P_HP) on the cylinder; it rests on its seat
+        until the primary stops' force exceeds P_HP·A_HP plus its seal stiction F_μ3."""
+        sec, sup, st = p["secondary"], p["support"], p["end_stops"]
+        prim_force = p["primary"]["pressure"] * p["geometry"]["pneumatic_area"]
+        x0 = -(sec["pressure"] * sup["area"] - prim_force) / st["stiffness"]  # pressed onto its seat
+        self.secondary = self.add(
+            GasChamber(
+                "secondary",
+                eos,
+                V0=sec["volume"],
+                p0=sec["pressure"],
+                T0=sec["temperature"],
+                walls={"support": WallSpec(sup["area"], +1, x0)},
             )
         )
-        orf = p["orifice"]
+        self.support = self.add(Mass("support", sup["mass"], s_start=x0))
+        self.support_stops = self.add(
+            EndStop("support_stops", 0.0, sup["travel"], st["stiffness"], st["damping"], st["penetration"])
+        )
+        fr = p["friction"]["support"]
+        self.support_friction = self.add(
+            KarnoppFriction(
+                "support_friction",
+                fr["stiction"],
+                fr["coulomb"],
+                fr["viscous"],
+                fr["stribeck_velocity"],
+                stuck=fr["stiction"] > 0,
+                free_range=(0.0, sup["travel"]),
+            )
+        )
+        parts = (self.support_stops, self.support_friction)
+        self.connect(self.flange_a, self.secondary.housing, *[c.flange_a for c in parts])
+        self.connect(self.support.flange, self.secondary.walls["support"].port, *[c.flange_b for c in parts])
+        self.secondary_heat = self.add(HeatTransfer("secondary_heat", sec["heat_conductance"]))
+        self.connect(self.secondary.heat, self.secondary_heat.port_a)
+        self.connect(self.secondary_heat.port_b, self.wall_temperature.port)
+        self.housing = self.support.flange
+        self.static_extension += x0
+        self.stroke_limit += sup["travel"]
+
+    @staticmethod
+    def _floating_piston_seat(p) -> float:
+        """The floating piston's start position [m]: pressed onto its seat by p2 − p1."""
+        return (
+            -(p["secondary"]["pressure"] - p["primary"]["pressure"])
+            * p["floating_piston"]["area"]
+            / p["end_stops"]["stiffness"]
+        )
+
+    def _oil_to_wall(self, name, port, conductance):
+        link = self.add(HeatTransfer(name, conductance))
+        self.connect(port, link.port_a)
+        self.connect(link.port_b, self.wall_temperature.port)
+
+    def _add_oil_path(self, p):
+        """Lower oil chamber and metering-pin orifice (upstream density, enthalpy upwind)."""
+        g, prim, orf = p["geometry"], p["primary"], p["orifice"]
+        self.lower = self.add(
+            OilChamber(
+                "lower",
+                self.oil,
+                V0=g["lower_oil_volume"],
+                area=g["hydraulic_area"],
+                p_start=prim["pressure"],
+                T_start=prim["temperature"],
+            )
+        )
         self.orifice = self.add(
             Orifice(
                 "orifice",
-                MeteringPin.linear(orf["area_extended"], orf["area_compressed"], stroke),
+                MeteringPin.linear(orf["area_extended"], orf["area_compressed"], g["stroke"]),
                 Cd=orf["discharge_coefficient"],
-                rho=oil_p["density"],
-                recoil_area=orf.get("recoil_area"),
+                recoil_area=setting(p, "orifice.recoil_area"),
+                oil=self.oil,
             )
         )
+        self.connect(self.housing, self.lower.housing, self.orifice.stroke_a, self.stops.flange_a)
+        self.connect(self.flange_b, self.lower.wall, self.orifice.stroke_b, self.stops.flange_b)
+        self.connect(self.lower.port_a, self.orifice.port_a)
+        self.connect(self.lower.heat, self.orifice.heat_a)
+        self._oil_to_wall("lower_heat", self.lower.heat, setting(p, "thermal.oil_conductance"))
+
+    def _add_primary(self, p, eos, x0):
+        """Primary gas over its oil; walls: an annulus if A_p > A_h, the floating piston."""
+        g, prim = p["geometry"], p["primary"]
+        A_h, A_p = g["hydraulic_area"], g["pneumatic_area"]
         walls = {}
         if A_p > A_h:
-            walls["annulus"] = (A_p - A_h, +1, 0.0)
-        fp = p.get("floating_piston")
-        if secondary:
-            x0 = -(p["secondary"]["pressure"] - prim["pressure"]) * fp["area"] / st["stiffness"]
-            walls["float"] = (fp["area"], -1, x0)
+            walls["annulus"] = WallSpec(A_p - A_h, +1, 0.0)
+        if x0 is not None:
+            walls["float"] = WallSpec(p["floating_piston"]["area"], -1, x0)
+        oil_volume = setting(p, "primary.oil_volume")
         self.primary = self.add(
             GasChamber(
                 "primary",
                 eos,
-                V0=prim["volume"],
+                V0=prim["volume"] + oil_volume,  # the file's volume is the gas's
                 p0=prim["pressure"],
                 T0=prim["temperature"],
                 liquid=True,
-                liquid_density=oil_p["density"],
+                oil=self.oil,
+                V_liquid0=oil_volume,
+                G_gas_liquid=setting(p, "primary.gas_oil_conductance"),
                 walls=walls,
             )
         )
-        self.wall_temperature = self.add(FixedTemperature("wall", p["thermal"]["wall_temperature"]))
+        if walls:
+            self.connect(self.housing, self.primary.housing)
+        if "annulus" in walls:
+            self.connect(self.flange_b, self.primary.walls["annulus"].port)
+        self.connect(self.orifice.port_b, self.primary.liquid)
+        self.connect(self.orifice.heat_b, self.primary.heat_liquid)
+        self._oil_to_wall("primary_oil_heat", self.primary.heat_liquid, setting(p, "thermal.oil_conductance"))
         self.primary_heat = self.add(HeatTransfer("primary_heat", prim["heat_conductance"]))
-        # the stops first: their initial contact modes must be set before the friction's
-        # initial-mode rules read the force the seals would have to hold
-        self.stops = self.add(EndStop("stops", 0.0, stroke, st["stiffness"], st["damping"], st["penetration"]))
+        self.connect(self.primary.heat, self.primary_heat.port_a)
+        self.connect(self.primary_heat.port_b, self.wall_temperature.port)
+
+    def _add_seals(self, p):
         seals = p["friction"]["seals"]
         self.seals = self.add(
             KarnoppFriction(
@@ -90,86 +195,73 @@ class _Strut(Component):
                 stuck=seals["stiction"] > 0,
             )
         )
-        a, b = self.flange_a, self.flange_b
-        # the primary chamber has a housing port only when it has moving walls
-        # (the floating piston, or an annulus when the pneumatic area exceeds the hydraulic one)
-        self.connect(
-            a,
-            self.lower.housing,
-            self.orifice.stroke_a,
-            self.seals.flange_a,
-            self.stops.flange_a,
-            *([self.primary.housing] if walls else []),
+        self.connect(self.flange_a, self.seals.flange_a)
+        self.connect(self.flange_b, self.seals.flange_b)
+
+    def _add_secondary(self, p, eos, x0):
+        """Secondary gas behind the floating piston, its stops and its seal friction."""
+        sec, fp, st = p["secondary"], p["floating_piston"], p["end_stops"]
+        self.secondary = self.add(
+            GasChamber(
+                "secondary",
+                eos,
+                V0=sec["volume"],
+                p0=sec["pressure"],
+                T0=sec["temperature"],
+                walls={"float": WallSpec(fp["area"], +1, x0)},
+            )
         )
-        self.connect(
-            b,
-            self.lower.wall,
-            self.orifice.stroke_b,
-            self.seals.flange_b,
-            self.stops.flange_b,
-            *([self.primary.walls["annulus"][2]] if "annulus" in walls else []),
+        self.piston = self.add(Mass("floating_piston", fp["mass"], s_start=x0))
+        self.piston_stops = self.add(
+            EndStop("piston_stops", 0.0, fp["travel"], st["stiffness"], st["damping"], st["penetration"])
         )
-        self.connect(self.lower.port_a, self.orifice.port_a)
-        self.connect(self.orifice.port_b, self.primary.liquid)
-        self.connect(self.primary.heat, self.primary_heat.port_a)
-        self.connect(self.primary_heat.port_b, self.wall_temperature.port)
-        if secondary:
-            sec = p["secondary"]
-            self.secondary = self.add(
-                GasChamber(
-                    "secondary",
-                    eos,
-                    V0=sec["volume"],
-                    p0=sec["pressure"],
-                    T0=sec["temperature"],
-                    walls={"float": (fp["area"], +1, x0)},
+        fr = p["friction"]["floating_piston"]
+        piston_parts = []
+        if fr["stiction"] > 0 or fr["viscous"] > 0:  # zero friction: no component, no events
+            # the seal friction acts while the piston is off its stops (on a stop, the stop carries the load)
+            self.piston_friction = self.add(
+                KarnoppFriction(
+                    "piston_friction",
+                    fr["stiction"],
+                    fr["coulomb"],
+                    fr["viscous"],
+                    fr["stribeck_velocity"],
+                    stuck=fr["stiction"] > 0,
+                    free_range=(0.0, fp["travel"]),
                 )
             )
-            self.piston = self.add(Mass("floating_piston", fp["mass"], s_start=x0))
-            self.piston_stops = self.add(
-                EndStop("piston_stops", 0.0, fp["travel"], st["stiffness"], st["damping"], st["penetration"])
-            )
-            fr = p["friction"]["floating_piston"]
-            piston_parts = []
-            if fr["stiction"] > 0 or fr["viscous"] > 0:  # zero friction: no component, no events
-                # the seal friction acts while the piston is off its stops (on a stop, the stop carries the load)
-                self.piston_friction = self.add(
-                    KarnoppFriction(
-                        "piston_friction",
-                        fr["stiction"],
-                        fr["coulomb"],
-                        fr["viscous"],
-                        fr["stribeck_velocity"],
-                        stuck=fr["stiction"] > 0,
-                        free_range=(0.0, fp["travel"]),
-                    )
-                )
-                piston_parts = [self.piston_friction]
-            self.secondary_heat = self.add(HeatTransfer("secondary_heat", sec["heat_conductance"]))
-            self.connect(a, self.secondary.housing, self.piston_stops.flange_a, *[c.flange_a for c in piston_parts])
-            self.connect(
-                self.piston.flange,
-                self.primary.walls["float"][2],
-                self.secondary.walls["float"][2],
-                self.piston_stops.flange_b,
-                *[c.flange_b for c in piston_parts],
-            )
-            self.connect(self.secondary.heat, self.secondary_heat.port_a)
-            self.connect(self.secondary_heat.port_b, self.wall_temperature.port)
-        self.static_extension = -prim["pressure"] * A_p / st["stiffness"]  # resting on the extension stop
+            piston_parts = [self.piston_friction]
+        self.secondary_heat = self.add(HeatTransfer("secondary_heat", sec["heat_conductance"]))
+        self.connect(
+            self.flange_a, self.secondary.housing, self.piston_stops.flange_a, *[c.flange_a for c in piston_parts]
+        )
+        self.connect(
+            self.piston.flange,
+            self.primary.walls["float"].port,
+            self.secondary.walls["float"].port,
+            self.piston_stops.flange_b,
+            *[c.flange_b for c in piston_parts],
+        )
+        self.connect(self.secondary.heat, self.secondary_heat.port_a)
+        self.connect(self.secondary_heat.port_b, self.wall_temperature.port)
 
     def channels(self, prefix):
         """Flat variable names behind the standard result channels."""
         base = f"{prefix}." if prefix else ""
         ch = {
-            "stroke": f"{base}stops.x",
+            "stroke": f"{base}stops.x" if not hasattr(self, "support") else (f"{base}stops.x", f"{base}support_stops.x"),
             "stroke_rate": f"{base}seals.v",
             "force": f"{base}flange_b.f",
             "p_primary": f"{base}primary.p",
             "T_primary": f"{base}primary.T",
             "p_lower": f"{base}lower.p",
+            "T_oil_lower": f"{base}lower.T",
+            "T_oil_primary": f"{base}primary.T_liquid",
         }
-        if hasattr(self, "secondary"):
+        if hasattr(self, "support"):
+            ch.update({"p_secondary": f"{base}secondary.p", "T_secondary": f"{base}secondary.T"})
+            ch["support"] = f"{base}support_stops.x"  # relative to the cylinder
+        elif hasattr(self, "secondary"):
             ch.update(
                 {
                     "p_secondary": f"{base}secondary.p",
@@ -190,6 +282,18 @@ class TwoStageStrut(_Strut):
 
     def __init__(self, name, params, eos="pr"):
         super().__init__(name, params, eos, secondary=True)
+
+
+class SeedTwoStageStrut(_Strut):
+    """The seed paper's two-stage strut (sec. 1, eq. 1): the primary unit (lower oil chamber,
+    metering-pin orifice, primary gas over oil) strokes until its piston reaches its end-stops
+    on the orifice support; then the support, held on its seat by the secondary chamber's
+    P_HP·A_HP and its seal friction F_μ3, engages the secondary chamber (Fig. 4's vertical
+    line).  The main cylinder's friction F_μ2 acts between flange_a and flange_b.
+    Ports: flange_a (cylinder), flange_b (piston)."""
+
+    def __init__(self, name, params, eos="pr"):
+        super().__init__(name, params, eos, secondary="support")
 
 
 class SingleStageStrut(_Strut):

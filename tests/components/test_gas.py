@@ -81,7 +81,7 @@ def test_gas_spring_energy_conserved_20_periods():
     v = res["body.v"]
     periods = np.count_nonzero((v[1:] < 0) & (v[:-1] >= 0))
     assert periods >= 20, periods  # period ≈ 1.83 s
-    m_gas = res.info["params"]["gas.m"]
+    m_gas = res["gas.m"][0]
     E = 0.5 * m * v**2 + m * g * res["body.s"] + m_gas * res["gas.u"]
     KE_max = np.max(0.5 * m * v**2)
     # relative to the energy that sloshes between the forms (u has an arbitrary reference)
@@ -104,7 +104,7 @@ def test_constant_volume_thermal_relaxation(G):
     m_gas = p0 * 1e-3 / (eos.r * T0)
     tau = m_gas * eos.cv0 / G
     res = model.simulate(5 * tau, rtol=1e-10, atol=1e-12, output=201)
-    assert res.info["params"]["gas.m"] == pytest.approx(m_gas, rel=1e-12)
+    assert res["gas.m"][0] == pytest.approx(m_gas, rel=1e-12)
     ref = Tw + (T0 - Tw) * np.exp(-res.t / tau)
     err = np.max(np.abs(res["gas.T"] - ref)) / (T0 - Tw)
     assert err <= 1e-7, err

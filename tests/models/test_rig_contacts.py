@@ -15,9 +15,9 @@ from bondsim.models.rigs import BottomingWarning
 import bondsim as bs
 from bondsim import ParameterError
 
-#: [N] how far a contact force may cross zero at an event row: the root of the
-#: release indicator is located to the solver's tolerance (measured 5e-10 N on 250 kN loads)
-ROOT_TOLERANCE = 1e-6
+#: [N] how far a contact force may cross zero at an event row: the root of a release is
+#: located to rounding in position, 1e-15 m, which a 1e9 N/m stop turns into 1e-6 N (measured 1.1e-6 N)
+ROOT_TOLERANCE = 1e-4
 
 
 def _assert_stops_never_pull(res, prefix="strut"):

@@ -60,6 +60,7 @@ def test_quasi_static_force_is_gas_pressure_times_area_and_secondary_engages_at_
         "friction.floating_piston.stiction": 0.0,
         "friction.floating_piston.coulomb": 0.0,
         "primary.heat_conductance": 0.0,
+        "primary.gas_oil_conductance": 0.0,
         "secondary.heat_conductance": 0.0,
     }
     strut = load_strut("naval_two_stage", eos="ideal", overrides=ov)
@@ -72,9 +73,10 @@ def test_quasi_static_force_is_gas_pressure_times_area_and_secondary_engages_at_
     gamma = 1.4
     V0 = 3.5e-3
     before = (x > 0.05) & (p1 < 14e6)
-    # the oil column is compressible (1.5 GPa): it gives back V_lower·Δp/β of the displaced volume
-    V_lower = 5.0e-3 - A * x[before]
-    V_gas = V0 - A * x[before] + V_lower * (1 - np.exp(-(p1[before] - 2.5e6) / 1.5e9))
+    # all the oil is compressible (1.5 GPa) and tracked by mass: the whole fill (5 L below the
+    # orifice + 0.1 L under the gas, at the precharge) shrinks by e^(−Δp/β) at the gas pressure
+    V_oil0 = 5.0e-3 + 1.0e-4
+    V_gas = V0 - A * x[before] + V_oil0 * (1 - np.exp(-(p1[before] - 2.5e6) / 1.5e9))
     p_adiabatic = 2.5e6 * (V0 / V_gas) ** gamma
     # 1.5 %: the reference ignores the oil's adiabatic heating (eq. 15), which expands it slightly
     assert np.max(np.abs(p1[before] / p_adiabatic - 1)) < 1.5e-2
