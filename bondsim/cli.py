@@ -29,6 +29,7 @@ def main(argv=None):
     st = sub.add_parser("study", help="run a study")
     st.add_argument("which", choices=["eos"], help="eos: every EOS on naval_two_stage (takes minutes)")
     st.add_argument("--out", default="eos-study", help="output folder for figures and tables (default ./eos-study)")
+    st.add_argument("--strut", default="naval_two_stage", help="strut parameter set or TOML path")
     sim = sub.add_parser("simulate", help="run one rig on a strut")
     sim.add_argument("strut", help="strut TOML path or shipped name")
     sim.add_argument(
@@ -91,7 +92,7 @@ def _run(args):
     if args.command == "study":
         from .models.study import run_study
 
-        run_study(args.out)
+        run_study(args.out, args.strut)
         return 0
     if args.command == "simulate":
         from .models.rigs import drop_test, dynamic_test, quasi_static_test
@@ -146,8 +147,8 @@ def _run(args):
             try:
                 for part in key.split("."):
                     node = node[part]
-            except KeyError:
-                continue
+            except KeyError:  # a key this kind of strut does not use (or an optional one left out)
+                node = "-"
             if rule == "str":
                 print(f"  {key:45s} {node!s}")
             else:

@@ -28,7 +28,7 @@ class ContactSide:
 
     label: str
     x: sympy.Symbol
-    v: sympy.Symbol
+    v: sympy.Symbol | None
     limit: sympy.Symbol
     sign: int
     law: sympy.Symbol
@@ -77,7 +77,8 @@ def contact_events(side: ContactSide) -> list[Event]:
     def initial(ctx):
         # starting exactly at touch and closing in (a landing at t = 0): in contact, since a
         # zero-crossing that starts at its zero is never located
-        pen0, closing = penetration(ctx), side.sign * ctx[side.v] > 0.0
+        pen0 = penetration(ctx)
+        closing = side.v is not None and side.sign * ctx[side.v] > 0.0
         is_inside = pen0 > 0.0 or (pen0 == 0.0 and closing)
         pushes = ctx.value_with(law, {inside: 1.0}) > 0.0 or (pen0 == 0.0 and closing)
         ctx.set_mode(inside, 1.0 if is_inside else 0.0)
@@ -112,7 +113,6 @@ class EndStop(Component):
     Variables
     ---------
     x [m]: relative displacement s_b − s_a
-    v [m/s]: relative velocity
     f [N]: contact force on flange_b (positive pushes b in +s)
     f_lower [N]: the lower stop's law while x < x_min (0 outside)
     f_upper [N]: the upper stop's law while x > x_max (0 outside), positive pushing b down
@@ -135,12 +135,13 @@ class EndStop(Component):
         self.flange_a = self.port("flange_a", Translational, "reference body")
         self.flange_b = self.port("flange_b", Translational, "body that meets the stops")
         self.x = self.variable("x", "m", "relative displacement s_b - s_a")
-        self.v = self.variable("v", "m/s", "relative velocity")
         self.f = self.variable("f", "N", "contact force on flange_b")
+        # no velocity variable: it would alias a friction's relative velocity in parallel and
+        # could take its place as the state, so the friction's exact re-stick (v := 0) was lost
         self.lower = ContactSide(
             "lower stop",
             self.x,
-            self.v,
+            None,
             self.x_min,
             -1,
             self.variable("f_lower", "N", "lower-stop law while x < x_min"),
@@ -150,7 +151,7 @@ class EndStop(Component):
         self.upper = ContactSide(
             "upper stop",
             self.x,
-            self.v,
+            None,
             self.x_max,
             +1,
             self.variable("f_upper", "N", "upper-stop law while x > x_max"),
@@ -160,11 +161,11 @@ class EndStop(Component):
 
     def equations(self):
         lower, upper = self.lower, self.upper
+        v = der(self.flange_b.s) - der(self.flange_a.s)
         return [
             sympy.Eq(self.x, self.flange_b.s - self.flange_a.s),
-            sympy.Eq(self.v, der(self.flange_b.s) - der(self.flange_a.s)),
-            lower.law_equation(self.Kb * lower.penetration, self.Db, self.Pd, -self.v),
-            upper.law_equation(self.Kb * upper.penetration, self.Db, self.Pd, self.v),
+            lower.law_equation(self.Kb * lower.penetration, self.Db, self.Pd, -v),
+            upper.law_equation(self.Kb * upper.penetration, self.Db, self.Pd, v),
             sympy.Eq(self.f, lower.force() - upper.force()),
             sympy.Eq(self.flange_b.f, -self.f),
             sympy.Eq(self.flange_a.f, self.f),

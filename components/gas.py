@@ -20,7 +20,7 @@ from bondsim.components.media import HelmholtzEOS, HydraulicOil, make_eos
 from bondsim import Component, Equation, Hydraulic, MediumRangeError, ParameterError, Thermal, der
 from bondsim.symbols import ParamInfo
 
-from .hydraulic import adiabatic_bulk_modulus, oil_temperature
+from .hydraulic import adiabatic_bulk_modulus
 from .volumes import MovingWalls, WallSpec
 
 
@@ -31,8 +31,8 @@ class GasChamber(Component):
     The gas mass m is a state fixed by the initial equations p = p0, T = T0 (so ``params=``
     on p0 or T0 takes effect without recompiling); its start value is the EOS density at
     the declared p0, T0 times the initial gas volume.  With ``liquid=True`` the chamber
-    also holds compressible oil (mass m_liquid and volume V_liquid, tracked as states; its
-    temperature follows from the oil's density law at the chamber pressure).  Gas and oil
+    also holds compressible oil (states V_liquid and T_liquid, eq. 15; its mass
+    m_liquid = ρ(p, T_liquid)·V_liquid, conserved to the integration tolerance).  Gas and oil
     share the pressure, so their volume rates split by their stiffnesses: with K_s the gas's
     adiabatic modulus −v·((∂p/∂v)_T − T·(∂p/∂T)_v²/c_v) and β_s the oil's,
 
@@ -57,8 +57,8 @@ class GasChamber(Component):
     ------
     m [kg]: gas mass
     T [K]: gas temperature
-    m_liquid [kg]: oil mass (with ``liquid``)
     V_liquid [m^3]: oil volume (with ``liquid``)
+    T_liquid [K]: oil temperature (with ``liquid``)
 
     Variables
     ---------
@@ -67,7 +67,7 @@ class GasChamber(Component):
     p [Pa]: pressure
     u [J/kg]: specific internal energy
     s_gas [J/(kg*K)]: specific entropy (EOS reference)
-    T_liquid [K]: oil temperature (with ``liquid``)
+    m_liquid [kg]: oil mass (with ``liquid``)
     rho_liquid [kg/m^3]: oil density (with ``liquid``)
     dpdt [Pa/s]: pressure rate (with ``liquid``)
     Q_gas_liquid [W]: heat from the gas to the oil (with ``liquid``)
@@ -162,11 +162,10 @@ class GasChamber(Component):
         self.liquid = self.port("liquid", Hydraulic, "oil entering the chamber")
         self.heat_liquid = self.port("heat_liquid", Thermal, "heat exchange of the oil")
         V_l = self.parameters["V_liquid0"].value
-        p0, T0 = self.parameters["p0"].value, self.parameters["T0"].value
-        m_l = float(oil.density(p0, T0)) * V_l
-        self.m_liquid = self.variable("m_liquid", "kg", "oil mass", start=m_l, min=0.0, state_priority=1)
+        T0 = self.parameters["T0"].value
+        self.m_liquid = self.variable("m_liquid", "kg", "oil mass", min=0.0)
         self.V_liquid = self.variable("V_liquid", "m^3", "oil volume", start=V_l, min=0.0, state_priority=1)
-        self.T_liquid = self.variable("T_liquid", "K", "oil temperature", start=T0, min=0.0)
+        self.T_liquid = self.variable("T_liquid", "K", "oil temperature", start=T0, min=0.0, state_priority=1)
         self.rho_liquid = self.variable("rho_liquid", "kg/m^3", "oil density", min=0.0)
         self.dpdt = self.variable("dpdt", "Pa/s", "pressure rate")
         self.Q_gas_liquid = self.variable("Q_gas_liquid", "W", "heat from the gas to the oil")
@@ -214,9 +213,14 @@ class GasChamber(Component):
         D0 = self.liquid.m_flow / rho_l + oil_props["alpha"] * Q_l / (rho_l * oil_props["cp"])
         stiff = 1 + K_s * self.V_liquid / (self.V * beta_s)
         return [
-            sympy.Eq(rho_l, self.m_liquid / self.V_liquid),
-            Equation(T_l, oil_temperature(oil, p, rho_l), "oil temperature from its density law", check_units=False),
-            sympy.Eq(der(self.m_liquid), self.liquid.m_flow),
+            Equation(rho_l, oil_props["rho"], "density of the oil medium", check_units=False),
+            sympy.Eq(self.m_liquid, rho_l * self.V_liquid),
+            Equation(
+                self.m_liquid * oil_props["cp"] * der(T_l),
+                Q_l + oil_props["alpha"] * T_l * self.V_liquid * self.dpdt,
+                "oil temperature (eq. 15)",
+                check_units=False,
+            ),
             Equation(
                 self.dpdt * stiff,
                 props["dpdT_v"] * Q_gas / (self.m * props["cv"]) - K_s / self.V * (self.walls.rate() - D0),

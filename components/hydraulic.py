@@ -13,15 +13,6 @@ from bondsim.symbols import ParamInfo
 from .volumes import MovingWalls, WallSpec
 
 
-def oil_temperature(oil: HydraulicOil, p: sympy.Expr, rho: sympy.Expr) -> sympy.Expr:
-    """T [K] at which ``oil`` has density ``rho`` [kg/m³] at ``p`` [Pa]: the density law solved
-    for T (ln ρ is linear in T, so the inverse is explicit and derived from the law itself)."""
-    T = sympy.Dummy("T", positive=True)
-    log_rho = sympy.expand_log(sympy.log(oil.symbolic(p, T)["rho"]), force=True)
-    (solution,) = sympy.solve(sympy.Eq(sympy.log(rho), log_rho), T)
-    return solution
-
-
 def adiabatic_bulk_modulus(oil: HydraulicOil, p: sympy.Expr, T: sympy.Expr, rho: sympy.Expr) -> sympy.Expr:
     """β_s [Pa] with 1/β_s = 1/β_T − α_P²·T/(ρ·c_p): eq. 8 and 15 combined (no heat, no flow)."""
     props = oil.symbolic(p, T)
@@ -36,16 +27,16 @@ def oil_enthalpy_difference(oil: HydraulicOil, p_a, T_a, p_b, T_b, rho: sympy.Ex
 
 
 class OilChamber(Component):
-    """Compressible oil volume tracked by mass, with a moving wall, flow ports and a heat port.
+    """Compressible oil volume with a moving wall, flow ports and a heat port.
 
-    The states are the oil mass m and the pressure p; the temperature follows from the
-    oil's density law at ρ = m/V, so mass is conserved exactly and (p, T, ρ) always obey
-    the law.  Eq. 8 with eq. 15 (heat Q̇ into the oil; a stream entering at another
-    enthalpy brings its enthalpy difference through the heat port, see Orifice):
-
-        dp/dt = β_s·[ṁ/m − (dV/dt)/V + α_P·Q̇/(m·c_p)],   1/β_s = 1/β_T − α_P²·T/(ρ·c_p)
-
-    (with Q̇ = 0 and ṁ = 0 this is the adiabatic compression of the liquid).
+    Pressure (seed eq. 8):  dp/dt = β_T·[ (ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt ]
+    Temperature (eq. 15):   ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt
+    ρ(p, T), β_T, α_P, c_p come from the ``oil`` medium (HydraulicOil).  A stream entering at
+    another enthalpy brings its enthalpy difference through the heat port (see Orifice), so
+    eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  The mass m = ρ·V is
+    reported; (p, T) are the states because the orifice law is driven by pressure differences
+    of a few pascal at creep speed, which a mass state (p from the inverted density law,
+    δp = β·δm/m) would drown in its integration error.
 
     Parameters
     ----------
@@ -54,12 +45,12 @@ class OilChamber(Component):
 
     States
     ------
-    m [kg]: oil mass
     p [Pa]: oil pressure
+    T [K]: oil temperature
 
     Variables
     ---------
-    T [K]: oil temperature
+    m [kg]: oil mass
     V [m^3]: oil volume
     rho [kg/m^3]: oil density
 
@@ -80,46 +71,43 @@ class OilChamber(Component):
         # start values are not parameters, so nothing checked them: validate them like parameters
         p_start = ParamInfo("p_start", 0.0, "Pa", min=0.0).check(p_start, name)
         T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
-        self.T_start = T_start
         self.walls = MovingWalls(self, {} if area is None else {"wall": WallSpec(area, self.direction)})
         if area is not None:
             self.area, self.wall, self.housing = self.walls["wall"].area, self.walls["wall"].port, self.walls.housing
         self.port_a = self.port("port_a", Hydraulic, "flow port")
         self.port_b = self.port("port_b", Hydraulic, "flow port")
         self.heat = self.port("heat", Thermal, "heat exchange")
-        m_start = float(self.oil.density(p_start, T_start)) * self.walls.initial_volume(V0)
-        self.m = self.variable("m", "kg", "oil mass", start=m_start, min=0.0, state_priority=1)
         self.p = self.variable("p", "Pa", "oil pressure", start=p_start, state_priority=1)
-        self.T = self.variable("T", "K", "oil temperature", start=T_start, min=0.0)
+        self.T = self.variable("T", "K", "oil temperature", start=T_start, min=0.0, state_priority=1)
+        self.m = self.variable("m", "kg", "oil mass", min=0.0)
         self.V = self.variable("V", "m^3", "oil volume", min=0.0)
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
 
     def equations(self):
         props = self.oil.symbolic(self.p, self.T)
-        beta_s = adiabatic_bulk_modulus(self.oil, self.p, self.T, self.rho)
+        beta, alpha, cp = props["beta"], props["alpha"], props["cp"]
         m_flow = self.port_a.m_flow + self.port_b.m_flow
-        rate = beta_s * (
-            m_flow / self.m - self.walls.rate() / self.V + props["alpha"] * self.heat.Q_flow / (self.m * props["cp"])
-        )
+        dVdt = self.walls.rate()
         return self.walls.force_equations(self.p) + [
             sympy.Eq(self.V, self.walls.volume(self.V0)),
-            sympy.Eq(self.rho, self.m / self.V),
+            Equation(self.rho, props["rho"], "density of the oil medium", check_units=False),
+            sympy.Eq(self.m, self.rho * self.V),
             Equation(
-                self.T,
-                oil_temperature(self.oil, self.p, self.rho),
-                "oil temperature from its density law",
+                der(self.p),
+                beta * ((m_flow - self.rho * dVdt) / (self.rho * self.V) + alpha * der(self.T)),
+                "pressure dynamics (eq. 8)",
                 check_units=False,
             ),
-            sympy.Eq(der(self.m), m_flow),
-            Equation(der(self.p), rate, "pressure dynamics (eq. 8 with eq. 15)", check_units=False),
+            Equation(
+                self.rho * self.V * cp * der(self.T),
+                self.heat.Q_flow + alpha * self.T * self.V * der(self.p),
+                "temperature dynamics (eq. 15)",
+                check_units=False,
+            ),
             sympy.Eq(self.port_a.p, self.p),
             sympy.Eq(self.port_b.p, self.p),
             sympy.Eq(self.heat.T, self.T),
         ]
-
-    def initial_equations(self):
-        # the mass follows from the start state (p_start, T_start) whatever V0 is given by params=
-        return [Equation(self.T, sympy.Float(self.T_start), "start temperature [K]", check_units=False)]
 
 
 class MeteringPin:
@@ -176,7 +164,7 @@ class Orifice(Component):
     smooth (finite Jacobian) and within (Δp_t/Δp)²/4 of eq. 44 for |Δp| ≫ Δp_t.
     With ``recoil_area`` the flow from b to a (the strut's extension) passes a
     recoil path of that area only: a flapper (check) valve closes the rest, so
-    A_flow = A_recoil + (A − A_recoil)·w(Δp) with the smooth check_valve_weight w.
+    A_flow = A_recoil + (A − A_recoil)·w(Δp) with the smooth check_valve_weight w over valve_dp.
 
     With an ``oil`` medium the density is the upstream oil's, ρ(p_u, T_u), read through the
     thermal ports heat_a and heat_b (connected to the two oil volumes' heat ports), and the
@@ -194,6 +182,8 @@ class Orifice(Component):
     A_comp [m^2]: area at full stroke (linear pin)
     stroke [m]: metering-pin length (linear pin)
     recoil_area [m^2]: flow area from b to a (with ``recoil_area``)
+    valve_dp [Pa]: pressure drop over which the check valve opens (with ``recoil_area``; the
+        default 0.1 MPa keeps the conductance smooth at creep speed, where Δp is a few pascal)
 
     Variables
     ---------
@@ -215,7 +205,7 @@ class Orifice(Component):
     heat_b (Thermal): the oil at port_b (with ``oil``)
     """
 
-    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3, recoil_area=None, oil=None):
+    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3, recoil_area=None, oil=None, valve_dp=1e5):
         super().__init__(name)
         self.pin = pin or MeteringPin.constant(1e-5)
         self.oil = oil
@@ -239,6 +229,7 @@ class Orifice(Component):
         self.recoil_area = None
         if recoil_area is not None:
             self.recoil_area = self.parameter("recoil_area", recoil_area, "m^2", "flow area from b to a", positive=True)
+            self.valve_dp = self.parameter("valve_dp", valve_dp, "Pa", "check-valve transition pressure", positive=True)
         kind, data = self.pin.kind, self.pin.data
         if kind == "constant":
             self.A0 = self.parameter("A0", data[0], "m^2", "flow area", positive=True)
@@ -264,7 +255,7 @@ class Orifice(Component):
         """Area open to the flow [m²]: the pin's, or the recoil path's in reverse flow."""
         if self.recoil_area is None:
             return self.A
-        return self.recoil_area + (self.A - self.recoil_area) * check_valve_weight(self.dp, self.dp_transition)
+        return self.recoil_area + (self.A - self.recoil_area) * check_valve_weight(self.dp, self.valve_dp)
 
     def equations(self):
         eqs = []

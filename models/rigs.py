@@ -180,15 +180,13 @@ def _add_ground(system, strut, tyre, sink_speed, g):
 def _touchdown(model, strut, sink_speed, tyre) -> dict:
     """Start values at touchdown: the whole strut, floating piston included, moves at the sink
     speed; on rigid ground the piston is stopped, so the stroke rate is the sink speed.  Index
-    reduction may keep a relative velocity (seals, stops, piston friction) as the state instead
+    reduction may keep a relative velocity (seals, piston friction) as the state instead
     of a mass's, so each candidate that is a state gets its value."""
     rate = 0.0 if tyre is not None else float(sink_speed)
     values = {
         "floating_piston.v": -float(sink_speed),
         "piston_friction.v": 0.0,
-        "piston_stops.v": 0.0,
         "seals.v": rate,
-        "stops.v": rate,
     }
     return {f"{strut.name}.{k}": v for k, v in values.items() if f"{strut.name}.{k}" in model.states}
 

@@ -249,7 +249,9 @@ class _Strut(Component):
         """Flat variable names behind the standard result channels."""
         base = f"{prefix}." if prefix else ""
         ch = {
-            "stroke": f"{base}stops.x" if not hasattr(self, "support") else (f"{base}stops.x", f"{base}support_stops.x"),
+            "stroke": f"{base}stops.x"
+            if not hasattr(self, "support")
+            else (f"{base}stops.x", f"{base}support_stops.x"),
             "stroke_rate": f"{base}seals.v",
             "force": f"{base}flange_b.f",
             "p_primary": f"{base}primary.p",

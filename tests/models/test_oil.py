@@ -1,5 +1,5 @@
 """One oil medium everywhere: every oil volume of the strut is compressible by HydraulicOil's
-law and tracked by mass; the orifice takes the upstream density; the gas mass is a state fixed
+law; the orifice takes the upstream density; the gas mass is a state fixed
 by the precharge (initial equations)."""
 
 from __future__ import annotations
@@ -19,12 +19,15 @@ def drop():
     return drop_test(load_strut("naval_two_stage", eos="ideal"))
 
 
-def test_oil_mass_is_conserved_by_construction(drop):
+def test_oil_mass_is_conserved_to_the_integration_tolerance(drop):
+    # (p, T) are the oil states (see OilChamber: a mass state was ill-conditioned), so the mass
+    # m = ρ(p, T)·V is conserved to the solver's tolerance (rtol 1e-6), measured 9e-8
     m = drop["strut.lower.m"] + drop["strut.primary.m_liquid"]
-    assert np.max(np.abs(m / m[0] - 1)) <= 1e-9
+    assert np.max(np.abs(m / m[0] - 1)) <= 1e-6
     # the fill: 5 L below the orifice and 0.1 L under the gas, at the precharge state
+    # (the strut starts on its extension stop, 25 um below x = 0: the lower chamber is A·25 um larger)
     rho0 = HydraulicOil().density(2.5e6, 293.15)
-    assert m[0] == pytest.approx(rho0 * (5.0e-3 + 1.0e-4), rel=1e-12)
+    assert m[0] == pytest.approx(rho0 * (5.0e-3 + 0.01 * 2.5e-5 + 1.0e-4), rel=1e-9)
     # oil really flowed: most of the stroke's volume passed the orifice
     assert np.max(drop["strut.primary.m_liquid"]) > 0.5 * rho0 * 0.01 * drop.info["max_stroke"]
 
@@ -59,7 +62,7 @@ def test_gas_over_oil_shares_its_pressure_and_splits_the_volume_by_stiffness():
     assert V[-1] + V_l[-1] == pytest.approx(1e-3 - 1e-4, rel=1e-10)  # the walls' volume
     gamma = 1.4
     assert np.allclose(p * V**gamma, p[0] * V[0] ** gamma, rtol=1e-7)
-    assert np.allclose(res["gas.m_liquid"], res["gas.m_liquid"][0], rtol=1e-12)
+    assert np.allclose(res["gas.m_liquid"], res["gas.m_liquid"][0], rtol=1e-9)
     assert np.allclose(res["gas.rho_liquid"], oil.density(p, res["gas.T_liquid"]), rtol=1e-10)
     # the oil took its share: Δp/β_s ≈ 1.8 MPa / 0.2 GPa ≈ 0.9 % of its volume
     assert V_l[-1] < V_l[0] * (1 - 0.005)

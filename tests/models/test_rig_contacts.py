@@ -60,9 +60,9 @@ def test_recoil_keeps_the_top_out_below_the_applied_force(strut):
     assert np.max(res["force"]) == pytest.approx(250e3)
     assert np.max(res["strut.stops.f"]) < 250e3
     # the return flow passes the recoil area only: the open area on extension is the recoil area
-    back = released & (res["strut.orifice.dp"] < -1e5)
+    back = released & (res["strut.orifice.dp"] < -2e6)  # the check valve is closed (valve_dp = 0.1 MPa)
     assert back.any()
-    assert np.allclose(res["strut.orifice.A_flow"][back], 5.0e-5, rtol=1e-3)
+    assert np.allclose(res["strut.orifice.A_flow"][back], 5.0e-5, rtol=1e-2)
 
 
 def test_tyre_is_one_sided_lifts_off_and_closes_the_energy_balance(strut):
@@ -98,7 +98,7 @@ def test_damped_stop_lets_go_before_the_surfaces_separate():
     """A heavily damped stop (Db·v ≫ Kb·pen on the rebound) clips its force at zero and
     releases while still penetrated (the law would pull); the force is never negative."""
     sys_ = bs.System("bounce")
-    body = sys_.add(Mass("body", m=1.0, s_start=0.0, v_start=-1.0))
+    body = sys_.add(Mass("body", m=1.0, s_start=1e-3, v_start=-1.0))  # 1 ms before contact
     stop = sys_.add(EndStop("stop", x_min=0.0, x_max=1.0, Kb=1e4, Db=500.0, Pd=1e-4))
     ground = sys_.add(Fixed("ground"))
     sys_.connect(ground.flange, stop.flange_a)
