@@ -205,8 +205,8 @@ def cmd_info(args: argparse.Namespace) -> int:
         try:
             for part in key.split("."):
                 node = node[part]
-        except KeyError:
-            continue
+        except KeyError:  # a key this kind of strut does not use (or an optional one left out)
+            node = "-"
         if rule == "str":
             print(f"  {key:45s} {node!s}")
         else:

@@ -10,20 +10,57 @@ from bondsim import Component, Equation, Hydraulic, ParameterError, Thermal, Tra
 from bondsim.signals import table as _table
 from bondsim.symbols import ParamInfo
 
+from .volumes import MovingWalls, WallSpec
+
+
+def adiabatic_bulk_modulus(oil: HydraulicOil, p: sympy.Expr, T: sympy.Expr, rho: sympy.Expr) -> sympy.Expr:
+    """β_s [Pa] with 1/β_s = 1/β_T − α_P²·T/(ρ·c_p): eq. 8 and 15 combined (no heat, no flow)."""
+    props = oil.symbolic(p, T)
+    return 1 / (1 / props["beta"] - props["alpha"] ** 2 * T / (rho * props["cp"]))
+
+
+def oil_enthalpy_difference(oil: HydraulicOil, p_a, T_a, p_b, T_b, rho: sympy.Expr) -> sympy.Expr:
+    """h(p_a, T_a) − h(p_b, T_b) [J/kg] from dh = c_p dT + (1 − α_P T) dp/ρ (eq. 11), to first
+    order about the upstream state (density ``rho``)."""
+    props = oil.symbolic(p_a, T_a)
+    return props["cp"] * (T_a - T_b) + (1 - props["alpha"] * T_a) * (p_a - p_b) / rho
+
 
 class OilChamber(Component):
-    """Compressible liquid volume with moving wall, flow ports and a heat port.
+    """Compressible oil volume with a moving wall, flow ports and a heat port.
 
     Pressure (seed eq. 8):  dp/dt = β_T·[ (ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt ]
-    Temperature (eq. 15, inflow at the chamber temperature):
-        ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt
-    ρ(p, T), β_T, α_P, c_p come from the ``oil`` medium (HydraulicOil).
+    Temperature (eq. 15):   ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt
+    ρ(p, T), β_T, α_P, c_p come from the ``oil`` medium (HydraulicOil).  A stream entering at
+    another enthalpy brings its enthalpy difference through the heat port (see Orifice), so
+    eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  The mass m = ρ·V is
+    reported; (p, T) are the states because the orifice law is driven by pressure differences
+    of a few pascal at creep speed, which a mass state (p from the inverted density law,
+    δp = β·δm/m) would drown in its integration error.
 
-    Parameters: V0 [m³] volume with the wall at s = 0; area [m²] wall area
-    (optional); direction (+1: +s compresses); p_start [Pa]; T_start [K].
-    States: p [Pa], T [K].  Variables: V [m³], rho [kg/m³].
-    Ports: port_a, port_b (hydraulic), wall and housing (translational, with area;
-    V = V0 − A·(wall.s − housing.s)), heat (thermal).
+    Parameters
+    ----------
+    V0 [m^3]: oil volume with the wall at s = 0
+    area [m^2]: wall area (with ``area``)
+
+    States
+    ------
+    p [Pa]: oil pressure
+    T [K]: oil temperature
+
+    Variables
+    ---------
+    m [kg]: oil mass
+    V [m^3]: oil volume
+    rho [kg/m^3]: oil density
+
+    Ports
+    -----
+    port_a (Hydraulic): flow port
+    port_b (Hydraulic): flow port
+    wall (Translational): moving wall (with ``area``; +s compresses for direction +1)
+    housing (Translational): chamber body (with ``area``)
+    heat (Thermal): heat exchange
     """
 
     def __init__(self, name, oil=None, V0=1e-3, area=None, direction=1, p_start=1e5, T_start=293.15):
@@ -31,37 +68,30 @@ class OilChamber(Component):
         self.oil = oil or HydraulicOil()
         self.V0 = self.parameter("V0", V0, "m^3", "oil volume with the wall at s = 0", positive=True)
         self.direction = 1 if direction >= 0 else -1
-        # start values are not parameters, so nothing checked them (T_start = -5 K or a nan
-        # pressure only failed inside the solver): validate them like parameters
-        p_start = ParamInfo("p_start", 0.0, "Pa").check(p_start, name)
+        # start values are not parameters, so nothing checked them: validate them like parameters
+        p_start = ParamInfo("p_start", 0.0, "Pa", min=0.0).check(p_start, name)
         T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
+        self.walls = MovingWalls(self, {} if area is None else {"wall": WallSpec(area, self.direction)})
         if area is not None:
-            self.area = self.parameter("area", area, "m^2", "wall area", positive=True)
-            self.wall = self.port("wall", Translational, "moving wall")
-            self.housing = self.port("housing", Translational, "chamber body")
-        self.port_a = self.port("port_a", Hydraulic)
-        self.port_b = self.port("port_b", Hydraulic)
-        self.heat = self.port("heat", Thermal)
+            self.area, self.wall, self.housing = self.walls["wall"].area, self.walls["wall"].port, self.walls.housing
+        self.port_a = self.port("port_a", Hydraulic, "flow port")
+        self.port_b = self.port("port_b", Hydraulic, "flow port")
+        self.heat = self.port("heat", Thermal, "heat exchange")
         self.p = self.variable("p", "Pa", "oil pressure", start=p_start, state_priority=1)
         self.T = self.variable("T", "K", "oil temperature", start=T_start, min=0.0, state_priority=1)
+        self.m = self.variable("m", "kg", "oil mass", min=0.0)
         self.V = self.variable("V", "m^3", "oil volume", min=0.0)
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
 
     def equations(self):
         props = self.oil.symbolic(self.p, self.T)
         beta, alpha, cp = props["beta"], props["alpha"], props["cp"]
-        volume, dVdt, eqs = self.V0, sympy.Integer(0), []
-        if "area" in self.parameters:
-            volume = volume - self.direction * self.area * (self.wall.s - self.housing.s)
-            dVdt = -self.direction * self.area * (der(self.wall.s) - der(self.housing.s))
-            eqs += [
-                sympy.Eq(self.wall.f, self.direction * self.p * self.area),
-                sympy.Eq(self.housing.f, -self.direction * self.p * self.area),
-            ]
         m_flow = self.port_a.m_flow + self.port_b.m_flow
-        return eqs + [
-            sympy.Eq(self.V, volume),
+        dVdt = self.walls.rate()
+        return self.walls.force_equations(self.p) + [
+            sympy.Eq(self.V, self.walls.volume(self.V0)),
             Equation(self.rho, props["rho"], "density of the oil medium", check_units=False),
+            sympy.Eq(self.m, self.rho * self.V),
             Equation(
                 der(self.p),
                 beta * ((m_flow - self.rho * dVdt) / (self.rho * self.V) + alpha * der(self.T)),
@@ -121,54 +151,114 @@ class MeteringPin:
         return self.kind != "constant"
 
 
+def check_valve_weight(dp: sympy.Expr, dp_transition: sympy.Expr) -> sympy.Expr:
+    """Smooth 0…1 weight of a flow direction: ½(1 + Δp/√(Δp² + Δp_t²)) → 1 for Δp ≫ Δp_t,
+    → 0 for −Δp ≫ Δp_t (no event: a flow reversal at rest would chatter)."""
+    return (1 + dp / sympy.sqrt(dp**2 + dp_transition**2)) / 2
+
+
 class Orifice(Component):
     """Turbulent orifice, seed eq. 44: ṁ = c_q·A·sqrt(2ρ|Δp|)·sign(Δp), Δp = p_a − p_b.
 
     Regularised near Δp = 0 as ṁ = c_q·A·sqrt(2ρ)·Δp/(Δp² + Δp_t²)^¼, which is
     smooth (finite Jacobian) and within (Δp_t/Δp)²/4 of eq. 44 for |Δp| ≫ Δp_t.
+    With ``recoil_area`` the flow from b to a (the strut's extension) passes a
+    recoil path of that area only: a flapper (check) valve closes the rest, so
+    A_flow = A_recoil + (A − A_recoil)·w(Δp) with the smooth check_valve_weight w over valve_dp.
 
-    Parameters: Cd [-] discharge coefficient; rho [kg/m³]; dp_transition [Pa];
-    area parameters A_ext, A_comp [m²] and stroke [m] for a linear pin, A0 for constant.
-    Ports: port_a, port_b (hydraulic); stroke_a, stroke_b (translational,
-    force-free position sensing, only when the area depends on stroke: x = s_b − s_a).
-    Variables: m_flow [kg/s] from a to b, dp [Pa], A [m²].
+    With an ``oil`` medium the density is the upstream oil's, ρ(p_u, T_u), read through the
+    thermal ports heat_a and heat_b (connected to the two oil volumes' heat ports), and the
+    stream's enthalpy is carried upwind: the downstream volume receives ṁ·(h_u − h_d)
+    through its heat port, which holds the dissipated power ṁ·Δp/ρ (eq. 15's inflow term).
+    The upstream state is blended with w(Δp), so a reversal at rest generates no event.
+
+    Parameters
+    ----------
+    Cd [1]: discharge coefficient
+    rho [kg/m^3]: liquid density (without an ``oil`` medium)
+    dp_transition [Pa]: laminar transition pressure
+    A0 [m^2]: flow area (constant pin)
+    A_ext [m^2]: area at zero stroke (linear pin)
+    A_comp [m^2]: area at full stroke (linear pin)
+    stroke [m]: metering-pin length (linear pin)
+    recoil_area [m^2]: flow area from b to a (with ``recoil_area``)
+    valve_dp [Pa]: pressure drop over which the check valve opens (with ``recoil_area``; the
+        default 0.1 MPa keeps the conductance smooth at creep speed, where Δp is a few pascal)
+
+    Variables
+    ---------
+    m_flow [kg/s]: mass flow from port_a to port_b
+    dp [Pa]: pressure drop p_a − p_b
+    A [m^2]: metering-pin net area
+    A_flow [m^2]: area open to the flow (A without a recoil path)
+    x [m]: stroke seen by the metering pin (stroke-dependent pins)
+    rho_up [kg/m^3]: upstream density (with ``oil``)
+    enthalpy_flow [W]: ṁ·(h_a − h_b) delivered to the downstream oil (with ``oil``)
+
+    Ports
+    -----
+    port_a (Hydraulic): inlet in compression
+    port_b (Hydraulic): outlet in compression
+    stroke_a (Translational): force-free stroke sensing, cylinder side (stroke-dependent pins)
+    stroke_b (Translational): force-free stroke sensing, piston side (x = s_b − s_a)
+    heat_a (Thermal): the oil at port_a (with ``oil``)
+    heat_b (Thermal): the oil at port_b (with ``oil``)
     """
 
-    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3):
+    def __init__(self, name, pin=None, Cd=0.7, rho=850.0, dp_transition=1e3, recoil_area=None, oil=None, valve_dp=1e5):
         super().__init__(name)
         self.pin = pin or MeteringPin.constant(1e-5)
+        self.oil = oil
         self.Cd = self.parameter("Cd", Cd, "1", "discharge coefficient", positive=True, max=1.0)
-        self.rho = self.parameter("rho", rho, "kg/m^3", "liquid density", positive=True)
-        self.dp_t = self.parameter("dp_transition", dp_transition, "Pa", "laminar transition pressure", positive=True)
-        self.port_a = self.port("port_a", Hydraulic)
-        self.port_b = self.port("port_b", Hydraulic)
+        if oil is None:
+            self.rho = self.parameter("rho", rho, "kg/m^3", "liquid density", positive=True)
+        else:
+            self.heat_a = self.port("heat_a", Thermal, "the oil at port_a")
+            self.heat_b = self.port("heat_b", Thermal, "the oil at port_b")
+            self.rho = self.variable("rho_up", "kg/m^3", "upstream density", min=0.0)
+            self.enthalpy_flow = self.variable("enthalpy_flow", "W", "m_flow (h_a - h_b) to the downstream oil")
+        self.dp_transition = self.parameter(
+            "dp_transition", dp_transition, "Pa", "laminar transition pressure", positive=True
+        )
+        self.port_a = self.port("port_a", Hydraulic, "inlet in compression")
+        self.port_b = self.port("port_b", Hydraulic, "outlet in compression")
         self.m_flow = self.variable("m_flow", "kg/s", "mass flow from port_a to port_b")
         self.dp = self.variable("dp", "Pa", "pressure drop p_a - p_b")
         self.A = self.variable("A", "m^2", "net flow area", min=0.0)
+        self.A_flow = self.variable("A_flow", "m^2", "area open to the flow", min=0.0)
+        self.recoil_area = None
+        if recoil_area is not None:
+            self.recoil_area = self.parameter("recoil_area", recoil_area, "m^2", "flow area from b to a", positive=True)
+            self.valve_dp = self.parameter("valve_dp", valve_dp, "Pa", "check-valve transition pressure", positive=True)
         kind, data = self.pin.kind, self.pin.data
         if kind == "constant":
             self.A0 = self.parameter("A0", data[0], "m^2", "flow area", positive=True)
         else:
-            self.stroke_a = self.port("stroke_a", Translational)
-            self.stroke_b = self.port("stroke_b", Translational)
+            self.stroke_a = self.port("stroke_a", Translational, "stroke sensing, cylinder side")
+            self.stroke_b = self.port("stroke_b", Translational, "stroke sensing, piston side")
             self.x = self.variable("x", "m", "stroke seen by the metering pin")
             if kind == "linear":
                 self.A_ext = self.parameter("A_ext", data[0], "m^2", "area at zero stroke", positive=True)
                 self.A_comp = self.parameter("A_comp", data[1], "m^2", "area at full stroke", positive=True)
-                self.L = self.parameter("stroke", data[2], "m", "metering-pin length", positive=True)
+                self.stroke = self.parameter("stroke", data[2], "m", "metering-pin length", positive=True)
 
     def area_law(self):
         kind, data = self.pin.kind, self.pin.data
         if kind == "constant":
             return self.A0
         if kind == "linear":
-            xi = sympy.Min(sympy.Max(self.x / self.L, 0), 1)
+            xi = sympy.Min(sympy.Max(self.x / self.stroke, 0), 1)
             return self.A_ext + (self.A_comp - self.A_ext) * xi
         return _table(data[0], data[1], "m^2", f"{self.name}_pin_area", arg=self.x, arg_unit="m")
 
+    def flow_area(self) -> sympy.Expr:
+        """Area open to the flow [m²]: the pin's, or the recoil path's in reverse flow."""
+        if self.recoil_area is None:
+            return self.A
+        return self.recoil_area + (self.A - self.recoil_area) * check_valve_weight(self.dp, self.valve_dp)
+
     def equations(self):
         eqs = []
-        area = self.area_law()
         if self.pin.depends_on_stroke:
             eqs += [
                 sympy.Eq(self.x, self.stroke_b.s - self.stroke_a.s),
@@ -176,18 +266,35 @@ class Orifice(Component):
                 sympy.Eq(self.stroke_b.f, 0),
             ]
         eqs += [
-            Equation(self.A, area, "metering-pin area law"),
+            Equation(self.A, self.area_law(), "metering-pin area law"),
             sympy.Eq(self.dp, self.port_a.p - self.port_b.p),
+            Equation(self.A_flow, self.flow_area(), "open flow area"),
             Equation(
                 self.m_flow,
                 self.Cd
-                * self.A
+                * self.A_flow
                 * sympy.sqrt(2 * self.rho)
                 * self.dp
-                / (self.dp**2 + self.dp_t**2) ** sympy.Rational(1, 4),
+                / (self.dp**2 + self.dp_transition**2) ** sympy.Rational(1, 4),
                 "orifice flow (eq. 44, regularised)",
             ),
             sympy.Eq(self.port_a.m_flow, self.m_flow),
             sympy.Eq(self.port_b.m_flow, -self.m_flow),
         ]
-        return eqs
+        return eqs + (self.upwind_equations() if self.oil is not None else [])
+
+    def upwind_equations(self) -> list:
+        """Upstream density and the enthalpy flow, each volume's share by the flow direction."""
+        w = check_valve_weight(self.dp, self.dp_transition)
+        (p_a, T_a), (p_b, T_b) = (self.port_a.p, self.heat_a.T), (self.port_b.p, self.heat_b.T)
+        rho_a, rho_b = self.oil.symbolic(p_a, T_a)["rho"], self.oil.symbolic(p_b, T_b)["rho"]
+        dh = w * oil_enthalpy_difference(self.oil, p_a, T_a, p_b, T_b, rho_a) + (1 - w) * (
+            -oil_enthalpy_difference(self.oil, p_b, T_b, p_a, T_a, rho_b)
+        )
+        return [
+            Equation(self.rho, w * rho_a + (1 - w) * rho_b, "upstream oil density", check_units=False),
+            Equation(self.enthalpy_flow, self.m_flow * dh, "enthalpy carried upwind", check_units=False),
+            # flowing a -> b the stream heats b; flowing b -> a it heats a (through ports: into the orifice)
+            sympy.Eq(self.heat_b.Q_flow, -w * self.enthalpy_flow),
+            sympy.Eq(self.heat_a.Q_flow, -(1 - w) * self.enthalpy_flow),
+        ]

@@ -4,7 +4,7 @@ from .keys import model_values, rig_function, route
 from .params import SCHEMA, load_parameters, load_strut
 from .rigs import drop_test, dynamic_test, quasi_static_test
 from .servicing import servicing_chart, servicing_table
-from .strut import SingleStageStrut, TwoStageStrut
+from .strut import SeedTwoStageStrut, SingleStageStrut, TwoStageStrut
 
 __all__ = [
     "SCHEMA",
@@ -18,6 +18,7 @@ __all__ = [
     "route",
     "servicing_chart",
     "servicing_table",
+    "SeedTwoStageStrut",
     "SingleStageStrut",
     "TwoStageStrut",
 ]

@@ -60,21 +60,23 @@ def test_quasi_static_force_is_gas_pressure_times_area_and_secondary_engages_at_
         "friction.floating_piston.stiction": 0.0,
         "friction.floating_piston.coulomb": 0.0,
         "primary.heat_conductance": 0.0,
+        "primary.gas_oil_conductance": 0.0,
         "secondary.heat_conductance": 0.0,
     }
     strut = load_strut("naval_two_stage", eos="ideal", overrides=ov)
     res = quasi_static_test(strut, duration=60.0, output=300)
     A = 0.0100
-    x, F, p1, p2 = res["stroke"], res["force"], res["p_primary"], res["p_secondary"]
+    x, F, p1 = res["stroke"], res["force"], res["p_primary"]
     sel = (x > 0.02) & (x < 0.43)
     assert np.max(np.abs(F[sel] / (p1[sel] * A) - 1)) < 5e-3
     # independent adiabatic ideal-gas calculation of the primary chamber before engagement
     gamma = 1.4
     V0 = 3.5e-3
     before = (x > 0.05) & (p1 < 14e6)
-    # the oil column is compressible (1.5 GPa): it gives back V_lower·Δp/β of the displaced volume
-    V_lower = 5.0e-3 - A * x[before]
-    V_gas = V0 - A * x[before] + V_lower * (1 - np.exp(-(p1[before] - 2.5e6) / 1.5e9))
+    # all the oil is compressible (1.5 GPa) and tracked by mass: the whole fill (5 L below the
+    # orifice + 0.1 L under the gas, at the precharge) shrinks by e^(−Δp/β) at the gas pressure
+    V_oil0 = 5.0e-3 + 1.0e-4
+    V_gas = V0 - A * x[before] + V_oil0 * (1 - np.exp(-(p1[before] - 2.5e6) / 1.5e9))
     p_adiabatic = 2.5e6 * (V0 / V_gas) ** gamma
     # 1.5 %: the reference ignores the oil's adiabatic heating (eq. 15), which expands it slightly
     assert np.max(np.abs(p1[before] / p_adiabatic - 1)) < 1.5e-2
