@@ -128,7 +128,9 @@ class EndStop(Component):
         self.x_min = self.parameter("x_min", x_min, "m", "lower limit")
         self.x_max = self.parameter("x_max", x_max, "m", "upper limit")
         if not self.parameters["x_min"].value < self.parameters["x_max"].value:
-            raise ParameterError(f"{name}: x_min = {x_min} m must be below x_max = {x_max} m")
+            raise ParameterError(
+                f"{name}: lower limit x_min = {x_min} m is not below the upper limit x_max = {x_max} m"
+            )
         self.Kb = self.parameter("Kb", Kb, "N/m", "contact stiffness", nonnegative=True)
         self.Db = self.parameter("Db", Db, "N*s/m", "contact damping", nonnegative=True)
         self.Pd = self.parameter("Pd", Pd, "m", "penetration for full damping", positive=True)

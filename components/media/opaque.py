@@ -122,11 +122,12 @@ class OpaqueProperties:
             def fdiff(fn, argindex=1):
                 return factory._function(key, suffix + ("T" if argindex == 1 else "v",))(*fn.args)
 
-            def _latex(fn, printer):
+            def _latex(fn, printer, exp=None):
                 marks = "".join("_{" + q + "}" for q in suffix)
                 name = key.replace("_", r"\_")
                 args = ", ".join(printer._print(a) for a in fn.args)
-                return r"\mathrm{" + name + r"}^{\mathrm{eos}}" + marks + "(" + args + ")"
+                text = r"\mathrm{" + name + r"}^{\mathrm{eos}}" + marks + "(" + args + ")"
+                return text if exp is None else r"\left(" + text + r"\right)^{" + exp + "}"  # a power of it
 
             def c_expression():
                 # the symbolic body, for native code (bondsim.codegen.c prints it as a C function)

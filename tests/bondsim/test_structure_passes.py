@@ -281,9 +281,12 @@ def test_stop_without_mass_at_its_node_is_a_structure_error_naming_the_mode():
     with pytest.raises(bs.StructureError) as exc:
         reduce(flatten(stop_chain()))
     assert exc.value.variables == ["der(stop.flange_a.s)"]
-    assert len(exc.value.equations) == 1 and exc.value.equations[0].startswith("stop: stop.f = Piecewise(")
+    # the stop's own equations (its contact-force block since the one-sided EndStop), and only those
+    assert exc.value.equations and all(eq.startswith("stop: ") for eq in exc.value.equations)
     msg = str(exc.value)
-    assert "'-stop.x + stop.x_min > 0' (stop) is false" in msg and "'stop.x - stop.x_max > 0' (stop) is false" in msg
+    # the one-sided EndStop switches by declared contact modes, not by relations, so the message names
+    # the equation block and the variable (the relation texts it quoted before no longer exist)
+    assert "stop" in msg and "der(stop.flange_a.s)" in msg and "divides by zero in some mode" in msg
 
 
 def test_stop_with_a_mass_at_its_node_compiles_and_moves_freely_while_open():

@@ -30,7 +30,19 @@ from bondsim.sweep import BoundModel
 STRUT, EOS = "naval_two_stage", "ideal"
 DROP = {"duration": 0.15, "output": 150}
 CHANNELS = ("stroke", "force", "p_primary", "p_secondary", "T_primary", "T_secondary")
-NUMERIC = [k for k, (_, rule, _) in SCHEMA.items() if rule != "str"]
+
+
+def _in_file(key):
+    node = load_parameters(STRUT)
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+# the numeric keys this parameter file has (the schema also lists other strut kinds' keys, e.g. support.*)
+NUMERIC = [k for k, (_, rule, _) in SCHEMA.items() if rule != "str" and _in_file(k)]
 
 
 def file_value(key):
