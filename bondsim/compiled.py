@@ -198,6 +198,9 @@ class CompiledModel:
 
         - initial: {state (or alias, or component mode) name: value}; other states take their
           declared start, or the value the model's initial equations give them;
+        - start: {state name: value}: start values that replace the declared ones; unlike
+          ``initial`` they do not fix the state where the model's initial equations determine it
+          (there they are the initial solve's first guess);
         - params: {parameter name: value}; inputs: {Input name: number | callable of t |
           (times, values)} for the model's bondsim.signals.Input signals;
         - output: number of output points (default 501) or increasing times in [t_start, t_end];

@@ -150,7 +150,7 @@ class BoundModel:
 
     def simulate(self, t_end: float, *, params: dict | None = None, initial: dict | None = None, **kwargs: Any) -> Any:
         return self.model.simulate(
-            t_end, params={**self.parameters, **(params or {})}, initial={**self.starts, **(initial or {})}, **kwargs
+            t_end, params={**self.parameters, **(params or {})}, start=self.starts, initial=initial or {}, **kwargs
         )
 
     def __getattr__(self, name: str) -> Any:

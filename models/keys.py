@@ -105,8 +105,7 @@ def model_values(root: Component) -> ModelValues:
         comp = stack.pop()
         prefix = comp.path
         parameters.update({_join(prefix, n): float(p.value) for n, p in comp.parameters.items()})
-        if not comp.initial_equations():  # (a component's initial equations fix its states, as in a direct run)
-            starts.update({_join(prefix, n): float(v.start) for n, v in comp.variables.items() if v.start is not None})
+        starts.update({_join(prefix, n): float(v.start) for n, v in comp.variables.items() if v.start is not None})
         structure.append(
             (
                 prefix,

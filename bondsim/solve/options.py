@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, did_you_mean
 from .segment import SolverOptions
 
 SOLVERS = ("auto", "cvode", "ida", "scipy-radau", "scipy-bdf", "scipy-lsoda")
@@ -84,8 +84,31 @@ def _times(output: Any, t_start: float, t_end: float) -> np.ndarray:
     return times
 
 
+#: every option CompiledModel.simulate takes: any other keyword is refused, never ignored
+OPTIONS = (
+    "initial",
+    "start",
+    "params",
+    "inputs",
+    "rtol",
+    "atol",
+    "solver",
+    "output",
+    "t_start",
+    "max_events",
+    "max_step",
+    "max_num_steps",
+    "max_order",
+    "equilibrium",
+    "linear_solver",
+)
+
+
 def parse(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
     """Validate the options of one simulation of ``model``."""
+    for name in kwargs:
+        if name not in OPTIONS:
+            raise ParameterError(f"simulate() has no option {name!r}" + did_you_mean(name, OPTIONS))
     solver, linear = kwargs.get("solver", "auto"), kwargs.get("linear_solver", "auto")
     if solver not in SOLVERS:
         raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")

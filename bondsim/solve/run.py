@@ -47,6 +47,7 @@ class Run:
         self.p = model.parameter_vector(mapping(kwargs.get("params"), "params"))
         self.input_table = model.input_functions(mapping(kwargs.get("inputs"), "inputs"))
         self.initial_given = mapping(kwargs.get("initial"), "initial")
+        self.start_values = mapping(kwargs.get("start"), "start")  # guesses, not fixed like initial=
         self.n_states, self.n_tears = len(model.layout.states), len(model.layout.tears)
         self.tear_names = [s.name for s in model.layout.tears]
         self.stats: dict = {}
@@ -76,7 +77,8 @@ class Run:
         model, t = self.model, self.options.t_start
         initial = dict(self.initial_given)
         mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_names}
-        y, given = model.initial_assignment(initial)
+        y, given = model.initial_assignment({**self.start_values, **initial})
+        given = {name: v for name, v in given.items() if name not in self.start_values or name in initial}
         z, y = initial_modes(self, t, y, mode_overrides)
         if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
             y, chosen = apply_start_rules(self, t, y, z)
