@@ -56,6 +56,8 @@ int CVodeGetRootInfo(void *mem, int *rootsfound);
 int CVodeGetNumRhsEvals(void *mem, long int *nfevals);
 int CVodeGetNumSteps(void *mem, long int *nsteps);
 int CVodeGetNumJacEvals(void *mem, long int *njevals);
+int CVodeGetNumErrTestFails(void *mem, long int *netfails);
+int CVodeGetNumNonlinSolvConvFails(void *mem, long int *nncfails);
 void CVodeFree(void **mem);
 
 #define CV_BDF 2
@@ -128,7 +130,8 @@ static int f_root(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
  * one t_end) until t_end or the first root.  Outputs reached before a root go
  * to t_res/y_res (n_res of them).  Returns 0 at t_end, 2 at a root (t_root,
  * y_root, roots_found[k] = +1/-1 for the indicators that crossed), or the
- * negative CVODE flag (t_root, y_root: where CVODE stopped).  stats: right-hand sides, steps, Jacobians. */
+ * negative CVODE flag (t_root, y_root: where CVODE stopped).  stats: right-hand sides, steps, Jacobians,
+ * error-test failures, nonlinear convergence failures. */
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
                           const double *p, const double *z, double t0, const double *y0, int n_out,
                           const double *t_out, double rtol, double atol, double max_step, long max_steps,
@@ -199,6 +202,8 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
     CVodeGetNumRhsEvals(mem, &stats[0]);
     CVodeGetNumSteps(mem, &stats[1]);
     CVodeGetNumJacEvals(mem, &stats[2]);
+    CVodeGetNumErrTestFails(mem, &stats[3]);
+    CVodeGetNumNonlinSolvConvFails(mem, &stats[4]);
 done:
     if (mem)
         CVodeFree(&mem);

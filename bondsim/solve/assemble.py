@@ -50,6 +50,7 @@ def table(run: Any, track: Track) -> tuple[np.ndarray, list[str], np.ndarray]:
     """Time, the names of every series (variables, then modes) and their values (rows) over all pieces."""
     model = run.model
     names: list[str] = []
+    picks: dict[tuple, np.ndarray] = {}  # key order of an instant's values -> where the table's names are
     blocks = []
     for ts, ys, z in track.pieces:
         if len(ts) == 1:  # event limits: one instant, cheaper in scalar code
@@ -59,12 +60,28 @@ def table(run: Any, track: Track) -> tuple[np.ndarray, list[str], np.ndarray]:
                 values = model.code.outputs(ts, ys.T, run.p, z)
         names = names or list(values)
         block = np.empty((len(names) + len(z), len(ts)))
-        for i, name in enumerate(names):
-            block[i] = values[name]  # broadcasts constants over the piece
+        if len(ts) != 1 or not _fill_instant(block, names, values, picks):
+            for i, name in enumerate(names):
+                block[i] = values[name]  # broadcasts constants over the piece
         block[len(names) :] = z[:, None]
         blocks.append(block)
     t_all = np.concatenate([ts for ts, _, _ in track.pieces])
     return t_all, names + list(model.mode_names), np.concatenate(blocks, axis=1)
+
+
+def _fill_instant(block: np.ndarray, names: list[str], values: dict, picks: dict) -> bool:
+    """The values of one instant into the first column of ``block`` in one vector assignment
+    (a stick-slip run has thousands of such instants); False where they are not all plain numbers."""
+    order = tuple(values)
+    if order not in picks:
+        position = {name: k for k, name in enumerate(order)}
+        picks[order] = np.array([position[name] for name in names], dtype=np.intp)
+    try:
+        column = np.fromiter(values.values(), dtype=float, count=len(order))
+    except (TypeError, ValueError):
+        return False
+    block[: len(names), 0] = column[picks[order]]
+    return True
 
 
 def first_violation(run: Any, names: list[str], columns: np.ndarray) -> tuple[str, int, str] | None:

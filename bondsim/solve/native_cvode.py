@@ -152,7 +152,7 @@ def segment(task: SegmentTask) -> Segment | None:
     t_out = np.ascontiguousarray(task.t_out, dtype=float)
     t_res, y_res, y_root = np.empty(m), np.empty((m, n)), np.empty(n)
     dirs, roots = np.asarray(task.directions, dtype=np.intc), np.zeros(max(nr, 1), dtype=np.intc)
-    n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[3]")
+    n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[5]")
     native, opt = task.native, task.options
     lib = native.lib
     flag = drv.bondsim_cvode_segment(
@@ -187,7 +187,8 @@ def segment(task: SegmentTask) -> Segment | None:
     )
     native.raise_pending()
     k = n_res[0]
-    counts = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2], "c_segments": 1}
+    counts = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2], "netfails": stats[3], "nncfails": stats[4]}
+    counts["c_segments"] = 1
     if flag in _FAILURES:  # the integration itself failed: no point in repeating it elsewhere
         t_stop = float(t_root[0])
         message = f"CVODE failed at t = {t_stop:.9g} s: {_FAILURES[flag]} (flag {flag})"
