@@ -19,6 +19,7 @@ import numpy as np
 from bondsim.components import Damper, Fixed, Mass, Spring
 
 import bondsim as bs
+from bondsim.solve.options import SPARSE_STATES
 
 K, D, M, T_END, N_OUT, RTOL, ATOL, REPEAT = 1e4, 2.0, 1.0, 1.0, 101, 1e-6, 1e-9, 7
 
@@ -77,6 +78,16 @@ def main(n: int) -> None:
     print(
         f"bondsim {t_bondsim * 1e3:.1f} ms, CasADi+CVODES {t_casadi * 1e3:.1f} ms, "
         f"max |Δ last-mass position| {diff:.1e} m"
+    )
+    ours, theirs = res.info["stats"], integrator.stats()
+    linear = "sparse" if len(model.states) >= SPARSE_STATES else "dense"  # linear_solver="auto"
+    print(
+        f"CVODE work   bondsim: {ours['nsteps']} steps, {ours['nfev']} right-hand sides, {ours['njev']} Jacobians, "
+        f"{ours['netfails']} error-test failures ({linear} LU)"
+    )
+    print(
+        f"             CasADi:  {theirs['nsteps']} steps, {theirs['nfevals']} right-hand sides, "
+        f"{theirs['n_call_jacF']} Jacobians, {theirs['netfails']} error-test failures"
     )
     ratio = t_bondsim / t_casadi
     print(f"bondsim / CasADi = {ratio:.2f}  (goal <= 1.5: {'met' if ratio <= 1.5 else 'NOT met'})")
