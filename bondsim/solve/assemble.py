@@ -12,11 +12,13 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any
 
+import cffi
 import numpy as np
 
 from ..errors import SimulationError
 from ..result import EventRecord, Result
 
+_FFI = cffi.FFI()  # only to pass numpy buffers to the compiled library (C types are shared by every FFI)
 _values_lock = threading.Lock()  # the compiled library evaluates all variables into one shared buffer
 
 
@@ -48,6 +50,9 @@ class Track:
 
 def table(run: Any, track: Track) -> tuple[np.ndarray, list[str], np.ndarray]:
     """Time, the names of every series (variables, then modes) and their values (rows) over all pieces."""
+    native = run.model.code.native
+    if native is not None:
+        return _native_table(run, track, native)
     model = run.model
     names: list[str] = []
     picks: dict[tuple, np.ndarray] = {}  # key order of an instant's values -> where the table's names are
@@ -67,6 +72,26 @@ def table(run: Any, track: Track) -> tuple[np.ndarray, list[str], np.ndarray]:
         blocks.append(block)
     t_all = np.concatenate([ts for ts, _, _ in track.pieces])
     return t_all, names + list(model.mode_names), np.concatenate(blocks, axis=1)
+
+
+def _native_table(run: Any, track: Track, native: Any) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """The table from the compiled library's ``values``, one C call per instant into the table's own
+    rows (a stick-slip run has thousands of one-instant pieces; a chain hundreds of variables)."""
+    ffi = _FFI
+    fb, D = ffi.from_buffer, ffi.typeof("double[]")
+    names, modes = list(native.output_names), run.model.mode_names
+    t_all = np.concatenate([ts for ts, _, _ in track.pieces])
+    rows = np.empty((len(t_all), len(names) + len(modes)))
+    f_values, p = native.lib.values, fb(D, run.p)
+    start = 0
+    for ts, ys, z in track.pieces:
+        zp = fb(D, np.ascontiguousarray(z, dtype=float))
+        for k in range(len(ts)):
+            f_values(float(ts[k]), fb(D, ys[k]), p, zp, fb(D, rows[start + k]))
+        rows[start : start + len(ts), len(names) :] = z
+        start += len(ts)
+    native.raise_pending()
+    return t_all, names + list(modes), rows.T
 
 
 def _fill_instant(block: np.ndarray, names: list[str], values: dict, picks: dict) -> bool:
