@@ -18,6 +18,7 @@ import re
 import tempfile
 import threading
 import warnings
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -138,6 +139,22 @@ def _build_driver():
     return _driver
 
 
+# compiled library -> its function pointers and Jacobian pattern as C arguments (forgotten with the library)
+_static_args: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _model_arguments(ffi, native) -> tuple:
+    """(rhs, jacobian, indicators, nnz, colptr, rowind) of a compiled library as the driver takes them;
+    built once per library, not once per segment (a stick-slip run has thousands of segments)."""
+    args = _static_args.get(native)
+    if args is None:
+        lib, fb = native.lib, ffi.from_buffer
+        casts = (ffi.cast("void *", lib.rhs), ffi.cast("void *", lib.jacobian), ffi.cast("void *", lib.indicators))
+        pattern = (ffi.cast("int *", fb(native.colptr)), ffi.cast("int *", fb(native.rowind)))
+        args = _static_args[native] = (*casts, len(native.rowind), *pattern)
+    return args
+
+
 def segment(task: SegmentTask) -> Segment | None:
     """One CVODE segment of an ODE in C (see cvode_driver.c); None when the driver
     is unavailable or refuses the input (then scikit-sundae's interface runs it).
@@ -154,12 +171,12 @@ def segment(task: SegmentTask) -> Segment | None:
     dirs, roots = np.asarray(task.directions, dtype=np.intc), np.zeros(max(nr, 1), dtype=np.intc)
     n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[5]")
     native, opt = task.native, task.options
-    lib = native.lib
+    rhs, jac, ind, nnz, colptr, rowind = _model_arguments(ffi, native)
     flag = drv.bondsim_cvode_segment(
         n,
-        ffi.cast("void *", lib.rhs),
-        ffi.cast("void *", lib.jacobian),
-        ffi.cast("void *", lib.indicators),
+        rhs,
+        jac,
+        ind,
         nr,
         ffi.cast("int *", fb(dirs)),
         fb(D, task.p),
@@ -173,9 +190,9 @@ def segment(task: SegmentTask) -> Segment | None:
         float(opt.max_step),
         int(opt.max_num_steps),
         int(opt.max_order or 0),
-        len(native.rowind),
-        ffi.cast("int *", fb(native.colptr)),
-        ffi.cast("int *", fb(native.rowind)),
+        nnz,
+        colptr,
+        rowind,
         int(opt.sparse),
         fb(D, t_res),
         fb(D, y_res),
@@ -196,6 +213,6 @@ def segment(task: SegmentTask) -> Segment | None:
     if flag < 0:
         return None
     if flag == 2:
-        fired = [(i, int(np.sign(d))) for i, d in enumerate(roots[:nr]) if d != 0]
+        fired = [(int(i), 1 if roots[i] > 0 else -1) for i in np.flatnonzero(roots[:nr])]
         return Segment(t_res[:k], y_res[:k], fired, float(t_root[0]), y_root, counts)
     return Segment(t_res[:k], y_res[:k], stats=counts)

@@ -21,7 +21,7 @@ from .equilibrium import equilibrium
 from .events import apply_events, apply_start_rules
 from .initial import consistent_tears, initial_modes, solve_initial_equations
 from .options import RunOptions, mapping, parse
-from .segment import Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
+from .segment import BoundFunctions, Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
 
 
 def integrate_segment(task: SegmentTask, solver: str) -> Segment:
@@ -131,7 +131,7 @@ class Run:
             t,
             y,
             t_out,
-            lib.bind(self.p, z),
+            BoundFunctions(lib.bind, self.p, z),
             self.n_states,
             self.model.event_directions,
             opt.solver_options,

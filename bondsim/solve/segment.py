@@ -9,6 +9,7 @@ it reached, so the run can hand the user a partial Result.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,6 +33,30 @@ class SolverOptions:
     sparse: bool = False
 
 
+class BoundFunctions(Mapping):
+    """A model's solver-facing callables with p and z bound (``bind(p, z)`` of the generated or
+    compiled code), bound on first use: the C CVODE driver calls the library itself and never
+    needs them, and a stick-slip run starts thousands of segments."""
+
+    def __init__(self, bind: Callable[[Any, Any], dict], p: np.ndarray, z: np.ndarray):
+        self._bind, self._p, self._z = bind, p, z
+        self._fns: dict | None = None
+
+    def _bound(self) -> dict:
+        if self._fns is None:
+            self._fns = self._bind(self._p, self._z)
+        return self._fns
+
+    def __getitem__(self, name: str) -> Callable:
+        return self._bound()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._bound())
+
+    def __len__(self) -> int:
+        return len(self._bound())
+
+
 @dataclass
 class SegmentTask:
     """One smooth segment: start, output times, bound model functions, options.
@@ -46,7 +71,7 @@ class SegmentTask:
     t0: float
     y0: np.ndarray
     t_out: np.ndarray
-    fns: dict
+    fns: Mapping
     n_states: int
     directions: list[int]
     options: SolverOptions
