@@ -14,9 +14,10 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .segment import Segment, SegmentFailed, SegmentTask
+from .segment import Segment, SegmentFailed, SegmentTask, empty_segment
 
 METHODS = {"scipy-radau": "Radau", "scipy-bdf": "BDF", "scipy-lsoda": "LSODA"}
+EVALUATIONS_PER_STEP = 10
 
 
 def integrate(task: SegmentTask, solver: str) -> Segment:
@@ -24,8 +25,13 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
     method = METHODS[solver]
     rhs, jacobian = task.fns["rhs"], task.fns["jacobian"]
     n = task.n
+    budget = _evaluation_budget(task)
+    last = [task.t0, task.y0, 0]  # time, state and count of the latest evaluation
 
     def fun(t, y):
+        last[:] = t, y, last[2] + 1
+        if last[2] > budget:
+            raise _OverBudget
         out = np.empty(n)
         rhs(t, np.ascontiguousarray(y, dtype=float), out)
         return out
@@ -36,7 +42,41 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
         return jj
 
     opt = task.options
-    sol = solve_ivp(
+    try:
+        sol = _solve_ivp(task, method, fun, jac)
+    except _OverBudget:
+        message = (
+            f"{method} failed at t = {last[0]:.9g} s: too much work (more than {budget} right-hand side "
+            f"evaluations, max_num_steps = {opt.max_num_steps} steps per output interval)"
+        )
+        raise SegmentFailed(message, float(last[0]), last[1], empty_segment(n)) from None
+    ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).reshape(n, -1).T
+    stats = {"nfev": int(sol.nfev), "njev": int(sol.njev)}
+    if sol.status < 0:
+        t_fail = float(ts[-1]) if len(ts) else task.t0
+        y_fail = ys[-1] if len(ts) else task.y0
+        raise SegmentFailed(
+            f"{method} failed at t = {t_fail:.9g} s: {sol.message}", t_fail, y_fail, Segment(ts, ys, stats=stats)
+        )
+    if sol.status == 1:
+        return _at_event(task, sol, ts, ys, stats)
+    return Segment(ts, ys, stats=stats)
+
+
+class _OverBudget(Exception):
+    """Raised inside the right-hand side when a segment has used up its evaluations."""
+
+
+def _evaluation_budget(task: SegmentTask) -> int:
+    """Right-hand side evaluations a segment may take: scipy has no step limit, so
+    max_num_steps (steps per output interval) is enforced on the evaluations, at
+    EVALUATIONS_PER_STEP per step (a few Newton iterations of an implicit step)."""
+    return EVALUATIONS_PER_STEP * task.options.max_num_steps * max(1, len(task.t_out))
+
+
+def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable) -> Any:
+    opt = task.options
+    return solve_ivp(
         fun,
         (task.t0, task.t_end),
         task.y0,
@@ -49,17 +89,6 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
         jac=jac,
         max_step=opt.max_step or np.inf,
     )
-    ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).reshape(n, -1).T
-    stats = {"nfev": int(sol.nfev), "njev": int(sol.njev)}
-    if sol.status < 0:
-        t_fail = float(ts[-1]) if len(ts) else task.t0
-        y_fail = ys[-1] if len(ts) else task.y0
-        raise SegmentFailed(
-            f"{method} failed at t = {t_fail:.9g} s: {sol.message}", t_fail, y_fail, Segment(ts, ys, stats=stats)
-        )
-    if sol.status == 1:
-        return _at_event(task, sol, ts, ys, stats)
-    return Segment(ts, ys, stats=stats)
 
 
 def _events(task: SegmentTask) -> list[Callable]:

@@ -12,11 +12,13 @@ a StructureError rather than divided by.
 from __future__ import annotations
 
 import itertools
+import random
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import networkx as nx
+import numpy as np
 import sympy
 
 from ..errors import StructureError
@@ -29,6 +31,7 @@ if TYPE_CHECKING:
 __all__ = ["Assign", "TornBlock", "sort_and_tear"]
 
 MAX_SYMBOLIC_LINEAR_BLOCK = 4
+SINGULARITY_PROBES = 3  # random points at which a linear block's matrix is evaluated
 MAX_CHECKED_MODES = 8  # a coefficient is checked in all 2^8 combinations of at most this many modes
 
 
@@ -59,13 +62,41 @@ def _linear_solution(var: sympy.Symbol, coeff: sympy.Expr, rest: sympy.Expr) -> 
     return -rest / coeff
 
 
+def _numerically_singular(jac: sympy.Matrix) -> bool | None:
+    """Whether the symbolic matrix ``jac`` is singular, judged at random points of its
+    free symbols (an identically singular matrix is singular at every point; a regular
+    one is singular only on a set of measure zero); None if it cannot be evaluated there.
+
+    A symbolic determinant is not an option: with the coefficients of a real-gas
+    equation of state, sympy's fraction-free elimination (cancel at every step) runs
+    for minutes on a 4 x 4 block.
+    """
+    symbols = sorted(jac.free_symbols, key=str)
+    rng = random.Random(len(symbols))  # deterministic: the sequence keys the code cache
+    for _ in range(SINGULARITY_PROBES):
+        point = {x: sympy.Float(rng.uniform(0.5, 2.0)) for x in symbols}
+        try:
+            a = np.array(jac.xreplace(point).evalf(), dtype=complex)
+        except (TypeError, ValueError):
+            continue
+        if not np.all(np.isfinite(a)):
+            continue
+        scale = float(np.prod(np.linalg.norm(a, axis=1)))
+        return bool(scale == 0.0 or abs(np.linalg.det(a)) <= 1e-10 * scale)
+    return None
+
+
 def _solve_linear(residuals: list[sympy.Expr], vars_: list[sympy.Symbol]) -> list[sympy.Expr] | None:
-    """Symbolic solution of residuals linear in vars_, or None if singular."""
+    """Symbolic solution of residuals linear in vars_, or None if singular (or not
+    decidably regular: the block is then torn and solved numerically)."""
     jac = sympy.Matrix([[sympy.diff(r, v) for v in vars_] for r in residuals])
     rest = sympy.Matrix([r.xreplace({v: 0 for v in vars_}) for r in residuals])
-    if jac.det() == 0:
+    if _numerically_singular(jac) is not False:
         return None
-    return list(jac.LUsolve(-rest))
+    try:
+        return list(jac.LUsolve(-rest))
+    except ValueError:  # sympy found a zero pivot after all
+        return None
 
 
 def _solve_torn_linear(torn: TornBlock) -> list[SequenceItem] | None:
