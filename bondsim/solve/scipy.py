@@ -26,7 +26,7 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
     rhs, jacobian = task.fns["rhs"], task.fns["jacobian"]
     n = task.n
     budget = _evaluation_budget(task)
-    last = [task.t0, task.y0, 0]  # time, state and count of the latest evaluation
+    last: list[Any] = [task.t0, task.y0, 0]  # time, state and count of the latest evaluation
 
     def fun(t, y):
         last[:] = t, y, last[2] + 1
