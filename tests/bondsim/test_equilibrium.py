@@ -97,6 +97,6 @@ def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
     # (to 3 %: the equilibrium conditions do not contain the conservation law; the solve follows the dynamics)
     start = model.simulate(1e-6, output=2)
     oil = res["strut.lower.rho"] * res["strut.lower.V"] + res["strut.lower.rho"] * res["strut.primary.V_liquid"]
-    oil0 = start["strut.lower.rho"][0] * start["strut.lower.V"][0]
-    assert start["strut.primary.V_liquid"][0] == 0.0
+    # (since strut physics v2 the primary chamber starts with its own oil, primary.oil_volume)
+    oil0 = start["strut.lower.rho"][0] * (start["strut.lower.V"][0] + start["strut.primary.V_liquid"][0])
     assert oil[0] == pytest.approx(oil0, rel=0.03)
