@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bondsim.errors import BondsimError, SimulationError
+
 from .params import load_strut
 from .rigs import drop_test, dynamic_test, loading_curve, quasi_static_test
 
@@ -57,7 +59,7 @@ def run_study(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     labels = dict(eos_list)
-    results = {}
+    results, failed = {}, {}
     t_start = time.perf_counter()
     workers = workers or max(1, min(os.cpu_count() or 1, 4))
     # longest first (the reference EOS's quasi-static run), so the workers finish together
@@ -68,21 +70,51 @@ def run_study(
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run_case, strut, key, rig, quasi_duration) for key, rig in cases]
         for done, fut in enumerate(as_completed(futures), 1):
-            key, rig, data, info, n_events, seconds = fut.result()
+            case = cases[futures.index(fut)]
+            stamp = f"[{time.perf_counter() - t_start:5.1f} s] {done:2d}/{len(cases)} {labels[case[0]]}, {case[1]}"
+            try:
+                key, rig, data, info, n_events, seconds = fut.result()
+            except BondsimError as exc:  # one failing case is reported; the others still make the study
+                failed[case] = str(exc).splitlines()[0]
+                progress(f"{stamp}: FAILED ({failed[case]})")
+                continue
             results[key, rig] = (data, info)
-            progress(
-                f"[{time.perf_counter() - t_start:5.1f} s] {done:2d}/{len(cases)} {labels[key]}, {rig}: "
-                f"{seconds:.1f} s, {n_events} events"
+            progress(f"{stamp}: {seconds:.1f} s, {n_events} events")
+    # an EOS whose quasi-static run failed keeps its dynamic and drop results ("failed" in its F_qs cells)
+    complete = [(k, label) for k, label in eos_list if (k, "dynamic") in results and (k, "drop") in results]
+    if not complete:
+        raise SimulationError(f"every equation of state failed at least one rig: {failed}", None, [])
+    if failed:
+        progress(f"failed cases (shown as 'failed' in the table): {sorted(f'{labels[k]} {r}' for k, r in failed)}")
+    rows = _rows(results, complete)
+    _write_table(rows, out)
+    _plot(
+        {
+            key: (
+                label,
+                results.get((key, "quasi-static"), (None,))[0],
+                results[key, "dynamic"][0],
+                results[key, "drop"],
             )
+            for key, label in complete
+        },
+        out,
+    )
+    progress(f"[{time.perf_counter() - t_start:5.1f} s] done: {out}/")
+    return rows
+
+
+def _rows(results, eos_list):
+    """One table row per equation of state (all three rigs ran), with deviations from Span if present."""
     rows = []
     for key, label in eos_list:
-        qs, _ = results[key, "quasi-static"]
+        qs = results.get((key, "quasi-static"), (None,))[0]
         dyn, _ = results[key, "dynamic"]
         drop, drop_info = results[key, "drop"]
         row = {"eos": label}
-        loading = loading_curve(qs["stroke"], qs["force"])
+        loading = None if qs is None else loading_curve(qs["stroke"], qs["force"])
         for x in (0.30, 0.40, 0.44):
-            row[f"F_qs@{x:.2f}m [kN]"] = float(np.interp(x, *loading)) / 1e3
+            row[f"F_qs@{x:.2f}m [kN]"] = "failed" if loading is None else float(np.interp(x, *loading)) / 1e3
         row["dyn max stroke [m]"] = float(np.max(dyn["stroke"]))
         row["drop max stroke [m]"] = drop_info["max_stroke"]
         row["drop max force [kN]"] = drop_info["max_force"] / 1e3
@@ -98,17 +130,10 @@ def run_study(
     ref = rows[-1] if eos_list[-1][0] == "span" else None
     if ref is not None:
         for row in rows:
-            row["F_qs@0.44 vs Span [%]"] = 100 * (row["F_qs@0.44m [kN]"] / ref["F_qs@0.44m [kN]"] - 1)
+            f_row, f_ref = row["F_qs@0.44m [kN]"], ref["F_qs@0.44m [kN]"]
+            failed = isinstance(f_row, str) or isinstance(f_ref, str)
+            row["F_qs@0.44 vs Span [%]"] = "failed" if failed else 100 * (f_row / f_ref - 1)
             row["drop stroke vs Span [%]"] = 100 * (row["drop max stroke [m]"] / ref["drop max stroke [m]"] - 1)
-    _write_table(rows, out)
-    _plot(
-        {
-            key: (label, results[key, "quasi-static"][0], results[key, "dynamic"][0], results[key, "drop"])
-            for key, label in eos_list
-        },
-        out,
-    )
-    progress(f"[{time.perf_counter() - t_start:5.1f} s] done: {out}/")
     return rows
 
 
@@ -147,7 +172,8 @@ def _plot(curves, out):
         ax.grid(True, alpha=0.3)
         axes[name] = (fig, ax)
     for label, qs, dyn, (drop, drop_info) in curves.values():
-        axes["fig4_force_stroke.png"][1].plot(qs["stroke"], qs["force"] / 1e3, label=label)
+        if qs is not None:
+            axes["fig4_force_stroke.png"][1].plot(qs["stroke"], qs["force"] / 1e3, label=label)
         axes["fig6_stroke.png"][1].plot(dyn["t"], dyn["stroke"], label=label)
         axes["fig7_stroke_rate.png"][1].plot(dyn["t"], dyn["stroke_rate"], label=label)
         # the compression stroke (touchdown to maximum stroke): the load-stroke curve of a drop test

@@ -117,6 +117,9 @@ class SegmentFailed(Exception):
         super().__init__(message)
         self.t, self.y, self.partial = t, np.asarray(y, dtype=float), partial
 
+    def __reduce__(self) -> tuple:  # (picklable with its fields: worker processes send errors back)
+        return type(self), (str(self), self.t, self.y, self.partial)
+
 
 def empty_segment(n: int) -> Segment:
     return Segment(np.zeros(0), np.zeros((0, n)))

@@ -187,6 +187,6 @@ if __name__ == "__main__":
 
     if sys.argv[1:2] != ["--update"]:
         sys.exit("usage: python tests/docs/snippets.py --update FILE...")
-    for name in sys.argv[2:]:
+    for path in [Path(name).resolve() for name in sys.argv[2:]]:  # (before leaving the current folder)
         with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
-            _update(Path(name).resolve(), Path(tmp))
+            _update(path, Path(tmp))
