@@ -83,7 +83,7 @@ def register_derivatives(functions: dict, atoms: Iterable[sympy.Basic]) -> None:
     for atom in atoms:
         for i in range(1, len(atom.args) + 1):
             try:
-                d = atom.fdiff(i)  # type: ignore[attr-defined]
+                d = atom.fdiff(i)
             except (TypeError, ValueError, IndexError, AttributeError, sympy.ArgumentIndexError):
                 continue
             for g in d.atoms(sympy.Function):

@@ -115,10 +115,12 @@ class Run:
                     result=assemble.result(self, track),
                     stats=self.stats,
                 )
-            track.add(seg.t_event, seg.y_event[None, :], z)  # left limit at the event
-            z, y, records = apply_events(self, seg.t_event, seg.y_event, z, seg.fired)
+            t_event, y_event = seg.t_event, seg.y_event
+            assert t_event is not None and y_event is not None  # a segment that fired has stopped at its event
+            track.add(t_event, y_event[None, :], z)  # left limit at the event
+            z, y, records = apply_events(self, t_event, y_event, z, seg.fired)
             track.events.extend(records)
-            t, y = seg.t_event, consistent_tears(self, seg.t_event, y, z)
+            t, y = t_event, consistent_tears(self, t_event, y, z)
             track.add(t, y[None, :], z)
             if t >= opt.t_end:
                 return

@@ -100,7 +100,7 @@ def _events(task: SegmentTask) -> list[Callable]:
             indicators(t, np.ascontiguousarray(y, dtype=float), g)
             return g[k]
 
-        event.terminal, event.direction = True, direction
+        event.terminal, event.direction = True, direction  # type: ignore[attr-defined]
         events.append(event)
     return events
 

@@ -39,8 +39,8 @@ def _options(task: SegmentTask, with_yp: bool) -> dict:
             indicators(t, y, ev)
 
         eventsfn = events_ida if with_yp else events_cvode
-        eventsfn.terminal = [True] * task.n_indicators
-        eventsfn.direction = list(task.directions)
+        eventsfn.terminal = [True] * task.n_indicators  # type: ignore[union-attr]
+        eventsfn.direction = list(task.directions)  # type: ignore[union-attr]
         opts.update(eventsfn=eventsfn, num_events=task.n_indicators)
     return opts
 

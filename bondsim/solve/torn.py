@@ -96,5 +96,6 @@ def expand(segment: Segment, ode: TornODE) -> Segment:
     y = np.array([ode.full(t, x) for t, x in zip(segment.t, segment.y, strict=True)]).reshape(
         len(segment.t), len(ode.y)
     )
-    y_event = None if segment.y_event is None else ode.full(float(segment.t_event), segment.y_event)
+    t_event, y_at_event = segment.t_event, segment.y_event
+    y_event = None if t_event is None or y_at_event is None else ode.full(float(t_event), y_at_event)
     return Segment(segment.t, y, segment.fired, segment.t_event, y_event, segment.stats, segment.messages)
