@@ -148,9 +148,8 @@ def _model_arguments(ffi, native) -> tuple:
 
 
 def segment(task: SegmentTask) -> Segment | None:
-    """One CVODE segment of an ODE in C (see cvode_driver.c); None when the driver
-    is unavailable or refuses the input (then scikit-sundae's interface runs it).
-    Raises SegmentFailed where CVODE fails."""
+    """One CVODE segment of an ODE in C (cvode_driver.c); None when the driver is unavailable or
+    refuses the input (scikit-sundae's interface runs it then); SegmentFailed where CVODE fails."""
     driver = cvode_driver()
     if driver is None or task.native is None:
         return None
