@@ -73,7 +73,6 @@ def test_oil_chamber_refuses_a_negative_start_pressure():
         OilChamber("oil", p_start=-1e5)
 
 
-@pytest.mark.xfail(reason="needs initial-equation solve from the solve branch", strict=False)
 def test_gas_precharge_through_params_takes_effect_without_recompiling():
     sys_ = bs.System("charge")
     sys_.add(GasChamber("gas", eos=IdealGas(), V0=1e-3, p0=1e6))
