@@ -347,9 +347,9 @@ SHORT_DROP = ["--set", "rig.duration=0.15", "--set", "rig.output=150"]
 
 
 @pytest.mark.xfail(
-    reason="since strut physics v2 a worker's row differs from the direct call by ~1e-8 "
-    "relative (the 1e-12 promise holds in process; open in issue 12)",
-    strict=True,
+    reason="since strut physics v2 a worker's row can differ from the direct call by ~1e-8 relative "
+    "(seen in a warm environment, not in a fresh clone; open in issue 12)",
+    strict=False,
 )
 def test_sweep_writes_parquet_rows_equal_to_direct_calls_and_plots(tmp_path):
     import pandas as pd
