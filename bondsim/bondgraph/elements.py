@@ -300,7 +300,7 @@ class GY(_TwoPort):
 
 
 class _Junction(BondElement):
-    def __init__(self, name: str, inputs: int, outputs: int, bond: BondDomain) -> None:
+    def __init__(self, name: str, inputs: int = 1, outputs: int = 2, bond: BondDomain = GENERIC) -> None:
         super().__init__(name)
         if inputs + outputs < 2:
             from ..errors import ParameterError
@@ -330,9 +330,6 @@ class ZeroJunction(_Junction):
 
     kind = "0"
 
-    def __init__(self, name: str, inputs: int = 1, outputs: int = 2, bond: BondDomain = GENERIC) -> None:
-        super().__init__(name, inputs, outputs, bond)
-
     def equations(self) -> list:
         first = self.signed[0][1]
         same = [labelled(p.e, first.e, "common effort") for _, p in self.signed[1:]]
@@ -349,9 +346,6 @@ class OneJunction(_Junction):
     """
 
     kind = "1"
-
-    def __init__(self, name: str, inputs: int = 1, outputs: int = 2, bond: BondDomain = GENERIC) -> None:
-        super().__init__(name, inputs, outputs, bond)
 
     def equations(self) -> list:
         s0, first = self.signed[0]
