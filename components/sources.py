@@ -13,14 +13,14 @@ from bondsim import Component, Equation, Translational
 from bondsim.signals import as_signal
 
 
-def _prescribed(comp: Component, value: object, pname: str, unit: str, description: str) -> sympy.Expr:
+def prescribed(comp: Component, value: object, pname: str, unit: str, description: str) -> sympy.Expr:
     """A constant becomes a tunable parameter; anything else a signal of t."""
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return comp.parameter(pname, value, unit, description)
     return as_signal(value, unit, f"{comp.name}_{pname}")
 
 
-def _value_equation(var: sympy.Symbol, value: sympy.Expr, label: str) -> Equation:
+def value_equation(var: sympy.Symbol, value: sympy.Expr, label: str) -> Equation:
     # literal numbers in a user's time expression carry no units: they are
     # taken in the source's unit, so this one equation skips the dimension check
     return Equation(
@@ -56,11 +56,11 @@ class Force(Component):
         super().__init__(name)
         self.flange = self.port("flange", Translational)
         self.F = self.variable("F", "N", "applied force")
-        self.F_value = _prescribed(self, F, "F_value", "N", "constant applied force")
+        self.F_value = prescribed(self, F, "F_value", "N", "constant applied force")
 
     def equations(self) -> list:
         return [
-            _value_equation(self.F, self.F_value, "prescribed force"),
+            value_equation(self.F, self.F_value, "prescribed force"),
             Equation(self.flange.f, -self.F, "the source pushes the flange"),
         ]
 
@@ -91,11 +91,11 @@ class Position(Component):
         self.flange = self.port("flange", Translational)
         self.s_ref = self.variable("s_ref", "m", "prescribed position")
         self.F = self.variable("F", "N", "force the source exerts on the flange")
-        self.s_value = _prescribed(self, s, "s_value", "m", "constant prescribed position")
+        self.s_value = prescribed(self, s, "s_value", "m", "constant prescribed position")
 
     def equations(self) -> list:
         return [
-            _value_equation(self.s_ref, self.s_value, "prescribed position"),
+            value_equation(self.s_ref, self.s_value, "prescribed position"),
             Equation(self.flange.s, self.s_ref, "the flange follows the prescribed position"),
             Equation(self.flange.f, -self.F, "force of the source on the flange"),
         ]

@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from bondsim.components.sources import prescribed, value_equation
+
 from ..component import Component, Equation, Port
 from ..domains import Domain
-from ..signals import as_signal
 from ..symbols import der
 
 
@@ -90,13 +91,6 @@ class _OnePort(BondElement):
         self.p = self.bond_port("p", bond, orientation, "the element's bond")
 
 
-def _source_value(element: Component, value, pname: str, unit: str):
-    """A number is a tunable parameter; an expression, callable or table a signal (modulated source)."""
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        return element.parameter(pname, value, unit, "source value")
-    return as_signal(value, unit, f"{element.name}_{pname}")
-
-
 class Se(_OnePort):
     """Effort source: imposes e = E on its bond.
 
@@ -113,10 +107,10 @@ class Se(_OnePort):
 
     def __init__(self, name: str, E=0.0, bond: BondDomain = GENERIC) -> None:
         super().__init__(name, bond, "out")
-        self.E = _source_value(self, E, "E", bond.effort)
+        self.E = prescribed(self, E, "E", bond.effort, "imposed effort")
 
     def equations(self) -> list:
-        return [Equation(self.p.e, self.E, label="imposed effort", check_units=not isinstance(self.E, sympy.Float))]
+        return [value_equation(self.p.e, self.E, "imposed effort")]
 
 
 class Sf(_OnePort):
@@ -135,10 +129,10 @@ class Sf(_OnePort):
 
     def __init__(self, name: str, F=0.0, bond: BondDomain = GENERIC) -> None:
         super().__init__(name, bond, "out")
-        self.F = _source_value(self, F, "F", bond.flow)
+        self.F = prescribed(self, F, "F", bond.flow, "delivered flow")
 
     def equations(self) -> list:
-        return [Equation(-self.p.f, self.F, label="imposed flow", check_units=not isinstance(self.F, sympy.Float))]
+        return [value_equation(-self.p.f, self.F, "imposed flow")]
 
 
 MSe, MSf = Se, Sf  # a modulated source is a source whose value is an expression

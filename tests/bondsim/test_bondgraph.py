@@ -15,6 +15,7 @@ from bondsim.bondgraph import (
     C,
     FlangeBond,
     I,
+    MSe,
     R,
     Se,
     Sf,
@@ -173,3 +174,14 @@ def test_word_bond_graph_and_causality_of_the_two_stage_strut(tmp_path):
     table = causality(system)
     assert set(table["causality"]) == {"integral"} and {"strut.primary", "strut.lower"} <= set(table["element"])
     assert system.compile().reduced.dummies == []
+
+
+def test_modulated_source_follows_its_time_expression():
+    import sympy
+
+    s = bs.System("modulated")
+    src, res_el = s.add(MSe("drive", E=2.0 * sympy.sin(3 * bs.t))), s.add(R("load", R=4.0))
+    s.connect(src.p, res_el.p)
+    res = s.compile().simulate(1.0, output=21)
+    assert np.allclose(res["load.p.e"], 2.0 * np.sin(3 * res.t), rtol=1e-12, atol=1e-12)
+    assert np.allclose(res["load.p.f"], 0.5 * np.sin(3 * res.t), rtol=1e-12, atol=1e-12)  # f = e/R
