@@ -87,7 +87,23 @@ def read_measured(data: str | os.PathLike | pd.DataFrame, rig: str) -> pd.DataFr
     frame = frame[[abscissa, *channels]].astype(float)
     if not np.isfinite(frame.to_numpy()).all():
         raise ParameterError("measured data holds non-finite values")
-    return frame.sort_values(abscissa).reset_index(drop=True)
+    frame = frame.sort_values(abscissa).reset_index(drop=True)
+    if abscissa == "t":
+        _refuse_repeated_instants(frame["t"].to_numpy())
+    return frame
+
+
+def _refuse_repeated_instants(t: np.ndarray) -> None:
+    """A measured time series has one sample per instant: at a repeated instant the residual would
+    compare one side of a jump (a stiction break, a contact) with whichever side the model's
+    interpolation happens to give."""
+    repeated = t[1:][np.diff(t) == 0.0]
+    if repeated.size:
+        raise ParameterError(
+            f"measured data has {repeated.size} repeated instant(s), the first at t = {float(repeated[0])!r} s; "
+            "keep one sample per instant (a simulated Result repeats its event instants: "
+            "np.unique(res.t, return_index=True) gives the first of each)"
+        )
 
 
 def build_strut(strut: Any, eos: Any, overrides: dict) -> Any:

@@ -23,16 +23,11 @@ FIXED = {"eos": "ideal", "rig.duration": 0.15, "rig.output": 151}
 @pytest.fixture(scope="module")
 def measured():
     res = drop_test(load_strut("naval_two_stage", eos="ideal", overrides=TRUTH), duration=0.15, output=151)
-    every = slice(0, None, 3)
+    _, first = np.unique(res.t, return_index=True)  # event instants appear twice: one sample each, as measured
+    every = first[::3]
     return pd.DataFrame({"t": res.t[every], "stroke": res["stroke"][every], "force": res["force"][every]})
 
 
-@pytest.mark.xfail(
-    reason="since strut physics v2 the fitted values are within 0.04 % of the truth but the "
-    "residual RMS is 1.17e-3 (> 1e-3): a run through the fit's compiled-once model differs from the "
-    "direct call that made the data (open in issue 12)",
-    strict=True,
-)
 def test_noise_free_data_give_the_truth_back_within_one_percent(measured, tmp_path):
     result = fit("naval_two_stage", "drop", measured, FREE, fixed=FIXED)
     for key, truth in TRUTH.items():
@@ -66,6 +61,7 @@ def test_seeded_noise_gives_the_truth_back_within_two_standard_errors(measured, 
         ({"free": {"primary.pressur": (2e6, 3e6)}}, "unknown key 'primary.pressur'"),
         ({"data": pd.DataFrame({"t": [0.0, 0.1]})}, "needs columns 't' and stroke and/or force"),
         ({"data": pd.DataFrame({"t": [0.0, 0.1], "force": [0.0, np.nan]})}, "non-finite"),
+        ({"data": pd.DataFrame({"t": [0.0, 0.1, 0.1], "force": [0.0, 1.0, 2.0]})}, "repeated instant.*t = 0.1 s"),
         ({"rig": "quasi_static", "data": pd.DataFrame({"t": [0.0], "force": [1.0]})}, "columns 'stroke' and force"),
     ],
 )
