@@ -25,6 +25,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import time
 from collections.abc import Generator, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -238,7 +239,7 @@ def run_local(runs: list[Run], workers: int) -> Generator[dict[str, Any], None, 
     """Rows from a local process pool, as they finish."""
     from concurrent.futures.process import BrokenProcessPool
 
-    pool = ProcessPoolExecutor(max_workers=workers)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_leave_interrupts_to_the_parent)
     futures = {pool.submit(execute, run): run for run in runs}
     try:
         for future in as_completed(futures):
@@ -252,6 +253,13 @@ def run_local(runs: list[Run], workers: int) -> Generator[dict[str, Any], None, 
                 }
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _leave_interrupts_to_the_parent() -> None:
+    """Workers ignore SIGINT: a terminal's Ctrl-C reaches the whole process group, and a worker
+    dying of it mid-run would break the pool under the parent's own orderly stop (cancel what has
+    not started, let the running runs finish, write the rows)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def run_dask(runs: list[Run], scheduler: Any) -> Generator[dict[str, Any], None, None]:
@@ -307,7 +315,8 @@ class Recorder:
         self.failed += row["status"] == STATUS_FAILED
         self.bar.set_postfix(done=len(self.rows) - self.failed, failed=self.failed, refresh=False)
         self.bar.update(1)
-        if self.out is not None and time.monotonic() - self.flushed > FLUSH_SECONDS:
+        first = len(self.rows) == 1  # the file exists as soon as one run has finished
+        if self.out is not None and (first or time.monotonic() - self.flushed > FLUSH_SECONDS):
             self.flush()
 
     def frame(self) -> pd.DataFrame:

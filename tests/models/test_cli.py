@@ -346,11 +346,6 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
 SHORT_DROP = ["--set", "rig.duration=0.15", "--set", "rig.output=150"]
 
 
-@pytest.mark.xfail(
-    reason="since strut physics v2 a worker's row can differ from the direct call by ~1e-8 relative "
-    "(seen in a warm environment, not in a fresh clone; open in issue 12)",
-    strict=False,
-)
 def test_sweep_writes_parquet_rows_equal_to_direct_calls_and_plots(tmp_path):
     import pandas as pd
 
@@ -371,11 +366,6 @@ def test_sweep_writes_parquet_rows_equal_to_direct_calls_and_plots(tmp_path):
     assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.xfail(
-    reason="racy: SIGINT can land outside the sweep's KeyboardInterrupt handling (exit -2) or "
-    "after the last run (exit 0); open in issue 12",
-    strict=False,
-)
 def test_sweep_interrupted_keeps_finished_rows_and_a_rerun_completes_them(tmp_path):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) during a 40-run Latin hypercube."""
     import os
