@@ -172,17 +172,10 @@ class CurveModel:
 def _bounds(free: dict) -> tuple[list[str], np.ndarray, np.ndarray]:
     if not free:
         raise ParameterError("fit needs at least one free key: free={key: (lo, hi)}")
-    keys, lo, hi = list(free), [], []
-    for key, bounds in free.items():
-        try:
-            a, b = (float(v) for v in bounds)
-        except (TypeError, ValueError):
-            raise ParameterError(f"free[{key!r}] must be (lo, hi) numbers, got {bounds!r}") from None
-        if not (np.isfinite(a) and np.isfinite(b) and a < b):
-            raise ParameterError(f"free[{key!r}] = ({a}, {b}) must be finite with lo < hi")
-        lo.append(a)
-        hi.append(b)
-    return keys, np.array(lo), np.array(hi)
+    from .sweep import bounds_of
+
+    lo, hi = zip(*(bounds_of("free", key, bounds) for key, bounds in free.items()), strict=True)
+    return list(free), np.array(lo), np.array(hi)
 
 
 def _structural_keys(strut: Any, rig: str, keys: list[str], fixed: dict) -> tuple[str, ...]:

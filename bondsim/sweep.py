@@ -83,22 +83,24 @@ def design(
     return [{**p, **s} for p in points for s in latin_hypercube(ranges, samples, seed)]
 
 
+def bounds_of(argument: str, key: str, bounds: Any) -> tuple[float, float]:
+    """``(lo, hi)`` of ``argument[key]`` as finite floats with lo < hi, or a ParameterError naming it."""
+    try:
+        lo, hi = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{argument}[{key!r}] must be (lo, hi) numbers, got {bounds!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ParameterError(f"{argument}[{key!r}] = ({lo}, {hi}) must be finite with lo < hi")
+    return lo, hi
+
+
 def latin_hypercube(ranges: dict, samples: int | None, seed: int = 0) -> list[dict[str, float]]:
     """``samples`` points of a scrambled Latin hypercube in ``ranges={key: (lo, hi)}``, seeded."""
     from scipy.stats import qmc
 
     if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
         raise ParameterError(f"ranges= needs samples= a positive whole number of runs, got {samples!r}")
-    lows, highs = [], []
-    for key, bounds in ranges.items():
-        try:
-            lo, hi = (float(b) for b in bounds)
-        except (TypeError, ValueError):
-            raise ParameterError(f"ranges[{key!r}] must be (lo, hi) numbers, got {bounds!r}") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ParameterError(f"ranges[{key!r}] = ({lo}, {hi}) must be finite with lo < hi")
-        lows.append(lo)
-        highs.append(hi)
+    lows, highs = zip(*(bounds_of("ranges", key, bounds) for key, bounds in ranges.items()), strict=True)
     unit = qmc.LatinHypercube(d=len(ranges), rng=np.random.default_rng(seed)).random(samples)
     scaled = qmc.scale(unit, lows, highs)
     return [{key: float(x) for key, x in zip(ranges, row, strict=True)} for row in scaled]
