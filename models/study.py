@@ -87,7 +87,7 @@ def run_study(
     if failed:
         progress(f"failed cases (shown as 'failed' in the table): {sorted(f'{labels[k]} {r}' for k, r in failed)}")
     rows = _rows(results, complete)
-    _write_table(rows, out)
+    _write_table(rows, out, rows[-1] if complete[-1][0] == "span" else None)  # Span is the reference
     _plot(
         {
             key: (
@@ -105,7 +105,7 @@ def run_study(
 
 
 def _rows(results, eos_list):
-    """One table row per equation of state (all three rigs ran), with deviations from Span if present."""
+    """One table row per equation of state (all three rigs ran)."""
     rows = []
     for key, label in eos_list:
         qs = results.get((key, "quasi-static"), (None,))[0]
@@ -127,29 +127,46 @@ def _rows(results, eos_list):
         )
         row["peak T [K]"] = float(np.nanmax([np.nanmax(drop["T_primary"]), np.nanmax(drop["T_secondary"])]))
         rows.append(row)
-    ref = rows[-1] if eos_list[-1][0] == "span" else None
-    if ref is not None:
-        for row in rows:
-            f_row, f_ref = row["F_qs@0.44m [kN]"], ref["F_qs@0.44m [kN]"]
-            failed = isinstance(f_row, str) or isinstance(f_ref, str)
-            row["F_qs@0.44 vs Span [%]"] = "failed" if failed else 100 * (f_row / f_ref - 1)
-            row["drop stroke vs Span [%]"] = 100 * (row["drop max stroke [m]"] / ref["drop max stroke [m]"] - 1)
     return rows
 
 
-def _write_table(rows, out):
+def deviations(rows, ref):
+    """Every numeric column of every row as a deviation from the reference row ``ref`` [%];
+    "failed" where either value failed."""
+    table = []
+    for row in rows:
+        dev = {"eos": row["eos"]}
+        for key, value in row.items():
+            if key == "eos":
+                continue
+            failed = isinstance(value, str) or isinstance(ref[key], str)
+            dev[f"{key.split(' [')[0]} vs ref [%]"] = "failed" if failed else 100 * (value / ref[key] - 1)
+        table.append(dev)
+    return table
+
+
+def _write_table(rows, out, ref):
+    """eos_table.csv (values), eos_deviation.csv (vs the reference row ``ref``, if there is one)
+    and eos_table.md with both."""
+    text = _write_csv_and_markdown(rows, out / "eos_table.csv")
+    if ref is not None:
+        dev = deviations(rows, ref)
+        text += "\nDeviation from the reference (Span et al.) [%]:\n\n"
+        text += _write_csv_and_markdown(dev, out / "eos_deviation.csv")
+    (out / "eos_table.md").write_text(text)
+    print(text)
+
+
+def _write_csv_and_markdown(rows, path):
     keys = list(rows[0])
-    with open(out / "eos_table.csv", "w", newline="") as fh:
+    with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     for r in rows:
         lines.append("| " + " | ".join(v if isinstance(v, str) else f"{v:.4g}" for v in r.values()) + " |")
-    lines.append("")
-    text = "\n".join(lines) + "\n"
-    (out / "eos_table.md").write_text(text)
-    print(text)
+    return "\n".join(lines) + "\n"
 
 
 def _plot(curves, out):

@@ -300,7 +300,12 @@ def test_study_writes_table_and_figures_from_stub_results(tmp_path, monkeypatch)
     # workers=1: the pool's forked worker inherits the monkeypatched rigs
     rows = study.run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=1.0, workers=1)
     assert [r["eos"] for r in rows] == ["Ideal gas", "Span et al. (reference)"]
-    assert rows[1]["drop stroke vs Span [%]"] == pytest.approx(0.0)
+    with open(tmp_path / "eos_deviation.csv", newline="") as fh:  # every column against the reference row
+        dev = list(csv.DictReader(fh))
+    assert [d["eos"] for d in dev] == ["Ideal gas", "Span et al. (reference)"]
+    assert float(dev[0]["drop max force vs ref [%]"]) == pytest.approx(100 * (1.0 / 1.1 - 1), rel=1e-9)
+    assert float(dev[0]["efficiency vs ref [%]"]) == pytest.approx(0.0, abs=1e-12)  # both stubs give 0.8
+    assert all(float(v) == 0.0 for k, v in dev[1].items() if k != "eos")
     for name in (
         "fig4_force_stroke.png",
         "fig6_stroke.png",
@@ -338,7 +343,7 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
     for row in rows:  # inside the 0.45 m stroke; the 10 s ramp reaches 0.44 m
         assert 0.3 < row["drop max stroke [m]"] < 0.45
         assert row["F_qs@0.30m [kN]"] < row["F_qs@0.40m [kN]"] < row["F_qs@0.44m [kN]"]
-    assert "drop stroke vs Span [%]" not in pr  # no Span reference in the list
+    assert not (tmp_path / "eos_deviation.csv").exists()  # no Span reference in the list
 
 
 # --------------------------------------------------------------- sweep, fit, servicing
