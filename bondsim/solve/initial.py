@@ -59,9 +59,11 @@ def newton(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int],
 
 
 def _polished(fun, fjac, sol, x0) -> bool:
-    """hybr judges progress relative to the unknowns, so it gives up at a root near zero (a force
-    that vanishes at contact) it has in fact reached: accept when Newton steps from its answer
-    are negligible against the size of the unknowns (at the start or the answer)."""
+    """hybr judges progress relative to the unknowns and by the fall of the residual, so it gives
+    up at a root it has in fact reached: one near zero (a force that vanishes at contact), or one
+    whose residual is already at round-off (its last ten steps cannot improve on 1e-16): accept
+    when Newton steps from its answer are negligible against the size of the unknowns (at the
+    start or the answer)."""
     x = sol.x.copy()
     size = np.maximum(np.abs(x), np.abs(x0))
     for _ in range(3):
@@ -152,7 +154,10 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
             out = np.concatenate([res[ns:], out])
         return out
 
-    sol = scipy.optimize.root(fun, y[unknown].copy(), method="hybr", options={"xtol": NEWTON_XTOL})
+    x0 = y[unknown].copy()
+    sol = scipy.optimize.root(fun, x0, method="hybr", options={"xtol": NEWTON_XTOL})
+    if not sol.success and np.all(np.isfinite(sol.x)):
+        sol.success = _polished(fun, lambda x: scipy.optimize.approx_fprime(x, fun), sol, x0)
     if not sol.success or not np.all(np.isfinite(sol.x)) or np.max(np.abs(fun(sol.x)), initial=0.0) > 1e-8:
         raise SimulationError(
             f"t = {t:.6g} s: the initial equations {[eqs.label(k) for k in matched]} have no solution "

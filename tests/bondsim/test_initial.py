@@ -172,11 +172,6 @@ class ImplicitStart(bs.Component):
         return [sympy.Eq(self.q, 3 * self.x * self.tau)]
 
 
-@pytest.mark.xfail(
-    reason="regressed when the codegen and solve branches met (initial Newton on a torn DAE "
-    "does not converge); open in issue 10",
-    strict=True,
-)
 def test_initial_equation_on_a_torn_dae_is_solved_with_the_torn_unknowns():
     sys = bs.System("implicit_start")
     sys.add(ImplicitStart("c"))
