@@ -3,6 +3,16 @@
 Indicators are the model's relations first (each flips its mode with the
 crossing direction), then the components' events (each runs its affect, which
 may set modes and reset states through an :class:`EventContext`).
+
+Coincident crossings.  Two indicators can cross zero at the same instant: a
+one-sided stop's contact-force law is proportional to the penetration, so at
+separation "penetration falls to 0" and "contact force rises above 0" share one
+zero.  Which of the two a backend's root finder reports first is a matter of
+round-off (CVODE and IDA report both, scipy only its earliest), and a crossing left
+unreported leaves a mode that contradicts the state (a stop still "inside" in free
+flight).  So at every event instant each indicator that has changed sign since the
+start of the segment is fired too (:func:`coincident_crossings`), whatever the
+backend reported; the event is the same for every solver.
 """
 
 from __future__ import annotations
@@ -11,6 +21,7 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
+import sympy
 
 from ..result import EventRecord
 
@@ -70,12 +81,16 @@ def _printed(expr: Any) -> str:
 def apply_events(
     run: Any, t: float, y: np.ndarray, z: np.ndarray, fired: list[tuple[int, int]]
 ) -> tuple[np.ndarray, np.ndarray, list[EventRecord]]:
-    """Modes and states right after the fired indicators [(index, ±1)], and their records."""
+    """Modes and states right after the fired indicators [(index, ±1)], and their records.
+
+    Crossings at one instant are applied in the model's order of indicators (not in the order
+    a backend reported them), and an event that an earlier affect of the same instant made
+    inactive is not fired: the outcome depends on the set of crossings only."""
     model = run.model
     z, y = z.copy(), np.array(y, dtype=float)
     records = []
     relations, events = model.reduced.relations, model.reduced.events
-    for k, direction in fired:
+    for k, direction in sorted(fired):
         if k < len(relations):
             rel = relations[k]
             z[model.mode_index[rel.mode]] = 1.0 if direction > 0 else 0.0
@@ -83,7 +98,7 @@ def apply_events(
             records.append(EventRecord(t, what, "relation", rel.origin))
             continue
         ev = events[k - len(relations)]
-        if ev.direction and ev.direction != direction:
+        if (ev.direction and ev.direction != direction) or not _is_active(model, ev.active, z):
             continue
         if ev.affect is not None:
             ctx = EventContext(run, t, y, z)
@@ -91,6 +106,45 @@ def apply_events(
             z, y = ctx.z.copy(), ctx.y.copy()
         records.append(EventRecord(t, ev.name, "event", ev.origin))
     return z, y, records
+
+
+@lru_cache(maxsize=4096)
+def _activity(active: Any) -> tuple[tuple, Any]:
+    """An event's activity expression as a function of its modes (compiled once)."""
+    modes = tuple(sorted(active.free_symbols, key=str))
+    return modes, sympy.lambdify(modes, active, "math")
+
+
+def _is_active(model: Any, active: Any, z: np.ndarray) -> bool:
+    """Whether an event with activity expression ``active`` (None: always) is watched under z."""
+    if active is None:
+        return True
+    modes, fn = _activity(active)
+    return fn(*(float(z[model.mode_index[m]]) for m in modes)) != 0
+
+
+def indicator_values(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Every indicator (an inactive event's held at 1) at one instant under modes z."""
+    g = np.zeros(run.model.n_indicators)
+    if len(g):
+        run.model.code.indicators(t, np.ascontiguousarray(y, dtype=float), run.p, z, g)
+    return g
+
+
+def coincident_crossings(
+    run: Any, g_start: np.ndarray, t: float, y: np.ndarray, z: np.ndarray, fired: list[tuple[int, int]]
+) -> list[tuple[int, int]]:
+    """The fired indicators and every other one that has crossed zero, in its watched direction,
+    between the start of the segment (indicators ``g_start``) and the event state (t, y): they
+    cross at the located instant, within its tolerance (the backend reports the earliest root)."""
+    reported = {k for k, _ in fired}
+    g = indicator_values(run, t, y, z)
+    more = []
+    for k, direction in enumerate(run.model.event_directions):
+        crossed = g_start[k] != 0.0 and np.sign(g[k]) == -np.sign(g_start[k])
+        if k not in reported and crossed and direction in (0, int(np.sign(g[k]))):
+            more.append((k, int(np.sign(g[k]))))
+    return list(fired) + more
 
 
 def apply_start_rules(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, dict]:

@@ -18,7 +18,7 @@ from ..errors import SimulationError
 from ..result import Result
 from . import assemble, inputs, messages, native_cvode, scipy, sundae, torn
 from .equilibrium import equilibrium
-from .events import apply_events, apply_start_rules
+from .events import apply_events, apply_start_rules, coincident_crossings, indicator_values
 from .initial import consistent_tears, initial_modes, solve_initial_equations
 from .options import RunOptions, mapping, parse
 from .segment import BoundFunctions, Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
@@ -102,6 +102,7 @@ class Run:
         track.add(t, y[None, :], z)
         n_events = 0
         while True:
+            g_start = indicator_values(self, t, y, z)
             seg = self.segment(track, t, y, z, opt)
             track.add(seg.t, seg.y, z)
             if seg.fired is None:
@@ -118,7 +119,8 @@ class Run:
             t_event, y_event = seg.t_event, seg.y_event
             assert t_event is not None and y_event is not None  # a segment that fired has stopped at its event
             track.add(t_event, y_event[None, :], z)  # left limit at the event
-            z, y, records = apply_events(self, t_event, y_event, z, seg.fired)
+            fired = coincident_crossings(self, g_start, t_event, y_event, z, seg.fired)
+            z, y, records = apply_events(self, t_event, y_event, z, fired)
             track.events.extend(records)
             t, y = t_event, consistent_tears(self, t_event, y, z)
             track.add(t, y[None, :], z)

@@ -124,29 +124,16 @@ def test_the_model_kinds_are_what_they_claim():
     assert _reference("prescribed motion")[0].reduced.differentiated  # index reduction ran
 
 
-def _physical_events(res):
-    return [e for e in res.events if "contact force" not in e.name]
-
-
 @pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("kind", list(KINDS))
 def test_every_solver_agrees_with_the_default(kind, solver):
-    if (kind == "DAE with events" and solver not in ("auto", "ida")) or (kind, solver) == (
-        "ODE with events",
-        "scipy-radau",
-    ):
-        pytest.xfail(
-            "known since the one-sided EndStop: CVODE/scipy on the torn DAE see a different number "
-            "of late micro-rebounds on the stop than IDA (open in issue 10)"
-        )
     model, kwargs, t_end, ref = _reference(kind)
     res = model.simulate(t_end, output=201, solver=solver, **kwargs, **TOL)
     assert res.info["solver"] == (ref.info["solver"] if solver == "auto" else solver)
-    # the contact and release events must agree; a one-sided stop's "contact force falls to 0 /
-    # rises above 0" pair near separation is a degenerate double crossing that solvers may see or not
-    a, b = _physical_events(res), _physical_events(ref)
-    assert [e.name for e in a] == [e.name for e in b]
-    assert np.allclose([e.time for e in a], [e.time for e in b], rtol=0, atol=1e-6)
+    # every event, by name and time: at separation from the one-sided stop the contact-force law
+    # (∝ penetration) and the penetration share one zero; every solver must resolve it the same way
+    assert [e.name for e in res.events] == [e.name for e in ref.events]
+    assert np.allclose([e.time for e in res.events], [e.time for e in ref.events], rtol=0, atol=1e-6)
     for name in KINDS[kind][1]:
         # on the output grid (event instants excluded: they differ by the location tolerance)
         grid = np.linspace(0.0, t_end, 201)
@@ -154,6 +141,19 @@ def test_every_solver_agrees_with_the_default(kind, solver):
         assert len(a) == len(b) == len(grid)
         scale = max(np.max(np.abs(b)), 1e-12)
         assert np.max(np.abs(a - b)) <= 1e-5 * scale, name
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("kind", ["ODE with events", "DAE with events"])
+def test_a_stop_out_of_contact_carries_no_force_law(kind, solver):
+    """Between bounces (x > x_min) the stop is out of contact: its law is not evaluated (it would
+    overflow far from contact) and the body flies freely, for every solver.  A separation whose
+    penetration zero went unreported left the stop "inside" in free flight."""
+    model, kwargs, t_end, _ = _reference(kind)
+    res = model.simulate(t_end, output=201, solver=solver, **kwargs, **TOL)
+    flying = res["stop.x"] > 1e-6
+    assert np.count_nonzero(flying[res.t > res.events[0].time]) > 20  # it does rebound
+    assert np.all(res["stop.f_lower"][flying] == 0.0) and np.all(res["stop.f"][flying] == 0.0)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
