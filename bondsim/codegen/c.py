@@ -23,12 +23,12 @@ from sympy.printing.c import C99CodePrinter
 
 from . import cache
 from .plan import FunctionSpec, Plan, cse
-from .printing import NamedPrinting
+from .printing import CPowerPrinting, NamedPrinting
 
-FORMAT = 4  # bump when the C printed for the same plan changes
+FORMAT = 5  # bump when the C printed for the same plan changes
 
 
-class CPrinter(NamedPrinting, C99CodePrinter):
+class CPrinter(NamedPrinting, CPowerPrinting, C99CodePrinter):
     """C99 printer that knows bondsim's implemented functions; ``static`` (C name →
     source) and ``callbacks`` (names called back into Python) are shared by the
     printers of one library."""

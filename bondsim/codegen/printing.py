@@ -11,6 +11,7 @@ that reads back as the same double.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import sympy
@@ -95,3 +96,50 @@ class NamedPrinting:
             return self.int_literal(int(d)) if d.is_Integer else self.parenthesize(d, prec)
         parts = [self.int_literal(int(d)) if d.is_Integer else self.parenthesize(d, prec, strict=True) for d in den]
         return "(" + "*".join(parts) + ")"
+
+
+#: Largest |n| of an integer power x**n that C prints as products (by squaring) rather than pow().
+MAX_PRODUCT_POWER = 32
+
+
+class CPowerPrinting:
+    """Mixin for a C code printer: integer and half-integer powers without ``pow()``.
+
+    libm's pow costs tens of nanoseconds a call; a reference EOS's property
+    functions are sums of hundreds of powers delta**d * tau**t with small
+    integer and half-integer exponents.  x**n (2 <= |n| <= MAX_PRODUCT_POWER)
+    is printed as a product by repeated squaring, ``(x*x)*(x*x)*x``, and
+    x**(n + 1/2) as that product times ``sqrt(x)`` (a negative exponent as
+    ``1.0/(...)``).  Each multiplication is correctly rounded, so the value is
+    within about |n|/2 ulp of the correctly rounded power (pow is within 1 ulp).
+    """
+
+    if TYPE_CHECKING:  # provided by the sympy printer this is mixed into
+
+        def parenthesize(self, item: sympy.Basic, level: int, strict: bool = False) -> str: ...
+
+        def _print(self, expr: sympy.Basic) -> str: ...
+
+    def _print_Pow(self, expr: sympy.Pow) -> str:
+        e = expr.exp
+        twice = float(2 * e) if e.is_Number else math.nan
+        if not (math.isfinite(twice) and twice.is_integer() and 1 <= abs(twice) <= 2 * MAX_PRODUCT_POWER + 1):
+            return super()._print_Pow(expr)  # type: ignore[misc]
+        n, half = divmod(int(abs(twice)), 2)
+        base = self.parenthesize(expr.base, PRECEDENCE["Mul"], strict=True)
+        factors = [_squarings(base, n)] if n else []
+        if half:
+            factors.append(f"sqrt({self._print(expr.base)})")
+        text = "*".join(factors)
+        if twice < 0:
+            return f"1.0/({text})" if "*" in text else f"1.0/{text}"
+        return f"({text})" if "*" in text else text
+
+
+def _squarings(base: str, n: int) -> str:
+    """base**n (n >= 1) as a product by repeated squaring: n = 5 gives (b*b)*(b*b)*b."""
+    if n == 1:
+        return base
+    half = _squarings(base, n // 2)
+    square = f"{half}*{half}" if n // 2 == 1 else f"({half})*({half})"
+    return f"{square}*{base}" if n % 2 else square
