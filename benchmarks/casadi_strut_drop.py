@@ -1,0 +1,191 @@
+"""The naval two-stage strut's drop test in bondsim and written directly in CasADi + CVODES.
+
+Issue 11, goal 5: bondsim <= 1.5x CasADi on the strut's drop test.  The CasADi model is the
+same equations written by hand from the component laws (ideal-gas nitrogen, compressible oil
+with temperature, orifice with stroke-dependent area and recoil valve, seals in Coulomb-Stribeck
+slip, floating piston pressed on its seat by the penalty stop, heat transfer to the wall); see
+``strut_ode``.  CasADi's integrator has no event location, so both run the compression stroke
+from touchdown up to DURATION, before the floating piston leaves its seat (the first event
+after touchdown, at about 0.049 s); the strut's extension stop, preloaded at touchdown and
+released within microseconds, is a max() in CasADi and two located events in bondsim.  Same CVODE settings (BDF, Newton with a dense Jacobian, rtol 1e-6, atol 1e-9),
+same output grid; bondsim runs its usual simulate (indicators watched, no event found).
+
+Printed: the largest differences of the trajectories (to check it is the same model), the CVODE
+work of each, the median wall time of REPEAT runs of each (compile excluded) and the ratio.
+
+Run: python benchmarks/casadi_strut_drop.py   (needs the bench extra: pip install -e ".[bench]")
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+
+import numpy as np
+
+os.environ.setdefault("BONDSIM_CACHE", tempfile.mkdtemp(prefix="bondsim-bench-cache-"))
+from bondsim.models import drop_test, load_strut  # noqa: E402
+
+GOAL, REPEAT = 1.5, 7
+DURATION, N_OUT, FREE_AFTER = 0.045, 226, 1e-3
+RTOL, ATOL = 1e-6, 1e-9
+R_N2 = 8.314462618 / 0.0280134  # J/(kg K), the ideal gas of bondsim ("ideal")
+CV_N2 = 2.5 * R_N2
+OIL_P0, OIL_T0 = 101325.0, 293.15  # reference state of the oil's density law
+#: bondsim states -> CasADi state order
+STATES = (
+    "body.s",
+    "body.v",
+    "strut.floating_piston.s",
+    "strut.piston_friction.v",
+    "strut.lower.p",
+    "strut.lower.T",
+    "strut.primary.V_liquid",
+    "strut.primary.T_liquid",
+    "strut.primary.T",
+    "strut.secondary.T",
+)
+
+
+def oil_density(oil: dict, p, T, exp):
+    """rho = rho0 exp((p - p0)/beta - alpha (T - T0))  [kg/m^3]."""
+    return oil["density"] * exp((p - OIL_P0) / oil["bulk_modulus"] - oil["expansion"] * (T - OIL_T0))
+
+
+def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
+    """(state vector, right-hand side) of the strut segment; par: bondsim's parameter values."""
+    x = ca.SX.sym("x", len(STATES))
+    s_b, v_b, s_p, v_rel, p_l, T_l, V_liq, T_liq, T1, T2 = (x[k] for k in range(len(STATES)))
+    beta, alpha, cp = oil["bulk_modulus"], oil["expansion"], oil["specific_heat"]
+    T_w, v_p = par["strut.wall.T"], v_b + v_rel
+    # stroke and orifice (flow from the lower chamber to the primary chamber's oil when dp > 0)
+    stroke = par["ground.s0"] - s_b
+    A_or = par["strut.orifice.A_ext"] + (par["strut.orifice.A_comp"] - par["strut.orifice.A_ext"]) * ca.fmin(
+        1, ca.fmax(0, stroke / par["strut.orifice.stroke"])
+    )
+    V1 = par["strut.primary.V0"] - V_liq + par["strut.primary.area_float"] * (s_p - s_b)
+    p1 = m1 * R_N2 * T1 / V1
+    dp = p_l - p1
+    w = dp / (2 * ca.sqrt(dp**2 + par["strut.orifice.dp_transition"] ** 2)) + 0.5  # upstream weight
+    rho_l, rho_1 = oil_density(oil, p_l, T_l, ca.exp), oil_density(oil, p1, T_liq, ca.exp)
+    A_flow = par["strut.orifice.recoil_area"] + (A_or - par["strut.orifice.recoil_area"]) * (
+        dp / (2 * ca.sqrt(dp**2 + par["strut.orifice.valve_dp"] ** 2)) + 0.5
+    )
+    rho_up = w * rho_l + (1 - w) * rho_1
+    m_flow = np.sqrt(2) * A_flow * par["strut.orifice.Cd"] * dp * ca.sqrt(rho_up)
+    m_flow /= (dp**2 + par["strut.orifice.dp_transition"] ** 2) ** 0.25
+    # the flow's enthalpy drop, delivered as heat: w of it downstream, 1 - w upstream
+    H = m_flow * (cp * (T_l - T_liq) + (w * (1 - alpha * T_l) / rho_l + (1 - w) * (1 - alpha * T_liq) / rho_1) * dp)
+    # lower oil chamber: mass and energy balances solved for (dp_l/dt, dT_l/dt)
+    V_l = par["strut.lower.V0"] - par["strut.lower.area"] * stroke
+    Q_l = -(par["strut.lower_heat.G"] * (T_l - T_w) + (w - 1) * H)
+    rate_l = beta * (-par["strut.lower.area"] * rho_l * v_b - m_flow) / (V_l * rho_l)
+    dT_l = (alpha * T_l * V_l * rate_l + Q_l) / (cp * V_l * rho_l - alpha * T_l * V_l * alpha * beta)
+    dp_l = rate_l + alpha * beta * dT_l
+    # primary chamber: gas over oil; unknowns (dT1, dV_liq, dT_liq, dp1), linear
+    Q_gl = par["strut.primary.G_gas_liquid"] * (T1 - T_liq)
+    Q_1 = -par["strut.primary_heat.G"] * (T1 - T_w)
+    Q_hl = w * H - par["strut.primary_oil_heat.G"] * (T_liq - T_w)
+    dV1_piston = par["strut.primary.area_float"] * (v_p - v_b)
+    m_liq = V_liq * rho_1
+    # gas energy m1 cv dT1 = -p1 dV1 - Q_gl + Q_1 with dV1 = dV1_piston - dV_liq; gas pressure
+    # dp1 = p1 (dT1/T1 - dV1/V1); oil energy m_liq cp dT_liq = a T_liq V_liq dp1 + Q_gl + Q_hl; oil
+    # volume dV_liq = m_flow/rho - V_liq (dp1/beta - a dT_liq): eliminated down to dV_liq
+    b_gas, b_oil = -p1 * dV1_piston - Q_gl + Q_1, Q_gl + Q_hl
+    c0 = p1 * b_gas / (T1 * m1 * CV_N2) - p1 * dV1_piston / V1  # dp1 = c0 + c1 dV_liq
+    c1 = p1**2 / (T1 * m1 * CV_N2) + p1 / V1
+    d0, d1 = (b_oil + alpha * T_liq * V_liq * c0) / (m_liq * cp), alpha * T_liq * V_liq * c1 / (m_liq * cp)
+    dV_liq = (m_flow / rho_1 + alpha * V_liq * d0 - V_liq * c0 / beta) / (1 - alpha * V_liq * d1 + V_liq * c1 / beta)
+    dT1 = (b_gas + p1 * dV_liq) / (m1 * CV_N2)
+    dT_liq = d0 + d1 * dV_liq
+    # secondary chamber: gas only
+    V2 = par["strut.secondary.V0"] - par["strut.secondary.area_float"] * (s_p - s_b)
+    p2 = m2 * R_N2 * T2 / V2
+    dT2 = (p2 * dV1_piston - par["strut.secondary_heat.G"] * (T2 - T_w)) / (m2 * CV_N2)
+    # floating piston on its seat: the lower piston stop pushes while penetrated (penalty spring-damper)
+    gap = s_p - s_b - par["strut.piston_stops.x_min"]
+    f_stop = par["strut.piston_stops.Db"] * (1 - ca.exp(gap / par["strut.piston_stops.Pd"])) * (v_b - v_p)
+    f_stop = ca.if_else(gap < 0, ca.fmax(f_stop - par["strut.piston_stops.Kb"] * gap, 0), 0)  # inside, pushing
+    A_f = par["strut.primary.area_float"]
+    a_p = (A_f * p1 - A_f * p2 + f_stop) / par["strut.floating_piston.m"]
+    # seals slip (+): Coulomb with a Stribeck peak
+    v_seal = -v_b
+    f_seal = par["strut.seals.F_V"] * v_seal + par["strut.seals.F_C"]
+    f_seal += (par["strut.seals.F_S"] - par["strut.seals.F_C"]) * ca.exp(-3 * v_seal / par["strut.seals.V_S"])
+    # the strut's extension stop, pressed at touchdown by the primary gas
+    inside = par["strut.stops.x_min"] - stroke
+    f_top = par["strut.stops.Db"] * (1 - ca.exp(-inside / par["strut.stops.Pd"])) * v_b + par["strut.stops.Kb"] * inside
+    f_top = ca.if_else(inside > 0, ca.fmax(f_top, 0), 0)
+    housing = -par["strut.lower.area"] * p_l + f_stop + A_f * p1 - f_seal - A_f * p2 + f_top
+    a_b = (par["lift.F_value"] - par["body.m"] * par["body.g"] - housing) / par["body.m"]
+    rhs = ca.vertcat(v_b, a_b, v_p, a_p - a_b, dp_l, dT_l, dV_liq, dT_liq, dT1, dT2)
+    return x, rhs
+
+
+def median_time(run) -> float:
+    times = []
+    for _ in range(REPEAT):
+        t0 = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> None:
+    strut = load_strut("naval_two_stage", eos="ideal")
+    t_out = np.linspace(0.0, DURATION, N_OUT)
+    res = drop_test(strut, duration=DURATION, output=t_out, rtol=RTOL, atol=ATOL)  # the rig, compiled once
+    model, par = res.model, res.info["params"]
+    touchdown = {name: float(res[name][0]) for name in model.states if name.endswith(".v")}
+
+    def run_bondsim():
+        return model.simulate(DURATION, initial=touchdown, output=t_out, rtol=RTOL, atol=ATOL)
+
+    res = run_bondsim()
+    late = [e.name for e in res.events if e.time > FREE_AFTER]
+    assert not late, f"the segment must be free of events after touchdown, found {late}"
+    t_bondsim = median_time(run_bondsim)
+    try:
+        import casadi as ca
+    except ImportError:
+        print("casadi is not installed (pip install -e '.[bench]'): only bondsim was timed")
+        print(f"bondsim {t_bondsim * 1e3:.1f} ms")
+        return
+    oil = strut.params["oil"]
+    start = {name: float(res[name][0]) for name in model.states}
+    x, rhs = strut_ode(ca, par, oil, start["strut.primary.m"], start["strut.secondary.m"])
+    options = {"abstol": ATOL, "reltol": RTOL, "max_num_steps": 100000}  # BDF, Newton, dense LU: the defaults
+    integrator = ca.integrator("strut", "cvodes", {"x": x, "ode": rhs}, 0.0, t_out[1:], options)
+    x0 = np.array([start[name] for name in STATES])
+    xf = np.hstack([x0[:, None], np.array(integrator(x0=x0)["xf"])])
+    t_casadi = median_time(lambda: integrator(x0=x0))
+
+    print(
+        f"naval two-stage strut, ideal gas, drop from touchdown to {DURATION:g} s, {N_OUT} outputs; "
+        f"bondsim located {len(res.events)} events (all before {FREE_AFTER:g} s)"
+    )
+    print(f"  {'state':28s} {'max |bondsim - CasADi|':>24s} {'range':>12s} {'relative':>10s}")
+    worst = 0.0
+    for k, name in enumerate(STATES):
+        ours = np.interp(t_out, res.t, res[name])  # (res.t repeats the event instants)
+        diff, span = np.max(np.abs(ours - xf[k])), np.ptp(ours)
+        worst = max(worst, diff / span)
+        print(f"  {name:28s} {diff:24.3e} {span:12.3e} {diff / span:10.1e}")
+    print(f"  largest difference / range: {worst:.1e} (the same model: the two runs agree to the tolerances)")
+    stats, theirs = res.info["stats"], integrator.stats()
+    print(
+        f"CVODE work   bondsim: {stats['nsteps']} steps, {stats['nfev']} right-hand sides, {stats['njev']} Jacobians"
+    )
+    print(
+        f"             CasADi:  {theirs['nsteps']} steps, {theirs['nfevals']} right-hand sides, "
+        f"{theirs['n_call_jacF']} Jacobians"
+    )
+    ratio = t_bondsim / t_casadi
+    print(f"bondsim {t_bondsim * 1e3:.2f} ms, CasADi+CVODES {t_casadi * 1e3:.2f} ms (median of {REPEAT})")
+    print(f"bondsim / CasADi = {ratio:.2f}  (goal <= {GOAL:g}: {'met' if ratio <= GOAL else 'NOT met'})")
+
+
+if __name__ == "__main__":
+    main()
