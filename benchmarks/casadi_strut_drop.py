@@ -7,11 +7,12 @@ slip, floating piston pressed on its seat by the penalty stop, heat transfer to 
 ``strut_ode``.  CasADi's integrator has no event location, so both run the compression stroke
 from touchdown up to DURATION, before the floating piston leaves its seat (the first event
 after touchdown, at about 0.049 s); the strut's extension stop, preloaded at touchdown and
-released within microseconds, is a max() in CasADi and two located events in bondsim.  Same CVODE settings (BDF, Newton with a dense Jacobian, rtol 1e-6, atol 1e-9),
-same output grid; bondsim runs its usual simulate (indicators watched, no event found).
+released within microseconds, is a max() in CasADi and located events in bondsim.  Same CVODE
+settings (BDF, Newton with a dense Jacobian, rtol 1e-6, atol 1e-9), same output grid; bondsim
+runs its usual simulate (initial equations, event indicators watched, the result table).
 
 Printed: the largest differences of the trajectories (to check it is the same model), the CVODE
-work of each, the median wall time of REPEAT runs of each (compile excluded) and the ratio.
+work of each, the best wall time of REPEAT interleaved runs of each (compile excluded) and the ratio.
 
 Run: python benchmarks/casadi_strut_drop.py   (needs the bench extra: pip install -e ".[bench]")
 """
@@ -19,7 +20,6 @@ Run: python benchmarks/casadi_strut_drop.py   (needs the bench extra: pip instal
 from __future__ import annotations
 
 import os
-import statistics
 import tempfile
 import time
 
@@ -28,7 +28,7 @@ import numpy as np
 os.environ.setdefault("BONDSIM_CACHE", tempfile.mkdtemp(prefix="bondsim-bench-cache-"))
 from bondsim.models import drop_test, load_strut  # noqa: E402
 
-GOAL, REPEAT = 1.5, 7
+GOAL, REPEAT = 1.5, 15
 DURATION, N_OUT, FREE_AFTER = 0.045, 226, 1e-3
 RTOL, ATOL = 1e-6, 1e-9
 R_N2 = 8.314462618 / 0.0280134  # J/(kg K), the ideal gas of bondsim ("ideal")
@@ -124,13 +124,15 @@ def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
     return x, rhs
 
 
-def median_time(run) -> float:
-    times = []
+def best_times(*runs) -> list[float]:
+    """The best of REPEAT wall times of each run, the runs interleaved so that all see the same load."""
+    best = [float("inf")] * len(runs)
     for _ in range(REPEAT):
-        t0 = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        for k, run in enumerate(runs):
+            t0 = time.perf_counter()
+            run()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best
 
 
 def main() -> None:
@@ -146,12 +148,11 @@ def main() -> None:
     res = run_bondsim()
     late = [e.name for e in res.events if e.time > FREE_AFTER]
     assert not late, f"the segment must be free of events after touchdown, found {late}"
-    t_bondsim = median_time(run_bondsim)
     try:
         import casadi as ca
     except ImportError:
         print("casadi is not installed (pip install -e '.[bench]'): only bondsim was timed")
-        print(f"bondsim {t_bondsim * 1e3:.1f} ms")
+        print(f"bondsim {best_times(run_bondsim)[0] * 1e3:.1f} ms")
         return
     oil = strut.params["oil"]
     start = {name: float(res[name][0]) for name in model.states}
@@ -160,7 +161,7 @@ def main() -> None:
     integrator = ca.integrator("strut", "cvodes", {"x": x, "ode": rhs}, 0.0, t_out[1:], options)
     x0 = np.array([start[name] for name in STATES])
     xf = np.hstack([x0[:, None], np.array(integrator(x0=x0)["xf"])])
-    t_casadi = median_time(lambda: integrator(x0=x0))
+    t_bondsim, t_casadi = best_times(run_bondsim, lambda: integrator(x0=x0))
 
     print(
         f"naval two-stage strut, ideal gas, drop from touchdown to {DURATION:g} s, {N_OUT} outputs; "
@@ -175,15 +176,13 @@ def main() -> None:
         print(f"  {name:28s} {diff:24.3e} {span:12.3e} {diff / span:10.1e}")
     print(f"  largest difference / range: {worst:.1e} (the same model: the two runs agree to the tolerances)")
     stats, theirs = res.info["stats"], integrator.stats()
-    print(
-        f"CVODE work   bondsim: {stats['nsteps']} steps, {stats['nfev']} right-hand sides, {stats['njev']} Jacobians"
-    )
+    print(f"CVODE work   bondsim: {stats['nsteps']} steps, {stats['nfev']} right-hand sides, {stats['njev']} Jacobians")
     print(
         f"             CasADi:  {theirs['nsteps']} steps, {theirs['nfevals']} right-hand sides, "
         f"{theirs['n_call_jacF']} Jacobians"
     )
     ratio = t_bondsim / t_casadi
-    print(f"bondsim {t_bondsim * 1e3:.2f} ms, CasADi+CVODES {t_casadi * 1e3:.2f} ms (median of {REPEAT})")
+    print(f"bondsim {t_bondsim * 1e3:.2f} ms, CasADi+CVODES {t_casadi * 1e3:.2f} ms (best of {REPEAT}, interleaved)")
     print(f"bondsim / CasADi = {ratio:.2f}  (goal <= {GOAL:g}: {'met' if ratio <= GOAL else 'NOT met'})")
 
 
