@@ -12,7 +12,6 @@ import numpy as np
 from .codegen import Layout, generate
 from .errors import ParameterError
 from .signals import MAX_ORDER, derivative_name, implementations
-from .solve.inputs import InputSignal
 from .structure import ReducedModel, TornBlock
 
 
@@ -29,14 +28,19 @@ class CompiledModel:
     order), ``parameters`` (name → default value), ``reduced``, ``flat``.
     """
 
-    def __init__(self, reduced: ReducedModel, functions=None, code_key: str | None = None):
+    def __init__(self, reduced: ReducedModel, functions=None, code_key: str | None = None, atoms: set | None = None):
+        """``code_key``: the key of the generated code where known; ``atoms``: the applied
+        implemented functions of ``reduced`` where known (else found in its expressions)."""
         self.reduced, self.flat = reduced, reduced.flat
+        self.timings: dict = {}  # seconds per stage of the compile (System.compile records them)
+        self.structure_from_cache = False  # the reduced structure came from the code cache
+        self.tree_from_cache = False  # ... looked up by the component tree, before flattening
         flat = self.flat
         modes = [r.mode for r in reduced.relations] + [m.symbol for m in flat.modes.values()]
         self.layout = Layout(
             list(reduced.states), list(reduced.tears), [p.symbol for p in flat.parameters.values()], modes
         )
-        atoms = _function_atoms(reduced)
+        atoms = _function_atoms(reduced) if atoms is None else atoms
         self._inputs = {
             a.func.bondsim_base: a.func.bondsim_default for a in atoms if getattr(a.func, "bondsim_input", False)
         }
@@ -95,6 +99,10 @@ class CompiledModel:
     def _install_inputs(self) -> None:
         """The generated code calls each Input signal (and derivative) through an InputSignal,
         which takes the running simulation's implementation (bondsim.solve.inputs)."""
+        if not self._inputs:
+            return
+        from .solve.inputs import InputSignal  # (bondsim.solve imports scipy: not for every compile)
+
         for name, default in self._inputs.items():
             for k in range(MAX_ORDER + 1):
                 key = derivative_name(name, k)

@@ -9,6 +9,7 @@ as in Modelica.  An unconnected port has zero through variable.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -56,8 +57,8 @@ class _Flattener:
     """Walks the component tree once, collecting namespaced declarations,
     equations and events, and the graph of ports that the connections join."""
 
-    def __init__(self, root: Component) -> None:
-        self.root = root
+    def __init__(self, root: Component, with_equations: bool = True) -> None:
+        self.root, self.with_equations = root, with_equations
         self.variables: dict[str, VarInfo] = {}
         self.parameters: dict[str, ParamInfo] = {}
         self.modes: dict[str, Mode] = {}
@@ -91,10 +92,11 @@ class _Flattener:
     def collect(self, comp: Component, mapping: dict[sympy.Symbol, sympy.Symbol]) -> None:
         """comp's equations, initial equations, events and connections in flat symbols."""
         origin = comp.path or self.root.name
-        for item in comp.equations():
-            self.equations.append(as_equation(item, origin).xreplace(mapping))
-        for item in comp.initial_equations():
-            self.initial.append(as_equation(item, origin).xreplace(mapping))
+        if self.with_equations:
+            for item in comp.equations():
+                self.equations.append(_renamed(as_equation(item, origin), mapping))
+            for item in comp.initial_equations():
+                self.initial.append(_renamed(as_equation(item, origin), mapping))
         for ev in comp.events():
             active = None if ev.active is None else ev.active.xreplace(mapping)
             affect = _bind_affect(ev.affect, mapping)
@@ -143,6 +145,22 @@ def flatten(root: Component) -> FlatModel:
     f.walk(root)
     f.connection_equations()
     return FlatModel(root.name, f.variables, f.parameters, f.modes, f.equations, f.initial, f.events, f.components)
+
+
+def declarations(root: Component) -> FlatModel:
+    """The flat model of ``root`` without its equations: the namespaced variables,
+    parameters, modes, events and components (what a compile from the cache takes
+    from the live tree; the equations come from the cache)."""
+    f = _Flattener(root, with_equations=False)
+    f.walk(root)
+    return FlatModel(root.name, f.variables, f.parameters, f.modes, [], [], f.events, f.components)
+
+
+def _renamed(eq: Equation, mapping: dict[sympy.Symbol, sympy.Symbol]) -> Equation:
+    """``eq`` in flat symbols (a copy; the sides were checked when ``eq`` was made)."""
+    out = copy.copy(eq)
+    out.lhs, out.rhs = eq.lhs.xreplace(mapping), eq.rhs.xreplace(mapping)
+    return out
 
 
 def _bind_affect(

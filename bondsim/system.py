@@ -15,9 +15,35 @@ class System(Component):
         super().__init__(name)
         self.timings = {}
 
-    def compile(self, check_units=True):
-        """Flatten → check units → reduce → generate code; returns a CompiledModel."""
-        from .codegen import reduced_cache
+    def compile(self, check_units: bool = True):
+        """Flatten → check units → reduce → generate code; returns a CompiledModel.
+
+        A tree built the same way as one compiled before (in any process) is taken
+        from the code cache before flattening (bondsim.codegen.tree_cache); a flat
+        model seen before skips the structural passes (bondsim.codegen.reduced_cache).
+        """
+        from .codegen import tree_cache
+
+        t0 = time.perf_counter()
+        tree_key = tree_cache.tree_key(self, {"check_units": bool(check_units)})
+        hit = tree_cache.load(tree_key, self) if tree_key is not None else None
+        lookup = time.perf_counter() - t0
+        model = self._from_cache(*hit) if hit is not None else self._compile(check_units, tree_key)
+        self.timings = {"tree cache": lookup, **self.timings}
+        model.timings = dict(self.timings)
+        return model
+
+    def _from_cache(self, flat, reduced, code_key: str):
+        from .compiled import CompiledModel
+
+        t0 = time.perf_counter()
+        model = CompiledModel(reduced, code_key=code_key, atoms=set())  # (a stored model has no implemented functions)
+        self.timings = {"codegen": time.perf_counter() - t0}
+        model.structure_from_cache = model.tree_from_cache = True
+        return model
+
+    def _compile(self, check_units: bool, tree_key: str | None):
+        from .codegen import reduced_cache, tree_cache
         from .compiled import CompiledModel
         from .flatten import check_units as _check_units
         from .flatten import flatten
@@ -36,8 +62,10 @@ class System(Component):
         model = CompiledModel(reduced, code_key=code_key)
         if cached is None:
             reduced_cache.store(key, reduced, model.code.key)
+        if tree_key is not None:
+            tree_cache.store(tree_key, flat, reduced, model.code.key, bool(model.code.functions))
         t4 = time.perf_counter()
         self.timings = {"flatten": t1 - t0, "units": t2 - t1, "structure": t3 - t2, "codegen": t4 - t3}
-        model.timings = dict(self.timings)
         model.structure_from_cache = cached is not None
+        model.tree_from_cache = False
         return model

@@ -7,6 +7,8 @@ with ``BONDSIM_NATIVE=off``, models run on their generated Python code alone
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import shutil
 import subprocess
@@ -41,14 +43,43 @@ OPTIMISE_LINES = 10000
 
 
 def ffi() -> Any:
-    """The process's one cffi.FFI, with the declarations of a model library."""
+    """The process's one cffi FFI, with the declarations of a model library."""
     global _ffi
     if _ffi is None:
-        import cffi
-
-        _ffi = cffi.FFI()
-        _ffi.cdef(_CDEF)
+        _ffi = declared(_CDEF)
     return _ffi
+
+
+def declared(cdef: str) -> Any:
+    """A cffi FFI with the C declarations ``cdef``.
+
+    Parsing declarations takes pycparser, whose import alone costs more than the rest
+    of a warm compile; cffi's out-of-line ABI mode prints the parsed declarations as a
+    short Python module once, which the code cache keeps (verified) for the next
+    process.  (cffi shares its C types between FFIs: a pointer of one passes to a
+    function of another.)"""
+    import cffi
+
+    name = f"functions/ffi-{cffi.__version__}-{cache.sha256(cdef.encode())[:16]}"
+    text = cache.load_text(name)
+    if text is None:
+        text = _ffi_module(cffi, cdef)
+        cache.store_text(name, text)
+    namespace: dict = {}
+    exec(compile(text, f"<bondsim {name}>", "exec"), namespace)  # written by cffi for bondsim, verified
+    return namespace["ffi"]
+
+
+def _ffi_module(cffi: Any, cdef: str) -> str:
+    """The Python source of an FFI with the declarations ``cdef`` (cffi's out-of-line ABI mode)."""
+    builder = cffi.FFI()
+    builder.cdef(cdef)
+    builder.set_source("_bondsim_ffi", None)
+    with tempfile.TemporaryDirectory(prefix="bondsim-ffi-") as folder:
+        path = Path(folder) / "_bondsim_ffi.py"
+        with contextlib.redirect_stdout(io.StringIO()):  # (cffi reports the file it writes)
+            builder.emit_python_code(str(path))
+        return path.read_text()
 
 
 def compiler() -> str | None:
@@ -110,10 +141,8 @@ def load_library(name: str, source: str, cc: str, extra: Sequence[str] = (), cde
     """The cffi library compiled from ``source``, kept in the code cache as ``name``
     with its sha256 beside it (a damaged copy is rebuilt, never loaded).  With the
     cache off it is built in a temporary folder, removed once loaded.  ``cdef``:
-    declarations to add to :func:`ffi` first."""
-    f = ffi()
-    if cdef:
-        f.cdef(cdef)
+    the library's declarations (else those of a model library)."""
+    f = declared(cdef) if cdef else ffi()
     folder = cache.cache_dir()
     if folder is None:
         with tempfile.TemporaryDirectory(prefix="bondsim-lib-") as tmp:

@@ -25,7 +25,7 @@ from ..flatten import FlatModel
 from ..structure import ReducedModel
 from . import cache
 
-FORMAT = 1
+FORMAT = 2
 
 
 def flat_key(flat: FlatModel) -> str:
@@ -52,12 +52,28 @@ def flat_key(flat: FlatModel) -> str:
 
 
 def unevaluated(cls: type, args: tuple) -> sympy.Basic:
-    """A sum, product or power from its stored (canonical) arguments, without sympy's
-    evaluation: what pickle rebuilds, equal to the expression that was stored."""
+    """A sum, product, power, relation or applied function from its stored (canonical)
+    arguments, without sympy's evaluation: what pickle rebuilds, equal to the expression
+    that was stored."""
     return cls(*args, evaluate=False)
 
 
-class _Pickler(pickle.Pickler):
+def unevaluated_sum(cls: type[sympy.Add] | type[sympy.Mul], args: tuple) -> sympy.Basic:
+    """A sum or product from its stored arguments as sympy builds one from canonical
+    arguments (``_from_args``: no sorting, no cache lookup)."""
+    return cls._from_args(args)
+
+
+# (applied functions include Piecewise, exp, Max ...: their arguments are their constructor's)
+_UNEVALUATED = (sympy.Pow, sympy.core.relational.Relational, sympy.core.function.Application)
+
+
+def unevaluated_logic(cls: type, args: tuple) -> sympy.Basic:
+    """A conjunction, disjunction or negation from its stored (canonical) arguments."""
+    return sympy.Basic.__new__(cls, *args)
+
+
+class Pickler(pickle.Pickler):
     """Stores the flat model and implemented functions as references, resolved on loading."""
 
     def __init__(self, file: io.BytesIO, flat: FlatModel):
@@ -65,8 +81,12 @@ class _Pickler(pickle.Pickler):
         self.flat = flat
 
     def reducer_override(self, obj: object) -> Any:
-        if isinstance(obj, (sympy.Add, sympy.Mul, sympy.Pow)):  # canonical already: rebuilt as they are
+        if isinstance(obj, (sympy.Add, sympy.Mul)):  # canonical already: rebuilt as they are
+            return unevaluated_sum, (type(obj), obj.args)
+        if isinstance(obj, _UNEVALUATED):
             return unevaluated, (type(obj), obj.args)
+        if isinstance(obj, sympy.Basic) and type(obj) in (sympy.And, sympy.Or, sympy.Not):
+            return unevaluated_logic, (type(obj), obj.args)
         return NotImplemented
 
     def persistent_id(self, obj: object) -> tuple | None:
@@ -77,7 +97,7 @@ class _Pickler(pickle.Pickler):
         return None
 
 
-class _Unpickler(pickle.Unpickler):
+class Unpickler(pickle.Unpickler):
     def __init__(self, data: bytes, flat: FlatModel):
         super().__init__(io.BytesIO(data))
         self.flat = flat
@@ -127,18 +147,33 @@ def _find_function(table: dict, name: str, depth: int = 3) -> type:
     raise pickle.UnpicklingError(f"function {name!r} is not in this model")
 
 
+def packed(reduced: ReducedModel, code_key: str) -> dict:
+    """What an entry holds of ``reduced``: the structure without its events (they hold
+    their affects, live callables; reconnected from the flat model), the events'
+    rewritten indicators, and the key of the generated code."""
+    structure = reduced.structure and dataclasses.replace(reduced.structure, events=[], start_rules=[])
+    bare = dataclasses.replace(reduced, events=[], start_rules=[], structure=structure)
+    return {"reduced": bare, "indicators": [e.indicator for e in reduced.events], "code_key": code_key}
+
+
+def unpacked(state: dict, flat: FlatModel) -> ReducedModel:
+    """The reduced model of an entry's ``state`` (see :func:`packed`), its events taken from ``flat``."""
+    watched = [ev for ev in flat.events if not ev.at_start]
+    events = [dataclasses.replace(ev, indicator=ind) for ev, ind in zip(watched, state["indicators"], strict=True)]
+    start_rules = [ev for ev in flat.events if ev.at_start]
+    stored = state["reduced"]
+    structure = stored.structure and dataclasses.replace(stored.structure, events=events, start_rules=start_rules)
+    return dataclasses.replace(stored, events=events, start_rules=start_rules, structure=structure)
+
+
 def store(key: str, reduced: ReducedModel, code_key: str) -> None:
     """Keep ``reduced`` (and the key of its code) for the next compile of the same flat model."""
     folder = cache.cache_dir()
     if folder is None:
         return
-    # events hold their affects (live callables): stored without them, reconnected from the flat model
-    structure = reduced.structure and dataclasses.replace(reduced.structure, events=[], start_rules=[])
-    bare = dataclasses.replace(reduced, events=[], start_rules=[], structure=structure)
-    state = {"reduced": bare, "indicators": [e.indicator for e in reduced.events], "code_key": code_key}
     out = io.BytesIO()
     try:
-        _Pickler(out, reduced.flat).dump(state)
+        Pickler(out, reduced.flat).dump(packed(reduced, code_key))
     except (pickle.PicklingError, TypeError, AttributeError):
         return  # something of the model cannot be stored: every compile runs the passes
     cache.write_checked(folder / f"{key}.reduced", out.getvalue())
@@ -154,13 +189,7 @@ def load(key: str, flat: FlatModel) -> tuple[ReducedModel, str] | None:
     if payload is None:
         return None
     try:
-        state = _Unpickler(payload, flat).load()
+        state = Unpickler(payload, flat).load()
+        return unpacked(state, flat), state["code_key"]
     except (pickle.UnpicklingError, EOFError, AttributeError, TypeError, ValueError, KeyError):
         return None
-    watched = [ev for ev in flat.events if not ev.at_start]
-    events = [dataclasses.replace(ev, indicator=ind) for ev, ind in zip(watched, state["indicators"], strict=True)]
-    start_rules = [ev for ev in flat.events if ev.at_start]
-    stored = state["reduced"]
-    structure = stored.structure and dataclasses.replace(stored.structure, events=events, start_rules=start_rules)
-    reduced = dataclasses.replace(stored, events=events, start_rules=start_rules, structure=structure)
-    return reduced, state["code_key"]

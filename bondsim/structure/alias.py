@@ -199,7 +199,7 @@ def eliminate_aliases(s: SystemStructure) -> SystemStructure:
         s,
         equations=[s.equations[i].xreplace(full) for i in kept],
         origins=[s.origins[i] for i in kept],
-        descriptions=[s.descriptions[i] for i in kept],
+        descriptions=s.descriptions.pick(kept),
         variables=variables,
         derivatives={x: dx for x, dx in derivatives.items() if x not in subst},
         events=[replace(ev, indicator=ev.indicator.xreplace(full)) for ev in s.events],

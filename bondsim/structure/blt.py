@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import itertools
 import random
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -128,7 +128,7 @@ class _BlockSolver:
 
     exprs: list[sympy.Expr]
     origins: list[str]
-    descriptions: list[str]
+    descriptions: Sequence[str]
     unknowns: list[sympy.Symbol]
     e2v: dict[int, int]
     inc: list[set[int]]

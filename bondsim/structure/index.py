@@ -33,7 +33,7 @@ class _Growing:
             s,
             equations=list(s.equations),
             origins=list(s.origins),
-            descriptions=list(s.descriptions),
+            descriptions=s.descriptions.copy(),
             variables=list(s.variables),
             incidence=list(s.incidence),
             var_der=list(s.var_der),

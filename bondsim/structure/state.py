@@ -11,8 +11,9 @@ have run, the states, the final matching and the evaluation sequence.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, overload
 
 import sympy
 
@@ -53,6 +54,54 @@ def der_symbol(x: sympy.Symbol) -> sympy.Symbol:
     return sympy.Symbol(f"der({x.name})", real=True)
 
 
+class Descriptions(Sequence[str]):
+    """The descriptions of a structure's equations (``"origin: lhs = rhs"``), printed
+    when first read: only error messages read them, and printing every equation of a
+    large model costs more than some of the passes.
+
+    An entry is a text or the index of an equation of the flat model ``flat``.
+    """
+
+    def __init__(self, flat: FlatModel, entries: Iterable[str | int]) -> None:
+        self.flat = flat
+        self.entries: list[str | int] = list(entries)
+
+    @classmethod
+    def of_flat(cls, flat: FlatModel) -> Descriptions:
+        return cls(flat, range(len(flat.equations)))
+
+    @overload
+    def __getitem__(self, i: int) -> str: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[str]: ...
+    def __getitem__(self, i: int | slice) -> str | list[str]:
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self.entries)))]
+        entry = self.entries[i]
+        if isinstance(entry, int):
+            eq = self.flat.equations[entry]
+            entry = self.entries[i] = f"{eq.origin}: {eq}"
+        return entry
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def append(self, text: str) -> None:
+        self.entries.append(text)
+
+    def pick(self, indices: Iterable[int]) -> Descriptions:
+        """The descriptions of the equations ``indices``, in that order (none printed)."""
+        return Descriptions(self.flat, [self.entries[i] for i in indices])
+
+    def copy(self) -> Descriptions:
+        return Descriptions(self.flat, self.entries)
+
+
 @dataclass
 class SystemStructure:
     """Equations and unknowns of a model on their way from flat to index 1.
@@ -76,7 +125,7 @@ class SystemStructure:
     flat: FlatModel
     equations: list[sympy.Expr]
     origins: list[str]
-    descriptions: list[str]
+    descriptions: Descriptions
     variables: list[sympy.Symbol]
     derivatives: dict[sympy.Symbol, sympy.Symbol] = field(default_factory=dict)
     relations: list[Relation] = field(default_factory=list)
@@ -104,9 +153,9 @@ class SystemStructure:
         """The starting record: the flat equations as residuals, the flat variables as unknowns."""
         return cls(
             flat,
-            [eq.residual for eq in flat.equations],
+            [_residual(eq.lhs, eq.rhs) for eq in flat.equations],
             [eq.origin for eq in flat.equations],
-            [f"{eq.origin}: {eq}" for eq in flat.equations],
+            Descriptions.of_flat(flat),
             [v.symbol for v in flat.variables.values()],
             events=[ev for ev in flat.events if not ev.at_start],
             start_rules=[ev for ev in flat.events if ev.at_start],
@@ -141,6 +190,15 @@ class SystemStructure:
     def differentiated(self) -> list[int]:
         """Original equations that index reduction differentiated."""
         return [i for i in range(self.n_original) if self.eq_der[i] is not None]
+
+
+def _residual(lhs: sympy.Expr, rhs: sympy.Expr) -> sympy.Expr:
+    """``lhs - rhs``, without sympy's flattening where a side is zero (the result is the same)."""
+    if rhs.is_zero and rhs.is_Number:
+        return lhs
+    if lhs.is_zero and lhs.is_Number:
+        return -rhs
+    return lhs - rhs
 
 
 @dataclass

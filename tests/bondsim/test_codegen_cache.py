@@ -64,7 +64,7 @@ def template(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, str,
     env = {**os.environ, "BONDSIM_CACHE": str(folder)}
     fresh = _run(env, "msd")
     (msd,) = [e.name for e in folder.glob("*.json")]
-    (structure,) = [e.name for e in folder.glob("*.reduced")]
+    (structure,) = [e.name for e in folder.glob("*.compiled")]  # the structure a warm compile reads first
     assert _run(env, "ms")["ms"]["cached"] is False
     (ms,) = [e.name for e in folder.glob("*.json") if e.name != msd]
     assert fresh["msd"]["cached"] is False and fresh["msd"]["native"] is True
