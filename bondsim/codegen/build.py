@@ -232,7 +232,7 @@ class NativeCode:
         try:
             f_rhs = lib.rhs
             out["rhs"] = lambda t, y, yp: f_rhs(t, fb(D, y), pp, zp, fb(D, yp))
-        except AttributeError:  # a DAE library has a residual instead
+        except (AttributeError, f.error):  # a DAE library has a residual instead (not declared / not in the .so)
             f_res = lib.residual
             out["residual"] = lambda t, y, yp, res: f_res(t, fb(D, y), fb(D, yp), pp, zp, fb(D, res))
         f_jac, f_ind = lib.jacobian, lib.indicators
