@@ -26,6 +26,11 @@ from .interfaces import PartialCompliant
 #: [m] how far beyond a free-range bound the friction lets go again (1 nm: far
 #: below any seal's compliance, far above the rounding of positions of order metres)
 RANGE_HYSTERESIS = 1e-9
+#: [1] the Stribeck law's |v| is smoothed over this fraction of V_S (|v|_ε = √(v² + (ε·V_S)²)):
+#: the slip force at v = 0 is F_S − 3ε·(F_S − F_C) (3e-8 of F_S − F_C below the stiction, still
+#: five orders above the rounding of a force balance of 1e5 N), and it differs from eq. 38 by
+#: (F_S − F_C)·1.5·ε²·V_S/|v| at speed |v| (1.5e-12 N at 1 mm/s for 1 kN and 10 mm/s)
+STRIBECK_SMOOTHING = 1e-8
 
 
 class KarnoppFriction(PartialCompliant):
@@ -99,12 +104,17 @@ class KarnoppFriction(PartialCompliant):
         return self.x_lo, self.x_hi
 
     def slip_force(self) -> sympy.Expr:
-        """Stribeck force (F_C + (F_S − F_C)·e^{−3|v|/V_S})·direction + F_V·v [N].
+        """Stribeck force (F_C + (F_S − F_C)·e^{−3|v|_ε/V_S})·direction + F_V·v [N].
 
-        |v| = direction·v within a slip mode (a mode, not Abs, so v ≈ 0 while stuck
-        generates no events); generated code maps an exp overflow at a trial point
-        against the slip direction to inf, which the solver rejects."""
-        speed = self.direction * self.v
+        The slip direction is a mode (not sign(v), so v ≈ 0 while stuck generates no events).
+        |v|_ε = √(v² + (ε·V_S)²) with ε = STRIBECK_SMOOTHING: the Stribeck decay is even in v,
+        so a velocity against the slip direction (a slip that starts from v = 0 with the
+        unbalanced force F − F_S ≈ 0, where rounding decides the first step's sign) meets a
+        *smaller* force and turns back, instead of the law's mirror image e^{+3|v|/V_S} whose
+        negative slope ran away until the exponential overflowed; and the law is smooth at
+        v = 0, so a break-away starts with the unbalanced force ≥ (F_S − F_C)·3ε ≥ 0.
+        """
+        speed = sympy.sqrt(self.v**2 + (STRIBECK_SMOOTHING * self.V_S) ** 2)
         return (
             self.F_C + (self.F_S - self.F_C) * sympy.exp(-3 * speed / self.V_S)
         ) * self.direction + self.F_V * self.v
