@@ -17,6 +17,16 @@ doubling spans, and the solve is tried again from where it got to, in its modes
 there.  A state whose derivative is zero and depends on none of the unknowns in
 the current modes (the velocity across a stuck friction, then a position that
 moves only with it) stays where it is: a stuck strut does not move.
+
+Friction at rest.  A stuck seal holds any force inside its stiction band, so with
+friction the rest position is not determined by the equations: every position
+whose unbalanced force lies inside the band is an equilibrium.  The one chosen is
+the friction-free equilibrium with the seals stuck there, holding zero force: it
+lies inside any band, and it is the static position a landing-gear engineer
+expects (the gas carries the whole load).  It is found with the frictions' force
+laws zeroed (each friction component names them with ``friction_free()``), then
+the frictions stick in their declared modes and the point is checked to be still.
+If that fails, the general solve below runs with the frictions as they are.
 """
 
 from __future__ import annotations
@@ -42,6 +52,70 @@ def equilibrium(run: Any, t: float, y: np.ndarray, z: np.ndarray, which: Any, co
     """(y, z) at static equilibrium of the states ``which`` (True: every state except
     temperatures, unit K; or a list of state names), the modes consistent with it."""
     chosen = _chosen_states(run, which)
+    free = _friction_free(run)
+    if free is not None:
+        at_rest = _at_rest(run, t, y, chosen, free)
+        if at_rest is not None:
+            return at_rest
+    return _solved_or_settled(run, t, y, z, chosen, component_modes)
+
+
+def _friction_free(run: Any) -> tuple[np.ndarray, dict[str, float]] | None:
+    """The frictions at rest without force, each as its component's ``friction_free()`` names it:
+    the parameter vector with their force laws zeroed and {state name: value} (their relative
+    velocities, zero); None if there is no friction, or none that carries a force."""
+    model, p, states = run.model, run.p.copy(), {}
+    for path, component in model.flat.components.items():
+        rule = getattr(component, "friction_free", None)
+        for name, value in (rule() if callable(rule) else {}).items():
+            full = f"{path}.{name}" if path else name
+            info = model.flat.parameters.get(full)
+            if info is not None and info.symbol in model.param_index:
+                p[model.param_index[info.symbol]] = value
+                continue
+            try:  # a state, or an alias of one (a velocity that index reduction renamed)
+                states.update(model.initial_assignment({full: value})[1])
+            except ParameterError:
+                continue  # not a state here (e.g. made algebraic): nothing to set
+    return None if np.array_equal(p, run.p) else (p, states)
+
+
+def _at_rest(run: Any, t: float, y: np.ndarray, chosen: list[int], free: tuple[np.ndarray, dict[str, float]]):
+    """Equilibrium with the frictions at rest.  A stuck seal holds any force inside its stiction
+    band, so the rest position is not determined; the one chosen is the friction-free equilibrium
+    (solved with the friction laws zeroed), where the seals stick in their declared initial modes
+    (the components' start rules decide) holding zero force, which lies inside any band: every
+    force balances without them.  None if that has no solution or the frictions do not stay there."""
+    model, p, (run.p, rest) = run.model, run.p, free
+    try:
+        z_start, y, modes = _start_modes(run, t, y)
+        y_free, z_free = _solved_or_settled(run, t, y, z_start, chosen, modes)
+        f_free = _Rates(run, t, z_free, len(y_free)).value(y_free)  # the rates it converged to
+    except SimulationError:
+        return None
+    finally:
+        run.p = p
+    for name, value in rest.items():
+        y_free[model.states.index(name)] = value  # exactly at rest (Newton leaves round-off)
+    z, y_rest, modes = _start_modes(run, t, y_free)
+    if apply_start_rules(run, t, y_rest, z)[1] != modes:  # not a fixed point of the start rules
+        return None
+    f = _Rates(run, t, z, len(y_rest)).value(y_rest)
+    still = np.abs(f[chosen]) <= 10.0 * np.abs(f_free[chosen]) + 1e-9 * (np.abs(y_rest[chosen]) + 1e-9)
+    return (y_rest, z) if np.all(still) else None
+
+
+def _start_modes(run: Any, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(modes, y, component modes) as at the start of a run: the declared modes, then the
+    components' start rules (a friction stuck beyond its stiction slips, a contact closes)."""
+    z, y = initial_modes(run, t, y)
+    y, modes = apply_start_rules(run, t, y, z)
+    z, y = initial_modes(run, t, y, modes)
+    return z, y, modes
+
+
+def _solved_or_settled(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int], component_modes: dict):
+    """Solved in fixed modes, or else after letting the model settle by itself (module text)."""
     try:
         return _solve(run, t, y, z, chosen, component_modes)
     except SimulationError as failed:

@@ -100,3 +100,36 @@ def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
     # (since strut physics v2 the primary chamber starts with its own oil, primary.oil_volume)
     oil0 = start["strut.lower.rho"][0] * (start["strut.lower.V"][0] + start["strut.primary.V_liquid"][0])
     assert oil[0] == pytest.approx(oil0, rel=0.03)
+
+
+def _static_strut(load, overrides=None):
+    from bondsim.models import load_strut
+
+    strut = load_strut("naval_two_stage", overrides=overrides or {})
+    sys = bs.System("static_strut")
+    sys.add(strut)
+    ground, rod = sys.add(Fixed("ground")), sys.add(Mass("rod", 50.0, s_start=strut.static_extension))
+    push = sys.add(Force("load", F=load))
+    sys.connect(ground.flange, strut.flange_a)
+    sys.connect(push.flange, rod.flange, strut.flange_b)
+    return sys.compile(), strut
+
+
+def test_two_stage_strut_with_seal_friction_rests_at_the_friction_free_equilibrium():
+    """A stuck seal holds any force inside its stiction band, so friction alone leaves the rest
+    position open; the one chosen is the friction-free equilibrium with the seal stuck holding
+    zero force (a landing-gear engineer's static position): the gas carries the whole load.
+    (100 kN: the floating piston stays on its seat, below the secondary precharge.)"""
+    load = 100e3
+    model, strut = _static_strut(load)
+    stiction = strut.seals.parameters["F_S"].value
+    assert stiction > 0.0  # the parameter file's seals do have friction
+    res = model.simulate(0.5, equilibrium=True)
+    area = 0.0100  # pneumatic area of naval_two_stage.toml [m^2]
+    assert res["strut.primary.p"][0] * area == pytest.approx(load, rel=1e-9)  # p·A = load
+    assert res["strut.seals.stuck"][0] == 1.0  # the seal sticks...
+    assert abs(res["strut.seals.f"][0]) <= 1e-9 * load < stiction  # ...holding no force
+    assert np.ptp(res["rod.s"]) < 1e-9 and not res.events  # and nothing moves
+    off = {f"friction.{part}.{law}": 0.0 for part in ("seals", "floating_piston") for law in ("stiction", "coulomb")}
+    free = _static_strut(load, off)[0].simulate(1e-3, equilibrium=True)
+    assert res["rod.s"][0] == pytest.approx(free["rod.s"][0], abs=1e-9)  # the friction-free position
