@@ -19,10 +19,63 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from ..errors import ParameterError, SimulationError
+from ..errors import ParameterError, SimulationError, StructureError
 from .matching import InitialEquations, prepared
 
 NEWTON_XTOL = 1e-13
+
+
+def start_vector(model: Any, initial: dict) -> tuple[np.ndarray, dict]:
+    """The solver vector at the start and {state: value} given (``model.initial_assignment``);
+    a state without a start value because it is the position of an unconnected port (a chamber
+    housing nothing holds) is a StructureError naming the component and the port."""
+    try:
+        return model.initial_assignment(initial)
+    except ParameterError as exc:
+        loose = unconnected_ports(model)
+        missing = [s for s in model.states if model.flat.variables[s].start is None and s not in initial]
+        held = {s: s.rsplit(".", 1)[0] for s in missing if s.rsplit(".", 1)[0] in loose}
+        if not held:
+            raise
+        ports = sorted(set(held.values()))
+        named = ", ".join(f"{port} ({loose[port]} port of {port.rsplit('.', 1)[0]})" for port in ports)
+        raise StructureError(
+            f"{named} {'is' if len(ports) == 1 else 'are'} not connected: nothing holds or moves it, so "
+            f"{sorted(held)} has no initial value; connect the port (e.g. to a Fixed) or give its position "
+            "in initial={...}",
+            variables=sorted(held),
+        ) from exc
+
+
+def unconnected_ports(model: Any) -> dict[str, str]:
+    """{port path: domain name} of every port of the model's components that no connection joins."""
+    components = model.flat.components.values()
+    joined = {port.path for component in components for connection in component.connections for port in connection}
+    return {
+        port.path: port.domain.name
+        for component in components
+        for port in component.ports.values()
+        if port.path not in joined
+    }
+
+
+def check_initial_ranges(model: Any, given: dict) -> None:
+    """A value given in ``initial=`` outside its variable's declared range (a gas temperature
+    below the validity of its EOS) is a ParameterError naming the component and the value."""
+    for name, value in given.items():
+        info = model.flat.variables.get(name)
+        if info is None:
+            continue
+        below = info.min is not None and value < info.min
+        above = info.max is not None and value > info.max
+        if below or above:
+            component = name.rsplit(".", 1)[0] if "." in name else "the model"
+            lo = "-inf" if info.min is None else f"{info.min:.6g}"
+            hi = "inf" if info.max is None else f"{info.max:.6g}"
+            raise ParameterError(
+                f"initial value of {name} = {value:.6g} {info.unit} ({component}: {info.description}) "
+                f"is outside its valid range [{lo}, {hi}] {info.unit}"
+            )
 
 
 def newton(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int], rows: str, xtol: float):
@@ -133,6 +186,20 @@ def solve_initial_equations(run: Any, t: float, y: np.ndarray, z: np.ndarray, gi
         y = _newton_initial(run, eqs, t, y, z, unknown, matched)
     _check_unmatched(run, eqs, t, y, z, unmatched, given)
     return y
+
+
+def check_given_conflicts(run: Any, t: float, y: np.ndarray, given: set[str]) -> None:
+    """Before any solve: an initial equation in given states and parameters alone that ``initial=``
+    leaves without a state to fix must hold (a gas temperature given against the chamber's
+    T = T0), or it is a ParameterError naming both; a start that cannot be made consistent
+    (the usual consequence of such a value) would hide the cause."""
+    eqs: InitialEquations = prepared(run.model)
+    if not eqs.equations:
+        return
+    states = set(run.model.states)
+    _, unmatched = eqs.match(given)
+    direct = [k for k in unmatched if all(kind != "v" or key in states for kind, key in eqs.sides[k][1])]
+    _check_unmatched(run, eqs, t, y, run.model.initial_mode_vector(), direct, given)
 
 
 def _newton_initial(run, eqs, t, y, z, unknown, matched):

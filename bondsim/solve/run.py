@@ -19,7 +19,14 @@ from ..result import Result
 from . import assemble, inputs, messages, native_cvode, scipy, sundae, torn
 from .equilibrium import equilibrium
 from .events import apply_events, apply_start_rules, coincident_crossings, indicator_values
-from .initial import consistent_tears, initial_modes, solve_initial_equations
+from .initial import (
+    check_given_conflicts,
+    check_initial_ranges,
+    consistent_tears,
+    initial_modes,
+    solve_initial_equations,
+    start_vector,
+)
 from .options import RunOptions, mapping, parse
 from .segment import BoundFunctions, Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
 
@@ -77,8 +84,10 @@ class Run:
         model, t = self.model, self.options.t_start
         initial = dict(self.initial_given)
         mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_names}
-        y, given = model.initial_assignment({**self.start_values, **initial})
+        y, given = start_vector(model, {**self.start_values, **initial})
         given = {name: v for name, v in given.items() if name not in self.start_values or name in initial}
+        check_initial_ranges(model, given)
+        check_given_conflicts(self, t, y, set(given))
         z, y = initial_modes(self, t, y, mode_overrides)
         if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
             y, chosen = apply_start_rules(self, t, y, z)

@@ -346,3 +346,46 @@ def test_solver_failure_carries_partial_result_and_stats_and_stays_quiet(capfd, 
     assert "WARNING" not in errtext  # ... nor flood stderr: the error carries them
     if solver != "scipy-bdf":
         assert f"{solver.upper()} failed at t = 0.99" in str(err)
+
+
+def _gas_on_a_piston(connect_housing: bool):
+    from bondsim.components import GasChamber
+
+    sys = bs.System("rig")
+    gas = sys.add(GasChamber("gas", area=0.01, V0=1e-3))
+    piston, ground = sys.add(Mass("piston", m=1.0)), sys.add(Fixed("ground"))
+    sys.connect(gas.wall, piston.flange)
+    if connect_housing:
+        sys.connect(ground.flange, gas.housing)
+    return sys.compile()
+
+
+def test_an_unconnected_chamber_housing_is_a_structure_error_naming_the_port():
+    with pytest.raises(bs.StructureError, match=r"gas\.housing \(translational port of gas\) is not connected") as err:
+        _gas_on_a_piston(connect_housing=False).simulate(0.01)
+    assert err.value.variables == ["gas.housing.s"]
+    # connected to the ground it runs: the gas spring holds the piston at V0 (no load, at rest)
+    res = _gas_on_a_piston(connect_housing=True).simulate(0.01)
+    assert res["gas.p"][0] == pytest.approx(1e6, rel=1e-12)
+
+
+def test_a_nonsense_initial_gas_temperature_is_a_parameter_error_naming_chamber_and_value():
+    """Fuzz seed 134: initial T = 0.0039 K against the chamber's T = T0 (293.15 K) used to end in
+    'cannot make the algebraic unknowns consistent'; the cause, the given value, is named."""
+    model = _gas_on_a_piston(connect_housing=True)
+    with pytest.raises(bs.ParameterError, match=r"'gas\.T = gas\.T0' \(gas\) conflicts with initial=.*0\.00387"):
+        model.simulate(0.01, initial={"gas.T": 0.003875727375963159})
+    res = model.simulate(0.01, params={"gas.T0": 250.0})  # what to use instead: the precharge temperature
+    assert res["gas.T"][0] == pytest.approx(250.0, rel=1e-12)
+
+
+def test_an_initial_value_outside_its_declared_range_names_component_and_value():
+    from bondsim.components import GasChamber
+
+    sys = bs.System("rig")
+    gas = sys.add(GasChamber("gas", eos="span", area=0.01, V0=1e-3))
+    piston, ground = sys.add(Mass("piston", m=1.0)), sys.add(Fixed("ground"))
+    sys.connect(gas.wall, piston.flange)
+    sys.connect(ground.flange, gas.housing)
+    with pytest.raises(bs.ParameterError, match=r"initial value of gas\.T = 20 K \(gas: gas temperature\) is outside"):
+        sys.compile().simulate(0.01, initial={"gas.T": 20.0})  # Span N2 is valid from 63.151 K
