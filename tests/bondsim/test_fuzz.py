@@ -23,3 +23,9 @@ EXAMPLES = int(os.environ.get("BONDSIM_FUZZ_EXAMPLES", "60"))
 def test_random_networks_fail_only_with_typed_errors(rng):
     outcome, detail = fuzz_networks.run(fuzz_networks.random_case(rng), rng)
     assert outcome in ("ok", "typed"), detail
+
+
+def test_fuzz_seed_134_a_nonsense_gas_temperature_is_named_as_a_parameter_error():
+    """Seed 134 gives a GasChamber an initial temperature of 0.0039 K against its T = T0: once an
+    unclear 'cannot make the algebraic unknowns consistent' SimulationError."""
+    assert fuzz_networks.example(134) == ("typed", "ParameterError")
