@@ -10,7 +10,11 @@ Prints
   * ratios: study / drop test (compile + simulate), study / simulate,
     compile / simulate.
 
-Run: python benchmarks/eos_study.py [--skip-study] [--out DIR]
+With ``--cases``: every (EOS, rig) case in this one process, one after the other, split
+into load_strut, System.compile and Model.simulate, with its events and CVODE work
+(``BONDSIM_CACHE`` warm: the compile is the cached one).
+
+Run: python benchmarks/eos_study.py [--skip-study] [--cases] [--out DIR]
 (the study takes about 20 s on 2 cores with a filled code cache, 35 s without).
 """
 
@@ -23,9 +27,11 @@ import tempfile
 import time
 
 from bondsim.models import drop_test, load_strut
-from bondsim.models.study import STUDY_OVERRIDES, run_study
+from bondsim.models.rigs import dynamic_test, quasi_static_test
+from bondsim.models.study import EOS_LIST, RIGS, STUDY_OVERRIDES, run_study
 
 import bondsim as bs
+from bondsim.errors import BondsimError
 
 REPEAT = 5
 
@@ -82,11 +88,69 @@ def time_study(out):
     return total, steps
 
 
+class CompileTimer:
+    """Adds up System.compile while active (the rigs compile inside)."""
+
+    def __init__(self):
+        self.seconds, self._compile = 0.0, bs.System.compile
+
+    def __enter__(self):
+        timer, compile_ = self, self._compile
+
+        def timed(system, *args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return compile_(system, *args, **kwargs)
+            finally:
+                timer.seconds += time.perf_counter() - t
+
+        bs.System.compile = timed
+        return self
+
+    def __exit__(self, *exc):
+        bs.System.compile = self._compile
+
+
+def time_cases():
+    """Each (EOS, rig) case of the study in this process: load, compile, simulate [s], events, CVODE work."""
+    rigs = {"quasi-static": quasi_static_test, "dynamic": dynamic_test, "drop": drop_test}
+    heads = ("load", "compile", "simulate", "events", "steps", "rhs")
+    print(f"  {'EOS':26s} {'rig':13s} " + " ".join(f"{h:>8s}" for h in heads))
+    totals = dict.fromkeys(("load", "compile", "simulate"), 0.0)
+    for eos, label in EOS_LIST:
+        for rig in RIGS:
+            t0 = time.perf_counter()
+            strut = load_strut("naval_two_stage", eos=eos, overrides=STUDY_OVERRIDES)
+            t_load = time.perf_counter() - t0
+            with CompileTimer() as timer:
+                t0 = time.perf_counter()
+                try:
+                    res = rigs[rig](strut)
+                except BondsimError as exc:
+                    print(f"  {label:26s} {rig:13s} FAILED: {str(exc)[:80]}")
+                    continue
+                t_run = time.perf_counter() - t0
+            stats, t_sim = res.info.get("stats", {}), t_run - timer.seconds
+            for key, value in zip(totals, (t_load, timer.seconds, t_sim), strict=True):
+                totals[key] += value
+            print(
+                f"  {label:26s} {rig:13s} {t_load:8.2f} {timer.seconds:8.2f} {t_sim:8.2f} {len(res.events):8d} "
+                f"{stats.get('nsteps', 0):8d} {stats.get('nfev', 0):8d}"
+            )
+    print(
+        "  sum: " + ", ".join(f"{k} {v:.1f} s" for k, v in totals.items()) + " (simulate includes the result channels)"
+    )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--skip-study", action="store_true", help="only the drop test")
     ap.add_argument("--out", default=None, help="study output folder (default: a temporary one)")
+    ap.add_argument("--cases", action="store_true", help="only the per-case breakdown, in this process")
     args = ap.parse_args()
+    if args.cases:
+        time_cases()
+        return 0
 
     print("drop test, naval_two_stage, Peng-Robinson (study overrides) ...", flush=True)
     t_load, t_compile, t_first, sims, res = time_drop("pr")
