@@ -28,6 +28,8 @@ import numpy as np
 os.environ.setdefault("BONDSIM_CACHE", tempfile.mkdtemp(prefix="bondsim-bench-cache-"))
 from bondsim.models import drop_test, load_strut  # noqa: E402
 
+from bondsim.solve import native_cvode  # noqa: E402
+
 GOAL, REPEAT = 1.5, 15
 DURATION, N_OUT, FREE_AFTER = 0.045, 226, 1e-3
 RTOL, ATOL = 1e-6, 1e-9
@@ -135,6 +137,26 @@ def best_times(*runs) -> list[float]:
     return best
 
 
+def segment_share(run) -> tuple[float, float, int]:
+    """(wall time [s] of one run, of it inside the C CVODE segments [s], number of segments)."""
+    segment, inside = native_cvode.segment, []
+
+    def timed(task):
+        t0 = time.perf_counter()
+        try:
+            return segment(task)
+        finally:
+            inside.append(time.perf_counter() - t0)
+
+    native_cvode.segment = timed
+    try:
+        t0 = time.perf_counter()
+        run()
+        return time.perf_counter() - t0, sum(inside), len(inside)
+    finally:
+        native_cvode.segment = segment
+
+
 def main() -> None:
     strut = load_strut("naval_two_stage", eos="ideal")
     t_out = np.linspace(0.0, DURATION, N_OUT)
@@ -180,6 +202,11 @@ def main() -> None:
     print(
         f"             CasADi:  {theirs['nsteps']} steps, {theirs['nfevals']} right-hand sides, "
         f"{theirs['n_call_jacF']} Jacobians"
+    )
+    wall, inside, segments = min((segment_share(run_bondsim) for _ in range(REPEAT)), key=lambda w: w[0])
+    print(
+        f"bondsim's time in its {segments} C CVODE segments: {inside * 1e3:.2f} of {wall * 1e3:.2f} ms "
+        f"({100 * inside / wall:.0f} %); the rest is Python per simulate (initial equations, events, result table)"
     )
     ratio = t_bondsim / t_casadi
     print(f"bondsim {t_bondsim * 1e3:.2f} ms, CasADi+CVODES {t_casadi * 1e3:.2f} ms (best of {REPEAT}, interleaved)")
