@@ -60,6 +60,10 @@ def declared(cdef: str) -> Any:
     function of another.)"""
     import cffi
 
+    if cache.cache_dir() is None:  # nowhere to keep the parsed declarations: parse them
+        parsed = cffi.FFI()
+        parsed.cdef(cdef)
+        return parsed
     name = f"functions/ffi-{cffi.__version__}-{cache.sha256(cdef.encode())[:16]}"
     text = cache.load_text(name)
     if text is None:
@@ -232,7 +236,7 @@ class NativeCode:
         try:
             f_rhs = lib.rhs
             out["rhs"] = lambda t, y, yp: f_rhs(t, fb(D, y), pp, zp, fb(D, yp))
-        except AttributeError:  # a DAE library has a residual instead
+        except (AttributeError, f.error):  # a DAE library has a residual instead
             f_res = lib.residual
             out["residual"] = lambda t, y, yp, res: f_res(t, fb(D, y), fb(D, yp), pp, zp, fb(D, res))
         f_jac, f_ind = lib.jacobian, lib.indicators

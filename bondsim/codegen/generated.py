@@ -92,6 +92,7 @@ def register_derivatives(functions: dict, atoms: Iterable[sympy.Basic]) -> None:
 
 
 _warned: set[str] = set()
+LABEL = "<bondsim generated code>"  # the file name of the generated Python code in tracebacks
 
 
 def warn_once(kind: str, message: str) -> None:
@@ -133,10 +134,12 @@ def generate(
     else:
         source = python_source(plan(), functions)
         times.lap("python")
+    # cold: each Python function compiled when first called; warm: the whole source, compiled once and kept
     compiled = cache.load_code(key, source) if entry is not None else None
-    python = PythonCode(source, functions, "<bondsim generated code>", compiled)
-    if compiled is None:
-        cache.store_code(key, source, python.code)
+    if entry is not None and compiled is None:
+        compiled = compile(source, LABEL, "exec")
+        cache.store_code(key, source, compiled)
+    python = PythonCode(source, functions, LABEL, compiled)
     times.lap("load")
     native, library_sha, lib_problem = finish()
     if entry is None or library_sha != entry.library_sha256:

@@ -187,7 +187,9 @@ def _rule(e: sympy.Basic, s: sympy.Symbol, d: Callable[[sympy.Basic], sympy.Basi
 def _gradient(expr: sympy.Basic, grad: dict) -> dict:
     """{column: d expr / d y_column} through the gradients ``grad`` of its symbols."""
     terms: dict = {}
-    for s in expr.free_symbols:
+    # in name order, not set order (which follows the process's hash seed): the columns' order
+    # decides how cse groups products, so it must not change between processes
+    for s in sorted(expr.free_symbols, key=lambda x: x.name):
         if s in grad:
             ds = derivative(expr, s)
             if ds == 0:

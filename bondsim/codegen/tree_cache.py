@@ -63,6 +63,8 @@ class Unkeyable(Exception):
 
 
 _digests: dict[tuple[str, int, int], str] = {}
+_class_modules: dict[type, tuple[str, ...]] = {}
+_SCALARS = {type(None), bool, int, float, complex, str, bytes}  # the modules of a class and its bases
 
 
 def _file_digest(path: str) -> str:
@@ -112,14 +114,18 @@ class _Fingerprint:
     """Feeds a canonical text of an object graph into a sha256."""
 
     def __init__(self) -> None:
-        self.h = hashlib.sha256()
+        self.texts: list[str] = []
+        self.blobs: list[bytes] = []  # (array and byte-code contents, hashed with the texts)
         self.seen: dict[int, int] = {}  # id → visit number, for shared objects and cycles
         self.keep: list[object] = []  # keeps visited objects alive, so ids stay unique
         self.dummies: dict[sympy.Dummy, int] = {}
         self.files: set[str] = set()
 
-    def put(self, text: str) -> None:
-        self.h.update(text.encode() + b"\0")
+    def digest(self) -> str:
+        h = hashlib.sha256("\0".join(self.texts).encode())
+        for blob in self.blobs:
+            h.update(blob)
+        return h.hexdigest()
 
     def module_source(self, module_name: str | None) -> None:
         """The module's source file joins the key (bondsim's own sources are in it already,
@@ -131,36 +137,44 @@ class _Fingerprint:
             self.files.add(path)
 
     def cls(self, c: type) -> None:
-        self.put(f"class {c.__module__}.{c.__qualname__}")
-        for base in c.__mro__:
-            if base is not object:
-                self.module_source(base.__module__)
+        self.texts.append(f"class {c.__module__}.{c.__qualname__}")
+        if c not in _class_modules:
+            _class_modules[c] = tuple({base.__module__ for base in c.__mro__ if base is not object})
+        for module in _class_modules[c]:
+            self.module_source(module)
 
     def add(self, obj: Any, depth: int = 0) -> None:
+        kind = type(obj)
+        if kind in _SCALARS:
+            self.texts.append(f"{kind.__name__}:{obj!r}")
+            return
+        if kind is sympy.Dummy or kind is sympy.Symbol:
+            self.texts.append(self.expression(obj))
+            return
         if depth > MAX_DEPTH:
             raise Unkeyable("object graph too deep")
         if obj is None or isinstance(obj, (bool, int, float, complex, str, bytes)):
-            self.put(f"{type(obj).__name__}:{obj!r}")
+            self.texts.append(f"{type(obj).__name__}:{obj!r}")
             return
         if isinstance(obj, sympy.Basic):
-            self.put(self.expression(obj))
+            self.texts.append(self.expression(obj))
             return
         if isinstance(obj, (np.ndarray, np.generic)):
             a = np.asarray(obj)
             if a.dtype == object:
                 raise Unkeyable("numpy array of Python objects")
-            self.put(f"ndarray {a.dtype.str} {a.shape}")
-            self.h.update(np.ascontiguousarray(a).tobytes())
+            self.texts.append(f"ndarray {a.dtype.str} {a.shape}")
+            self.blobs.append(np.ascontiguousarray(a).tobytes())
             return
         if id(obj) in self.seen:
-            self.put(f"ref {self.seen[id(obj)]}")
+            self.texts.append(f"ref {self.seen[id(obj)]}")
             return
         self.seen[id(obj)] = len(self.seen)
         self.keep.append(obj)
         self.compound(obj, depth + 1)
 
     def container(self, obj: list | tuple | dict | set | frozenset, depth: int) -> None:
-        self.put(f"{type(obj).__name__} {len(obj)}")
+        self.texts.append(f"{type(obj).__name__} {len(obj)}")
         if isinstance(obj, (list, tuple)):
             for item in obj:
                 self.add(item, depth)
@@ -170,7 +184,7 @@ class _Fingerprint:
                 self.add(v, depth)
         else:  # a set: its elements' texts in sorted order
             for text in sorted(self.text_of(item) for item in obj):
-                self.put(text)
+                self.texts.append(text)
 
     def compound(self, obj: Any, depth: int) -> None:
         if isinstance(obj, (list, tuple, dict, set, frozenset)):
@@ -178,22 +192,22 @@ class _Fingerprint:
         elif isinstance(obj, type):
             self.cls(obj)
         elif isinstance(obj, types.MethodType):
-            self.put("method")
+            self.texts.append("method")
             self.add(obj.__func__, depth)
             self.add(obj.__self__, depth)
         elif isinstance(obj, types.FunctionType):
             self.function(obj, depth)
         elif isinstance(obj, functools.partial):
-            self.put("partial")
+            self.texts.append("partial")
             for part in (obj.func, obj.args, obj.keywords):
                 self.add(part, depth)
         elif isinstance(obj, types.ModuleType):
-            self.put(f"module {obj.__name__}")
+            self.texts.append(f"module {obj.__name__}")
         else:
             self.instance(obj, depth)
 
     def function(self, f: types.FunctionType, depth: int) -> None:
-        self.put(f"function {f.__module__}.{f.__qualname__}")
+        self.texts.append(f"function {f.__module__}.{f.__qualname__}")
         if not (f.__module__ is None and f.__code__.co_filename.startswith("<lambdifygenerated")):
             self.module_source(f.__module__)  # (sympy.lambdify's functions: their code is all there is)
         self.code(f.__code__)
@@ -203,13 +217,15 @@ class _Fingerprint:
 
     def code(self, code: types.CodeType) -> None:
         """A function's byte code, constants (nested code objects likewise) and names."""
-        self.h.update(marshal.dumps(code.co_code))
-        self.put(repr((code.co_names, code.co_varnames, code.co_freevars)))
+        blob = marshal.dumps(code.co_code)
+        self.texts.append(f"code {len(blob)}")  # (a blob's length: the stream of blobs stays unambiguous)
+        self.blobs.append(blob)
+        self.texts.append(repr((code.co_names, code.co_varnames, code.co_freevars)))
         for const in code.co_consts:
             if isinstance(const, types.CodeType):
                 self.code(const)
             else:
-                self.put(f"{type(const).__name__}:{const!r}")
+                self.texts.append(f"{type(const).__name__}:{const!r}")
 
     def instance(self, obj: Any, depth: int) -> None:
         state = getattr(obj, "__dict__", None)
@@ -219,11 +235,11 @@ class _Fingerprint:
         self.cls(type(obj))
         for name, value in sorted((state or {}).items()):
             if name != "timings":  # a System's record of its last compile
-                self.put(name)
+                self.texts.append(name)
                 self.add(value, depth)
         for name in slots:
             if name != "__dict__" and hasattr(obj, name):
-                self.put(name)
+                self.texts.append(name)
                 self.add(getattr(obj, name), depth)
 
     def text_of(self, item: Any) -> str:
@@ -232,16 +248,21 @@ class _Fingerprint:
         sub.dummies = self.dummies
         sub.add(item)
         self.files |= sub.files
-        return sub.h.hexdigest()
+        return sub.digest()
 
     def expression(self, expr: sympy.Basic) -> str:
         """An expression's exact text, sympy Dummies by the order they are met."""
+        if isinstance(expr, sympy.Dummy):  # (most attributes: a component's own symbols)
+            number = self.dummies.setdefault(expr, len(self.dummies))
+            return f"D{number}{expr.name!r}{expr._assumptions0!r}"
+        if type(expr) is sympy.Symbol:
+            return f"S{expr.name!r}{expr._assumptions0!r}"
         out, stack = [], [expr]
         while stack:
             node = stack.pop()
             if isinstance(node, sympy.Dummy):
                 number = self.dummies.setdefault(node, len(self.dummies))
-                out.append(f"D{number}{node.name!r}{sorted(node.assumptions0.items())!r}")
+                out.append(f"D{number}{node.name!r}{node._assumptions0!r}")
             elif hasattr(node, "_imp_"):
                 raise Unkeyable("implemented function in a component attribute")
             elif node.args:
@@ -256,16 +277,16 @@ def tree_key(root: Component, options: dict) -> str | None:
     """sha256 of the component tree ``root`` and the compile ``options``, or None if
     something in the tree cannot be keyed (the compile then takes the ordinary path)."""
     fp = _Fingerprint()
-    fp.put(f"bondsim-tree-{FORMAT}-{reduced_cache.FORMAT}-{cache.FORMAT}-{package_digest()}")
-    fp.put(f"{platform.python_version()} sympy {sympy.__version__} numpy {np.__version__}")
+    fp.texts.append(f"bondsim-tree-{FORMAT}-{reduced_cache.FORMAT}-{cache.FORMAT}-{package_digest()}")
+    fp.texts.append(f"{platform.python_version()} sympy {sympy.__version__} numpy {np.__version__}")
     fp.add(sorted(options.items()))
     try:
         fp.add(root)
         for path in sorted(fp.files):
-            fp.put(f"{path} {_file_digest(path)}")
+            fp.texts.append(f"{path} {_file_digest(path)}")
     except (Unkeyable, OSError, RecursionError):
         return None
-    return fp.h.hexdigest()
+    return fp.digest()
 
 
 def store(key: str, flat: FlatModel, reduced: ReducedModel, code_key: str, has_functions: bool) -> None:

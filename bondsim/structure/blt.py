@@ -35,6 +35,17 @@ SINGULARITY_PROBES = 3  # random points at which a linear block's matrix is eval
 MAX_CHECKED_MODES = 8  # a coefficient is checked in all 2^8 combinations of at most this many modes
 
 
+def _factor_of(term: sympy.Expr, var: sympy.Symbol) -> sympy.Expr | None:
+    """c where ``term`` = c·var with c free of var (as sympy's as_independent gives it), else None."""
+    if term == var:
+        return sympy.S.One
+    if isinstance(term, sympy.Mul):
+        depend = [a for a in term.args if var in a.free_symbols]
+        if depend == [var]:
+            return sympy.Mul(*[a for a in term.args if a is not var])
+    return None
+
+
 def _linear_split(expr: sympy.Expr, var: sympy.Symbol) -> tuple[sympy.Expr, sympy.Expr]:
     """(∂expr/∂var, expr at var = 0).  Fast path for a sum whose terms contain var
     only as a factor (most equations); anything else through diff and subs."""
@@ -44,8 +55,8 @@ def _linear_split(expr: sympy.Expr, var: sympy.Symbol) -> tuple[sympy.Expr, symp
             if var not in term.free_symbols:
                 rest.append(term)
                 continue
-            c, v = term.as_independent(var, as_Add=False)
-            if v != var:
+            c = _factor_of(term, var)
+            if c is None:
                 break
             coeffs.append(c)
         else:
@@ -59,7 +70,7 @@ def _linear_solution(var: sympy.Symbol, coeff: sympy.Expr, rest: sympy.Expr) -> 
         return None
     if rest.has(sympy.zoo, sympy.nan):
         return None
-    return -rest / coeff
+    return -rest if coeff is sympy.S.One else -rest / coeff  # (x/1 is x itself)
 
 
 def _numerically_singular(jac: sympy.Matrix) -> bool | None:

@@ -194,9 +194,9 @@ class SystemStructure:
 
 def _residual(lhs: sympy.Expr, rhs: sympy.Expr) -> sympy.Expr:
     """``lhs - rhs``, without sympy's flattening where a side is zero (the result is the same)."""
-    if rhs.is_zero and rhs.is_Number:
+    if rhs is sympy.S.Zero:
         return lhs
-    if lhs.is_zero and lhs.is_Number:
+    if lhs is sympy.S.Zero:
         return -rhs
     return lhs - rhs
 
