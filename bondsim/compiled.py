@@ -5,7 +5,7 @@ from __future__ import annotations
 import difflib
 import functools
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -14,6 +14,9 @@ from .errors import ParameterError
 from .signals import MAX_ORDER, derivative_name, implementations
 from .solve.inputs import InputSignal
 from .structure import ReducedModel, TornBlock
+
+if TYPE_CHECKING:
+    from .energy import EnergyAudit
 
 
 def _hint(name: str, known) -> str:
@@ -54,6 +57,9 @@ class CompiledModel:
         self.n_indicators = len(reduced.relations) + len(reduced.events)
         # relations flip both ways; component events watch only their declared direction
         self.event_directions = [0] * len(reduced.relations) + [int(e.direction) for e in reduced.events]
+        self.energy_audit: EnergyAudit | None = None  # when compiled with energy=True (bondsim.energy)
+        self.timings: dict[str, float] = {}
+        self.structure_from_cache = False
         self._bounded = [
             (v.name, v.min, v.max) for v in flat.variables.values() if v.min is not None or v.max is not None
         ]
@@ -217,7 +223,9 @@ class CompiledModel:
         """
         from .solve import simulate
 
-        return simulate(self, t_end, **kwargs)
+        res = simulate(self, t_end, **kwargs)
+        res.energy_audit = self.energy_audit
+        return res
 
     def latex(self, flat=False, document=False):
         """LaTeX of the reduced system (or the flattened one with ``flat=True``)."""

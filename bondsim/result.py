@@ -6,8 +6,14 @@ import csv
 import difflib
 import html
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+from .errors import ParameterError
+
+if TYPE_CHECKING:
+    from .energy import EnergyAudit
 
 
 @dataclass
@@ -37,6 +43,7 @@ class Result:
         self.info = dict(info or {})
         # a component's own symbol (``body.s`` in user code) -> its flat name ("body.s")
         self.symbol_names = dict(symbol_names or {})
+        self.energy_audit: EnergyAudit | None = None  # when the model was compiled with energy=True
 
     def _name(self, key) -> str:
         if isinstance(key, str):
@@ -120,6 +127,44 @@ class Result:
         ax.set_xlabel("t [s]")
         ax.legend()
         ax.grid(True, alpha=0.3)
+        return ax
+
+    def energy(self, until: float | None = None):
+        """The energy audit as a pandas DataFrame: one row per component with power ports
+        (dotted name), columns ``supplied`` (by sources), ``stored`` (change of stored energy)
+        and ``dissipated`` [J], from the start to the end of the run (or to the last output
+        time ≤ ``until`` [s]).  Integrated by the solver (bondsim.energy); needs a model
+        compiled with ``energy=True``.  ``attrs``: ``closure`` = Σ supplied − Σ stored −
+        Σ dissipated [J], ``input`` (energy released) [J], ``relative_closure``, ``types``."""
+        if self.energy_audit is None:
+            raise ParameterError("this result has no energy audit: compile the model with compile(energy=True)")
+        if not len(self.t):
+            raise ParameterError("the result has no output points")
+        k = len(self.t) - 1 if until is None else int(np.searchsorted(self.t, until, side="right")) - 1
+        if k < 0:
+            raise ParameterError(f"until = {until} s is before the first output time {self.t[0]} s")
+        return self.energy_audit.table(self._series, k)
+
+    def plot_energy(self, path=None, until: float | None = None, ax=None):
+        """Bar chart of the energy audit (supplied, stored, dissipated per component [kJ]);
+        saved to ``path`` if given; returns the axes."""
+        try:
+            import matplotlib.pyplot as plt
+        except ImportError:
+            raise ImportError("Result.plot_energy() needs matplotlib: pip install matplotlib") from None
+        table = self.energy(until)
+        shown = table[(table.abs() > 1e-9 * table.attrs["input"]).any(axis=1)]
+        shown = shown if len(shown) else table  # (nothing moved: every row, all zero)
+        if ax is None:
+            _, ax = plt.subplots(figsize=(8, 0.35 * len(shown) + 1.5))
+        (shown / 1e3).plot.barh(ax=ax, width=0.8)
+        ax.set_xlabel("energy [kJ]")
+        ax.set_title(f"energy audit (closure {table.attrs['relative_closure']:.1e} of the input)")
+        ax.invert_yaxis()
+        ax.grid(True, axis="x", alpha=0.3)
+        if path is not None:
+            ax.figure.tight_layout()
+            ax.figure.savefig(path, dpi=120)
         return ax
 
     def __repr__(self):

@@ -94,6 +94,11 @@ def contact_events(side: ContactSide) -> list[Event]:
     ]
 
 
+def _elastic(side: ContactSide, energy: sympy.Expr) -> sympy.Expr:
+    """``energy`` [J] while the side pushes, else 0 (a contact's stored energy)."""
+    return sympy.Piecewise((energy, side.pressed > sympy.Rational(1, 2)), (0, True))
+
+
 class EndStop(Component):
     """Elastic, one-sided stops on the relative displacement x = s_b − s_a (seed eq. 42–43).
 
@@ -160,6 +165,11 @@ class EndStop(Component):
             self.mode("upper_inside", 0.0, "1 while x > x_max"),
             self.mode("upper_pressed", 0.0, "1 while the upper stop pushes"),
         )
+
+    def stored_energy(self):
+        """Elastic energy ½·Kb·penetration² of each stop while it pushes [J] (energy audit; a
+        stop that lets go while still inside loses it: it counts as dissipated)."""
+        return sum((_elastic(side, self.Kb * side.penetration**2 / 2) for side in (self.lower, self.upper)), 0)
 
     def equations(self):
         lower, upper = self.lower, self.upper
@@ -234,6 +244,12 @@ class Tyre(Component):
             return self.k * deflection
         deflections, loads = self.table
         return _table(deflections, loads, "N", f"{self.name}_load", arg=deflection, arg_unit="m")
+
+    def stored_energy(self):
+        """Elastic energy ½·k·δ² while the ground pushes [J] (energy audit; linear law only: a
+        tabulated tyre books its whole work as dissipated until it lifts off)."""
+        c = self.contact
+        return None if self.table is not None else _elastic(c, self.k * c.penetration**2 / 2)
 
     def equations(self):
         c = self.contact

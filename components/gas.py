@@ -173,6 +173,19 @@ class GasChamber(Component):
         self.Q_gas_liquid = self.variable("Q_gas_liquid", "W", "heat from the gas to the oil")
         return V_l
 
+    def port_density(self, port):
+        """Density [kg/m³] of the oil at the liquid port (energy audit's flow work)."""
+        return self.rho_liquid
+
+    def stored_energy(self):
+        """Internal energy m·u [J] of the gas (energy audit; with an oil fill the stored energy
+        is the work in less the gas's heat loss, which also holds the oil's compression)."""
+        return None if self.has_liquid else self.m * self.u
+
+    def dissipated_power(self):
+        """Heat the gas loses through its heat port (and to its oil) [W] (energy audit)."""
+        return -(self.heat.Q_flow - (self.Q_gas_liquid if self.has_liquid else 0))
+
     def volume_rate(self) -> sympy.Expr:
         """dV/dt [m³/s] of the gas: the walls' rate less the oil's."""
         rate = self.walls.rate()

@@ -83,6 +83,10 @@ class OilChamber(Component):
         self.V = self.variable("V", "m^3", "oil volume", min=0.0)
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
 
+    def port_density(self, port):
+        """Density [kg/m³] of the oil at a flow port: the chamber's (energy audit's flow work)."""
+        return self.rho
+
     def equations(self):
         props = self.oil.symbolic(self.p, self.T)
         beta, alpha, cp = props["beta"], props["alpha"], props["cp"]
@@ -241,6 +245,19 @@ class Orifice(Component):
                 self.A_ext = self.parameter("A_ext", data[0], "m^2", "area at zero stroke", positive=True)
                 self.A_comp = self.parameter("A_comp", data[1], "m^2", "area at full stroke", positive=True)
                 self.stroke = self.parameter("stroke", data[2], "m", "metering-pin length", positive=True)
+
+    def port_density(self, port):
+        """Density [kg/m³] of the oil at ``port``: at its own pressure and its volume's temperature
+        (with ``oil``), so the energy audit's flow work matches the volume's; else ``rho``."""
+        if self.oil is None:
+            return self.rho
+        heat = self.heat_a if port is self.port_a else self.heat_b
+        return self.oil.symbolic(port.p, heat.T)["rho"]
+
+    def dissipated_power(self):
+        """Throttling loss ṁ·Δp/ρ_upstream ≥ 0 [W] (energy audit; the rest of the flow work, the
+        oil's change to the downstream density, is booked as the orifice's stored energy)."""
+        return self.m_flow * self.dp / self.rho
 
     def area_law(self):
         kind, data = self.pin.kind, self.pin.data

@@ -60,6 +60,12 @@ class Mass(Component):
         self.v = self.variable("v", "m/s", "velocity", start=v_start, state_priority=2)
         self.flange = self.port("flange", Translational)
 
+    energy_lossless = True  # an ideal store (energy audit): its port work is its energy change
+
+    def stored_energy(self):
+        """Kinetic + potential energy ½·m·v² + m·g·s [J] (energy audit)."""
+        return self.m * self.v**2 / 2 + self.m * self.g * self.s
+
     def equations(self) -> list:
         return [
             Equation(self.flange.s, self.s, "the flange is the body"),
@@ -91,6 +97,12 @@ class Spring(PartialCompliant):
         super().__init__(name)
         self.k = self.parameter("k", k, "N/m", "stiffness", nonnegative=True)
         self.s_rel0 = self.parameter("s_rel0", s_rel0, "m", "unstretched length")
+
+    energy_lossless = True  # an ideal store (energy audit)
+
+    def stored_energy(self):
+        """Elastic energy ½·k·(x − s_rel0)² [J] (energy audit)."""
+        return self.k * (self.x - self.s_rel0) ** 2 / 2
 
     def equations(self) -> list:
         return [*super().equations(), Equation(self.f, self.k * (self.x - self.s_rel0), "Hooke's law")]

@@ -114,7 +114,7 @@ def quasi_static_test(
     ``compiler``: every rig takes it: a callable System -> CompiledModel used instead of
     ``system.compile()`` (bondsim.sweep passes one that reuses a model compiled for the same structure).
     """
-    system = bs.System("quasi_static")
+    system = bs.System("quasi_static", energy=True)
     mount(system, strut)
     ground = system.add(Fixed("ground"))
     if stroke is None or isinstance(stroke, (int, float)):  # a target: the default smooth ramp
@@ -145,7 +145,7 @@ def default_dynamic_force(F_max=250e3, rise=0.010, hold=0.300, fall=0.050):
 
 def dynamic_test(strut, force=None, moving_mass=50.0, duration=0.45, output=450, rtol=1e-6, atol=1e-9, compiler=None):
     """Prescribed force history drives the strut's piston with a moving mass [kg]."""
-    system = bs.System("dynamic")
+    system = bs.System("dynamic", energy=True)
     mount(system, strut)
     ground = system.add(Fixed("ground"))
     mass = system.add(Mass("rod", moving_mass, s_start=strut.static_extension))
@@ -219,7 +219,7 @@ def drop_test(
     ``bottomed`` (with a BottomingWarning) when the stroke reached the compression stop.
     """
     tyre = None if tyre is None else _tyre_options(tyre)
-    system = bs.System("drop")
+    system = bs.System("drop", energy=True)
     mount(system, strut)
     body = system.add(Mass("body", mass, g=g, s_start=0.0, v_start=-float(sink_speed)))
     lift = system.add(Force("lift", F=lift_factor * mass * g))
@@ -232,37 +232,74 @@ def drop_test(
     res = _channels(res, strut)
     force = res[f"{strut.name}.flange_b.f"]
     res.add_channel("force", force, "N")
-    res.info.update(_drop_summary(res, strut, mass, sink_speed, lift_factor, tyre, g))
+    res.info.update(_drop_summary(res, strut, mass, g))
     res.model = model
     return res
 
 
-def _drop_summary(res, strut, mass, sink_speed, lift_factor, tyre, g):
+#: where a drop's energy goes: info key -> (component classes, audit columns) of bondsim.energy's table
+DROP_ENERGY_SPLIT = {
+    "energy_kinetic_potential": (("Mass",), ("stored",)),
+    "energy_gas_stored": (("GasChamber", "PolytropicGasChamber"), ("stored",)),
+    "energy_heat": (("GasChamber",), ("dissipated",)),
+    "energy_orifice": (("Orifice",), ("dissipated",)),
+    "energy_friction": (("KarnoppFriction", "Damper"), ("dissipated",)),
+    "energy_tyre": (("Tyre",), ("stored", "dissipated")),
+    "energy_stops": (("EndStop",), ("stored", "dissipated")),
+    "energy_oil": (("OilChamber", "Orifice"), ("stored",)),  # the oil's compression (see Orifice)
+}
+
+
+def drop_energy_split(table) -> dict:
+    """The drop's energy split [J] from an energy-audit table (Result.energy()): per item of
+    DROP_ENERGY_SPLIT the sum of its components' columns, ``energy_kinetic_potential`` as the
+    energy the masses give up (> 0), ``energy_lift`` the sources' supply (the lift's, < 0 as
+    the body falls).  energy_kinetic_potential + energy_lift = the sum of the other items,
+    to the audit's closure."""
+    types = table.attrs["types"]
+    split = {}
+    for key, (classes, columns) in DROP_ENERGY_SPLIT.items():
+        rows = [name for name, cls in types.items() if cls in classes]
+        split[key] = float(table.loc[rows, list(columns)].to_numpy().sum())
+    split["energy_kinetic_potential"] = -split["energy_kinetic_potential"]
+    split["energy_lift"] = float(table["supplied"].sum())
+    return split
+
+
+def _drop_balance(res, strut) -> dict:
+    """The energy balance up to the maximum stroke from the solver-integrated audit: energy in
+    (the rig's masses and sources), the strut's and the tyre's work, the split, and the
+    relative closure ``energy_balance_error``."""
+    table = res.energy(until=res.info["t_max_stroke"])
+    prefix = f"{strut.name}."
+    in_strut = [name for name in table.index if name.startswith(prefix)]
+    rig = table.drop(index=in_strut)
+    masses = [name for name in rig.index if table.attrs["types"][name] == "Mass"]
+    e_in = float(rig["supplied"].sum() - rig.loc[masses, "stored"].sum())
+    strut_work = float(table.loc[in_strut, ["stored", "dissipated"]].to_numpy().sum())
+    tyre_work = float(table.loc["tyre", ["stored", "dissipated"]].sum()) if "tyre" in table.index else 0.0
+    balance = {
+        "energy_in": e_in,
+        "strut_work": strut_work,
+        "tyre_work": tyre_work,
+        "energy_balance_error": abs(e_in - strut_work - tyre_work) / max(abs(e_in), 1.0),
+    }
+    return {**balance, **drop_energy_split(table)}
+
+
+def _drop_summary(res, strut, mass, g):
     """Peak values, efficiency and the energy balance up to the maximum stroke."""
-    force, x, v = res["force"], res["stroke"], res["stroke_rate"]
+    force, x = res["force"], res["stroke"]
     i_max = int(np.argmax(x))
     s_max, f_max = float(x[i_max]), float(np.max(force))
     work = float(np.trapezoid(force[: i_max + 1], x[: i_max + 1]))
-    vb = res["body.v"]
-    e_in = 0.5 * mass * (sink_speed**2 - vb**2) + (mass * g - lift_factor * mass * g) * (0.0 - res["body.s"])
-    strut_work = np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] * v[1:] + force[:-1] * v[:-1]) * np.diff(res.t))])
-    tyre_work = np.zeros_like(res.t)
-    if tyre is not None:
-        va, fa = res["axle.v"], res["tyre.f"]  # fa: the ground's push on the axle, ≥ 0
-        ma = tyre["unsprung_mass"]
-        e_in = e_in + 0.5 * ma * (sink_speed**2 - va**2) - ma * g * (res["axle.s"] - strut.static_extension)
-        power = -fa * va  # the power the axle delivers into the tyre
-        tyre_work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(res.t))])
-    return {
+    summary = {
         "max_stroke": s_max,
         "t_max_stroke": float(res.t[i_max]),
         "max_force": f_max,
         "load_factor": f_max / (mass * g),
         "efficiency": work / (f_max * s_max) if s_max > 0 else np.nan,
-        "energy_in": float(e_in[i_max]),
-        "strut_work": float(strut_work[i_max]),
-        "tyre_work": float(tyre_work[i_max]),
-        "energy_balance_error": float(
-            abs(e_in[i_max] - strut_work[i_max] - tyre_work[i_max]) / max(abs(e_in[i_max]), 1.0)
-        ),
     }
+    res.info.update(summary)
+    # (a compiler hook may hand over a model compiled without the audit: then no balance)
+    return {} if res.energy_audit is None else _drop_balance(res, strut)

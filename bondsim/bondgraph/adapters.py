@@ -57,6 +57,10 @@ class HydraulicBond(BondElement):
         self.fluid = self.port("port", Hydraulic, "domain side")
         self.bond = self.bond_port("bond", HYDRAULIC, "out", "bond-graph side")
 
+    def port_density(self, port):
+        """Density [kg/m³] at the hydraulic port (the energy audit's flow work p·m_flow/ρ)."""
+        return self.density
+
     def equations(self) -> list:
         return [
             labelled(self.bond.e, self.fluid.p, "pressure is the effort"),

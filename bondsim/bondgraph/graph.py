@@ -75,6 +75,14 @@ class BondGraph:
         return [n for n, kind in self.graph.nodes(data="kind") if kind in STORAGE]
 
 
+def element_kind(component: Component) -> tuple[str, str]:
+    """(kind, layout) of the element ``component`` is read as: a bond-graph element's own kind,
+    else the class's ``bond_graph`` declaration, else DOMAIN_ELEMENTS (an R by default)."""
+    if isinstance(component, BondElement):
+        return component.kind or "adapter", ""
+    return getattr(type(component), "bond_graph", None) or DOMAIN_ELEMENTS.get(type(component).__name__, ("R", ""))
+
+
 def leaves(component: Component) -> list[Component]:
     """The leaf components (those with no children) below ``component``, depth first."""
     if not component.children:
@@ -164,7 +172,7 @@ class _Builder:
                 self.bg.bond(name, other_name) if outwards else self.bg.bond(other_name, name)
 
     def add_domain_component(self, leaf: Component) -> None:
-        kind, layout = getattr(type(leaf), "bond_graph", None) or DOMAIN_ELEMENTS.get(type(leaf).__name__, ("R", ""))
+        kind, layout = element_kind(leaf)
         name = self.bg.element(_name(leaf), kind, _name(leaf))
         outwards = kind in ("Se", "Sf")
         ports = leaf.ports
