@@ -31,6 +31,16 @@ EOS_LIST = (
 STUDY_OVERRIDES: dict = {}
 CHANNELS = ("stroke", "stroke_rate", "force", "p_primary", "p_secondary", "T_primary", "T_secondary")
 RIGS = ("quasi-static", "dynamic", "drop")
+#: where the drop energy goes up to the maximum stroke (solver-integrated audit, res.info keys)
+DROP_ENERGY_COLUMNS = {
+    "drop kinetic+potential [kJ]": ("energy_kinetic_potential", "energy_lift"),  # net of the lift's work
+    "drop gas stored [kJ]": "energy_gas_stored",
+    "drop orifice [kJ]": "energy_orifice",
+    "drop friction [kJ]": "energy_friction",
+    "drop heat [kJ]": "energy_heat",
+    "drop tyre [kJ]": "energy_tyre",
+    "drop oil+stops [kJ]": ("energy_oil", "energy_stops"),
+}
 
 
 def _run_case(strut, eos, rig, quasi_duration):
@@ -119,6 +129,10 @@ def _rows(results, eos_list):
         row["drop max stroke [m]"] = drop_info["max_stroke"]
         row["drop max force [kN]"] = drop_info["max_force"] / 1e3
         row["efficiency [-]"] = drop_info["efficiency"]
+        for column, keys in DROP_ENERGY_COLUMNS.items():  # (a drop rig without the audit: no columns)
+            terms = [drop_info.get(k) for k in ((keys,) if isinstance(keys, str) else keys)]
+            if None not in terms:
+                row[column] = sum(terms) / 1e3
         row["peak p [MPa]"] = (
             float(
                 np.nanmax([np.nanmax(dyn["p_secondary"]), np.nanmax(drop["p_secondary"]), np.nanmax(drop["p_primary"])])
