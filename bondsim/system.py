@@ -9,14 +9,19 @@ from .component import Component
 
 class System(Component):
     """A model assembled from components: ``add`` them, ``connect`` their ports,
-    then ``compile()``."""
+    then ``compile()``.  ``energy=True`` compiles it with the energy audit (bondsim.energy)
+    unless ``compile(energy=...)`` says otherwise."""
 
-    def __init__(self, name="system"):
+    def __init__(self, name="system", energy: bool = False):
         super().__init__(name)
-        self.timings = {}
+        self.timings: dict[str, float] = {}
+        self.energy = bool(energy)
 
-    def compile(self, check_units: bool = True):
-        """Flatten → check units → reduce → generate code; returns a CompiledModel.
+    def compile(self, check_units: bool = True, energy: bool | None = None):
+        """Flatten → (energy audit) → check units → reduce → generate code; returns a CompiledModel.
+
+        ``energy``: add the energy audit's quadrature states (``res.energy()``); None takes the
+        System's own setting.
 
         A tree built the same way as one compiled before (in any process) is taken
         from the code cache before flattening (bondsim.codegen.tree_cache); a flat
@@ -24,33 +29,41 @@ class System(Component):
         """
         from .codegen import tree_cache
 
+        energy = self.energy if energy is None else bool(energy)
         t0 = time.perf_counter()
-        tree_key = tree_cache.tree_key(self, {"check_units": bool(check_units)})
+        options = {"check_units": bool(check_units), "energy": energy}
+        tree_key = tree_cache.tree_key(self, options)
         hit = tree_cache.load(tree_key, self) if tree_key is not None else None
         lookup = time.perf_counter() - t0
-        model = self._from_cache(*hit) if hit is not None else self._compile(check_units, tree_key)
+        model = self._from_cache(*hit, energy) if hit is not None else self._compile(check_units, tree_key, energy)
         self.timings = {"tree cache": lookup, **self.timings}
         model.timings = dict(self.timings)
         return model
 
-    def _from_cache(self, flat, reduced, code_key: str):
+    def _from_cache(self, flat, reduced, code_key: str, energy: bool):
         from .compiled import CompiledModel
+        from .energy import declare_energy_audit
 
         t0 = time.perf_counter()
+        # the entry holds the audit's equations; its variables are declared on the live tree again
+        audit = declare_energy_audit(flat) if energy else None
         model = CompiledModel(reduced, code_key=code_key, atoms=set())  # (a stored model has no implemented functions)
         self.timings = {"codegen": time.perf_counter() - t0}
         model.structure_from_cache = model.tree_from_cache = True
+        model.energy_audit = audit
         return model
 
-    def _compile(self, check_units: bool, tree_key: str | None):
+    def _compile(self, check_units: bool, tree_key: str | None, energy: bool):
         from .codegen import reduced_cache, tree_cache
         from .compiled import CompiledModel
+        from .energy import add_energy_audit
         from .flatten import check_units as _check_units
         from .flatten import flatten
         from .structure import reduce
 
         t0 = time.perf_counter()
         flat = flatten(self)
+        audit = add_energy_audit(flat) if energy else None
         t1 = time.perf_counter()
         if check_units:
             _check_units(flat)
@@ -66,6 +79,7 @@ class System(Component):
             tree_cache.store(tree_key, flat, reduced, model.code.key, bool(model.code.functions))
         t4 = time.perf_counter()
         self.timings = {"flatten": t1 - t0, "units": t2 - t1, "structure": t3 - t2, "codegen": t4 - t3}
+        model.energy_audit = audit
         model.structure_from_cache = cached is not None
         model.tree_from_cache = False
         return model
