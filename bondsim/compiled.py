@@ -35,7 +35,7 @@ class CompiledModel:
         """``code_key``: the key of the generated code where known; ``atoms``: the applied
         implemented functions of ``reduced`` where known (else found in its expressions)."""
         self.reduced, self.flat = reduced, reduced.flat
-        self.timings: dict = {}  # seconds per stage of the compile (System.compile records them)
+        self.timings: dict[str, float] = {}  # seconds per stage of the compile (System.compile records them)
         self.structure_from_cache = False  # the reduced structure came from the code cache
         self.tree_from_cache = False  # ... looked up by the component tree, before flattening
         flat = self.flat
@@ -62,8 +62,6 @@ class CompiledModel:
         # relations flip both ways; component events watch only their declared direction
         self.event_directions = [0] * len(reduced.relations) + [int(e.direction) for e in reduced.events]
         self.energy_audit: EnergyAudit | None = None  # when compiled with energy=True (bondsim.energy)
-        self.timings: dict[str, float] = {}
-        self.structure_from_cache = False
         self._bounded = [
             (v.name, v.min, v.max) for v in flat.variables.values() if v.min is not None or v.max is not None
         ]
