@@ -25,7 +25,7 @@ from . import cache
 from .plan import FunctionSpec, Plan, cse
 from .printing import CPowerPrinting, NamedPrinting
 
-FORMAT = 6  # bump when the C printed for the same plan changes
+FORMAT = 5  # bump when the C printed for the same plan changes
 
 
 class CPrinter(NamedPrinting, CPowerPrinting, C99CodePrinter):

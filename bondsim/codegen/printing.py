@@ -103,17 +103,15 @@ MAX_PRODUCT_POWER = 32
 
 
 class CPowerPrinting:
-    """Mixin for a C code printer: powers with small dyadic exponents without ``pow()``.
+    """Mixin for a C code printer: integer and half-integer powers without ``pow()``.
 
     libm's pow costs tens of nanoseconds a call; a reference EOS's property
-    functions are sums of hundreds of powers delta**d * tau**t whose exponents
-    are integers and multiples of 1/8.  x**e with 8 e an integer and |e| <=
-    MAX_PRODUCT_POWER is printed as the product, by repeated squaring, of its
-    integer part, ``(x*x)*(x*x)*x``, times ``sqrt(x)``, ``sqrt(sqrt(x))`` and
-    ``sqrt(sqrt(sqrt(x)))`` for the binary digits of its fraction (a negative
-    exponent as ``1.0/(...)``).  Each multiplication and square root is
-    correctly rounded, so the value is within about |e|/2 + 2 ulp of the
-    correctly rounded power (pow is within 1 ulp).
+    functions are sums of hundreds of powers delta**d * tau**t with small
+    integer and half-integer exponents.  x**n (2 <= |n| <= MAX_PRODUCT_POWER)
+    is printed as a product by repeated squaring, ``(x*x)*(x*x)*x``, and
+    x**(n + 1/2) as that product times ``sqrt(x)`` (a negative exponent as
+    ``1.0/(...)``).  Each multiplication is correctly rounded, so the value is
+    within about |n|/2 ulp of the correctly rounded power (pow is within 1 ulp).
     """
 
     if TYPE_CHECKING:  # provided by the sympy printer this is mixed into
@@ -124,19 +122,16 @@ class CPowerPrinting:
 
     def _print_Pow(self, expr: sympy.Pow) -> str:
         e = expr.exp
-        eighths = float(8 * e) if e.is_Number else math.nan
-        if not (math.isfinite(eighths) and eighths.is_integer() and 1 <= abs(eighths) <= 8 * MAX_PRODUCT_POWER + 7):
+        twice = float(2 * e) if e.is_Number else math.nan
+        if not (math.isfinite(twice) and twice.is_integer() and 1 <= abs(twice) <= 2 * MAX_PRODUCT_POWER + 1):
             return super()._print_Pow(expr)  # type: ignore[misc]
-        n, fraction = divmod(int(abs(eighths)), 8)
+        n, half = divmod(int(abs(twice)), 2)
         base = self.parenthesize(expr.base, PRECEDENCE["Mul"], strict=True)
         factors = [_squarings(base, n)] if n else []
-        root = self._print(expr.base)
-        for bit in (4, 2, 1):  # x**(1/2), x**(1/4), x**(1/8)
-            root = f"sqrt({root})"
-            if fraction & bit:
-                factors.append(root)
+        if half:
+            factors.append(f"sqrt({self._print(expr.base)})")
         text = "*".join(factors)
-        if eighths < 0:
+        if twice < 0:
             return f"1.0/({text})" if "*" in text else f"1.0/{text}"
         return f"({text})" if "*" in text else text
 

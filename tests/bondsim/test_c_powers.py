@@ -1,6 +1,6 @@
-"""Powers with exponents in multiples of 1/8 printed by the C printer as products and
-square roots: the compiled C evaluates each to the value of the Python printer's
-``x**e`` (libm's pow) within the rounding of its operations, about |e|/2 + 2 ulp."""
+"""Integer and half-integer powers printed by the C printer as products (and sqrt):
+the compiled C evaluates each to the value of the Python printer's ``x**e``
+(libm's pow) within the rounding of its multiplications, about |e|/2 ulp."""
 
 from __future__ import annotations
 
@@ -34,11 +34,7 @@ EXPRESSIONS = [
     X ** sympy.Float(-3.5),
     X ** sympy.Float(2.5),
     X ** sympy.Rational(7, 2),
-    X ** sympy.Float(0.25),
-    X ** sympy.Float(-0.875),
-    X ** sympy.Float(2.75),
-    X ** sympy.Rational(-19, 8),
-    X ** sympy.Float(0.1),  # not a multiple of 1/8: pow()
+    X ** sympy.Float(0.25),  # not a half-integer: still pow()
     (X + Y) ** 3,
     3 * Y / X**4,
     X**40,  # beyond the product limit: pow()
@@ -61,11 +57,11 @@ def compiled():
         return texts, ffi.dlopen(str(target))
 
 
-def test_dyadic_powers_are_printed_without_pow(compiled):
+def test_integer_and_half_integer_powers_are_printed_without_pow(compiled):
     texts, _ = compiled
     assert texts[0] == "(x*x)" and texts[1] == "(x*x*x)" and texts[2] == "1.0/(x*x)"
     assert texts[3] == "sqrt(x)" and texts[4] == "1.0/sqrt(x)"
-    with_pow = {k for k, e in enumerate(EXPRESSIONS) if e in (X ** sympy.Float(0.1), X**40)}
+    with_pow = {k for k, e in enumerate(EXPRESSIONS) if e in (X ** sympy.Float(0.25), X**40)}
     assert all(("pow(" in t) == (k in with_pow) for k, t in enumerate(texts)), texts
 
 
@@ -79,7 +75,7 @@ def test_c_power_equals_python_power_to_rounding(compiled, k):
     xs = np.concatenate([rng.uniform(0.05, 20.0, 300), [1.0, 2.0, 0.5, 126.192, 3.1e-3]])
     ys = rng.uniform(0.1, 5.0, xs.size)
     exponent = max(abs(float(p.exp)) for p in expr.atoms(sympy.Pow))
-    allowed = math.ceil(exponent) + 3.0  # ulps: the products' and roots' rounding plus pow's
+    allowed = max(1.0, math.ceil(exponent)) + 1.0  # ulps: the products' rounding plus pow's
     for x, y in zip(xs, ys, strict=True):
         c_value, py_value = lib.__getattr__(f"c{k}")(x, y), f(x, y)
         assert abs(c_value - py_value) <= allowed * math.ulp(py_value), (expr, x, c_value, py_value)

@@ -1,5 +1,5 @@
 """The Span (2000) property functions as the C printer writes them for a model (static C
-functions of the symbolic bodies, powers as products and square roots) against CoolProp's
+functions of the symbolic bodies, integer and half-integer powers as products and square roots) against CoolProp's
 nitrogen over gas, liquid and dense supercritical states."""
 
 from __future__ import annotations
@@ -51,11 +51,11 @@ def compiled():
     return {key: getattr(lib, f"call_{key}") for key in KEYS} | {"_keep": (ffi, lib)}
 
 
-def test_printed_span_functions_have_no_pow(compiled):
+def test_printed_span_functions_have_no_integer_pow(compiled):
     T, v = sympy.symbols("T v", positive=True)
     func = SpanNitrogen().property_functions(T, v)["p"].func
     text = static_function("f_" + re.sub(r"\W", "_", func.__name__), func.c_expression, {}, [])
-    assert "pow(" not in text and "sqrt(" in text and "exp(" in text
+    assert not re.search(r"pow\([^()]*, -?\d+\)", text) and "sqrt(" in text and "exp(" in text
 
 
 @pytest.mark.parametrize("key", list(KEYS))
