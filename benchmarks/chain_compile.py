@@ -1,10 +1,14 @@
 """Compile time of Fixed—spring—mass—spring—mass… chains, per pipeline stage, code cache off.
 
 Each size compiles in a fresh process (so the peak RSS is that size's own).  Stages:
-flatten, units, structure; then code generation split into key (cache key), plan
-(cse, forward-mode Jacobian, function layout), python (printing), c (printing),
-cc (the C compiler) and load (exec of the Python source, dlopen).  Prints the
-goals of issue 11 with their measured values:
+tree (the component-tree cache key, bondsim.codegen.tree_cache), flatten, units,
+structure; then code generation split into key (cache key), plan (cse, forward-mode
+Jacobian, function layout), python (printing), c (printing), cc (the C compiler, in
+the background: its wall time overlaps the printing) and load (Python module
+set-up, dlopen).  Besides the wall time of compile() it prints the CPU time of the
+process and of the compiler it ran: on a shared machine the wall time grows with
+the load, the CPU time much less.  Prints the goals of issue 11 with their measured
+values and ratios:
   N = 1000 cold compile <= 4 s;  N = 10 <= 0.2 s;  growth exponent <= 1.1 over
   N = 100 -> 1000 -> 3000;  N = 3000 peak RSS <= 2 GiB.
 
@@ -25,7 +29,8 @@ from bondsim.components.mechanical import Fixed, Mass, Spring
 
 import bondsim as bs
 
-STAGES = ("flatten", "units", "structure", "key", "plan", "python", "c", "cc", "load")
+STAGES = ("tree cache", "flatten", "units", "structure", "key", "plan", "python", "c", "cc", "load")
+RECORDED_N1000 = 35.0  # [s] N = 1000 in issue 11 (main 120ccd6): the "8x faster" goal's reference
 
 
 def chain(n):
@@ -43,14 +48,20 @@ def chain(n):
 def measure(n):
     """One compile of the N-chain in this process: {stage: s, total: s, rss: bytes, states}."""
     s = chain(n)
-    t0 = time.perf_counter()
+    t0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
     model = s.compile()
     total = time.perf_counter() - t0
+    cpu, cc_cpu = time.process_time() - c0, _children_cpu() - k0
     res = model.simulate(0.01, initial={f"m{n - 1}.s": 1e-3}, output=3)
     assert res["m0.s"].shape == (3,)
     stages = {k: v for k, v in s.timings.items() if k != "codegen"} | model.code.timings
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    return {"stages": stages, "total": total, "rss": rss, "states": len(model.states)}
+    return {"stages": stages, "total": total, "cpu": cpu + cc_cpu, "rss": rss, "states": len(model.states)}
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def _child(n):
@@ -67,21 +78,27 @@ def _child(n):
 
 
 def main(sizes):
-    print(f"{'N':>6} " + " ".join(f"{k:>9}" for k in STAGES) + f" {'total':>9} {'peak RSS':>9}  states   [s, MiB]")
+    head = " ".join(f"{k.split()[0]:>9}" for k in STAGES)
+    print(f"{'N':>6} {head} {'total':>9} {'cpu':>9} {'peak RSS':>9}  states   [s, MiB]")
     runs = {}
     for n in sizes:
         r = runs[n] = _child(n)
         cells = " ".join(f"{r['stages'].get(k, 0.0):9.3f}" for k in STAGES)
-        print(f"{n:>6} {cells} {r['total']:9.3f} {r['rss'] / 2**20:9.0f}  {r['states']}")
+        print(f"{n:>6} {cells} {r['total']:9.3f} {r['cpu']:9.3f} {r['rss'] / 2**20:9.0f}  {r['states']}")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (wall times grow with it)")
+    print("goals (issue 11), measured in this run (wall; CPU of process + compiler in brackets):")
     t = {n: r["total"] for n, r in runs.items()}
-    print("goals (issue 11), measured in this run:")
+    c = {n: r["cpu"] for n, r in runs.items()}
     if 1000 in t:
-        print(f"  N=1000 cold compile {t[1000]:.2f} s (goal <= 4 s)")
+        print(f"  N=1000 cold compile {t[1000]:.2f} s [{c[1000]:.2f} s]: {t[1000] / 4:.2f} x the goal (<= 4 s)")
+        speedup = RECORDED_N1000 / t[1000]
+        print(f"  N=1000 speed-up over the {RECORDED_N1000} s recorded in issue 11: {speedup:.1f} x (goal >= 8)")
     if 10 in t:
-        print(f"  N=10 cold compile {t[10]:.3f} s (goal <= 0.2 s)")
+        print(f"  N=10 cold compile {t[10]:.3f} s [{c[10]:.3f} s]: {t[10] / 0.2:.2f} x the goal (<= 0.2 s)")
     for a, b in ((100, 1000), (1000, 3000), (100, 3000)):
         if a in t and b in t:
-            print(f"  growth exponent N={a}->{b}: {math.log(t[b] / t[a]) / math.log(b / a):.2f} (goal <= 1.1)")
+            wall, cpu = (math.log(x[b] / x[a]) / math.log(b / a) for x in (t, c))
+            print(f"  growth exponent N={a}->{b}: {wall:.2f} [{cpu:.2f}] (goal <= 1.1)")
     if 3000 in runs:
         print(f"  N=3000 peak RSS {runs[3000]['rss'] / 2**30:.2f} GiB (goal <= 2 GiB)")
 

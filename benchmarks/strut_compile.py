@@ -1,10 +1,11 @@
 """Compile time of the two-stage naval strut in its drop rig: cold (empty code
 cache) and warm (the same model compiled before), each in a fresh process.
 
-The warm compile flattens the model, checks units, looks its flat model up in
-the code cache (skipping the structural passes) and loads the generated Python
-code and C library.  Prints the stages and the goal of issue 11:
-warm-cache compile <= 100 ms in a fresh process.
+The warm compile keys the component tree (bondsim.codegen.tree_cache), finds
+its entry, restores the flat equations and the reduced structure from it (no
+flattening, unit check, structural passes or code generation) and loads the
+generated Python code and C library.  Prints the stages and the goal of issue 11
+with its ratio: warm-cache compile <= 100 ms in a fresh process.
 
 Run: python benchmarks/strut_compile.py [repeats]   (default 3 warm runs)
 """
@@ -33,11 +34,11 @@ lift = system.add(Force("lift", F=6000.0 * 9.81))
 ground = system.add(Fixed("ground", s0=strut.static_extension))
 system.connect(body.flange, lift.flange, strut.flange_a)
 system.connect(strut.flange_b, ground.flange)
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 model = system.compile()
-total = time.perf_counter() - t0
-print(json.dumps({"total": total, "stages": system.timings, "code": model.code.timings,
-                  "structure_cached": model.structure_from_cache, "code_cached": model.code.from_cache}))
+total, cpu = time.perf_counter() - t0, time.process_time() - c0
+print(json.dumps({"total": total, "cpu": cpu, "stages": system.timings, "code": model.code.timings,
+                  "tree_cached": model.tree_from_cache, "code_cached": model.code.from_cache}))
 """
 
 
@@ -51,7 +52,7 @@ def run(env):
 def show(label, r):
     stages = ", ".join(f"{k} {v * 1e3:.0f}" for k, v in r["stages"].items())
     code = ", ".join(f"{k} {v * 1e3:.0f}" for k, v in r["code"].items())
-    print(f"{label:>6}: {r['total'] * 1e3:8.0f} ms  [{stages}]  codegen: [{code}] ms")
+    print(f"{label:>6}: {r['total'] * 1e3:8.0f} ms (CPU {r['cpu'] * 1e3:.0f})  [{stages}]  codegen: [{code}] ms")
 
 
 def main(repeats):
@@ -64,11 +65,15 @@ def main(repeats):
         warm = []
         for _ in range(repeats):
             r = run(env)
-            assert r["structure_cached"] and r["code_cached"]
+            assert r["tree_cached"] and r["code_cached"]
             show("warm", r)
             warm.append(r["total"])
     med = statistics.median(warm)
-    print(f"goal (issue 11): warm-cache compile in a fresh process {med * 1e3:.0f} ms, median of {repeats} (<= 100 ms)")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (wall times grow with it)")
+    print(
+        f"goal (issue 11): warm-cache compile in a fresh process {med * 1e3:.0f} ms, median of {repeats}: "
+        f"{med / 0.1:.2f} x the goal (<= 100 ms)"
+    )
     print(f"cold / warm = {cold['total'] / med:.1f}")
 
 
