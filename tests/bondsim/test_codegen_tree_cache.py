@@ -161,3 +161,27 @@ def test_what_the_key_cannot_describe_is_compiled_the_ordinary_way(tmp_path, mon
     model = s.compile()
     assert not model.tree_from_cache and not list((tmp_path / "cache").glob("*.compiled"))
     assert model.simulate(0.01, initial={"m.s": 0.01})["m.s"][0] == pytest.approx(0.01)
+
+
+DIGEST = r"""
+import bondsim as bs
+from bondsim.components import Damper, Fixed, Mass, Spring
+
+s = bs.System("msd")
+f, k, m, d = s.add(Fixed("f")), s.add(Spring("k", k=4e4)), s.add(Mass("m", m=10.0)), s.add(Damper("d", d=200.0))
+s.connect(f.flange, k.flange_a, d.flange_a)
+s.connect(k.flange_b, d.flange_b, m.flange)
+print(s.compile().code.digest)
+"""
+
+
+def test_the_generated_code_does_not_depend_on_the_hash_seed():
+    """Two processes with different string hashing generate the same source (a set's
+    order once decided how cse grouped the Jacobian's products: results differed at 1e-8)."""
+    digests = set()
+    for seed in ("1", "2"):  # (seeds whose set orders differ for this model)
+        env = {**os.environ, "BONDSIM_CACHE": "off", "PYTHONHASHSEED": seed}
+        done = subprocess.run([sys.executable, "-c", DIGEST], capture_output=True, text=True, env=env, timeout=300)
+        assert done.returncode == 0, done.stderr[-3000:]
+        digests.add(done.stdout.strip().splitlines()[-1])
+    assert len(digests) == 1
