@@ -79,12 +79,12 @@ def cmd_study(args: argparse.Namespace) -> int:
         from .models.servicing import servicing_chart
 
         out = args.out or "servicing"
-        table = servicing_chart(out, args.strut)
+        table = servicing_chart(out, args.strut or "naval_two_stage")
         print(f"wrote {Path(out) / 'servicing.csv'} and {Path(out) / 'servicing.png'} ({len(table)} points)")
         return 0
-    from .models.study import run_study
+    from .models.study import DEFAULT_STRUT, run_study
 
-    run_study(args.out or "eos-study", args.strut)
+    run_study(args.out or "eos-study", args.strut or DEFAULT_STRUT)
     return 0
 
 
@@ -230,11 +230,15 @@ def _add_study_commands(sub: Any) -> None:
     st.add_argument(
         "which",
         choices=["eos", "servicing"],
-        help="eos: every EOS on naval_two_stage (takes minutes); "
+        help="eos: every EOS on seed_two_stage (--strut picks another; takes minutes); "
         "servicing: static extension against static load for ambient temperatures and charge pressures",
     )
     st.add_argument("--out", default=None, help="output folder (default ./eos-study or ./servicing)")
-    st.add_argument("--strut", default="naval_two_stage", help="strut TOML path or shipped name")
+    st.add_argument(
+        "--strut",
+        default=None,
+        help="strut TOML path or shipped name (default: seed_two_stage, servicing naval_two_stage)",
+    )
     sim = sub.add_parser("simulate", help="run one rig on a strut")
     _strut_arguments(sim, "override a parameter (dotted key as listed by `bondsim info`); repeatable")
     sim.add_argument(

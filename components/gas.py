@@ -20,7 +20,7 @@ from bondsim.components.media import HelmholtzEOS, HydraulicOil, make_eos
 from bondsim import Component, Equation, Hydraulic, MediumRangeError, ParameterError, Thermal, der
 from bondsim.symbols import ParamInfo
 
-from .hydraulic import adiabatic_bulk_modulus
+from .hydraulic import adiabatic_bulk_modulus, require_stable_oil
 from .volumes import MovingWalls, WallSpec
 
 
@@ -157,6 +157,7 @@ class GasChamber(Component):
             )
             oil = HydraulicOil(rho0=rho0)
         self.oil = oil
+        require_stable_oil(oil, self.parameters["p0"].value, self.parameters["T0"].value, self.name)
         self.V_liquid0 = self.parameter("V_liquid0", V_liquid0, "m^3", "initial oil volume", positive=True)
         self.G_gas_liquid = self.parameter(
             "G_gas_liquid", G_gas_liquid, "W/K", "gas-oil heat conductance", nonnegative=True

@@ -19,6 +19,29 @@ def adiabatic_bulk_modulus(oil: HydraulicOil, p: sympy.Expr, T: sympy.Expr, rho:
     return 1 / (1 / props["beta"] - props["alpha"] ** 2 * T / (rho * props["cp"]))
 
 
+def require_stable_oil(oil: HydraulicOil, p: float, T: float, owner: str) -> None:
+    """ParameterError naming ``owner`` unless the oil has c_v = c_p − T·α_P²·β_T/ρ > 0 at (p, T).
+
+    With c_v ≤ 0 no chamber formulation is well posed: the determinant of eq. 8 and 15 together
+    is 1 − T·α_P²·β_T/(ρ·c_p) = c_v/c_p, so heating raises the pressure faster than the
+    pressure's own heating can follow and the pressure runs away (a 1e12 Pa bulk modulus with
+    the shipped 7e-4 1/K expansion gives c_v = −1.7e5 J/(kg K); the drop's lower chamber fell
+    to −7e8 Pa within 3 ms).  A stiff oil needs a matching small expansion.
+    """
+    props = {k: float(v) for k, v in oil.symbolic(p, T).items()}
+    rho, beta, alpha, cp = props["rho"], props["beta"], props["alpha"], props["cp"]
+    cv = cp - T * alpha**2 * beta / rho
+    if cv > 0:
+        return
+    raise ParameterError(
+        f"{owner}: oil with bulk modulus {beta:.4g} Pa and expansion {alpha:.4g} 1/K is thermodynamically "
+        f"impossible at {T:.2f} K: c_v = c_p - T*alpha^2*beta/rho = {cv:.4g} J/(kg K) <= 0. At this expansion "
+        f"the bulk modulus must stay below {rho * cp / (T * alpha**2):.3g} Pa; at this bulk modulus the "
+        f"expansion below {(rho * cp / (T * beta)) ** 0.5:.3g} 1/K (for stiff oil set both, e.g. "
+        "oil.bulk_modulus = 1e12 with oil.expansion = 1e-9)"
+    )
+
+
 def oil_enthalpy_difference(oil: HydraulicOil, p_a, T_a, p_b, T_b, rho: sympy.Expr) -> sympy.Expr:
     """h(p_a, T_a) − h(p_b, T_b) [J/kg] from dh = c_p dT + (1 − α_P T) dp/ρ (eq. 11), to first
     order about the upstream state (density ``rho``)."""
@@ -71,6 +94,7 @@ class OilChamber(Component):
         # start values are not parameters, so nothing checked them: validate them like parameters
         p_start = ParamInfo("p_start", 0.0, "Pa", min=0.0).check(p_start, name)
         T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
+        require_stable_oil(self.oil, p_start, T_start, name)
         self.walls = MovingWalls(self, {} if area is None else {"wall": WallSpec(area, self.direction)})
         if area is not None:
             self.area, self.wall, self.housing = self.walls["wall"].area, self.walls["wall"].port, self.walls.housing

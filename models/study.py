@@ -1,5 +1,6 @@
 """The EOS study (seed paper, section 4): quasi-static, dynamic and drop tests
-of ``naval_two_stage`` with every equation of state; figures and a table.
+of a strut (by default the seed's own layout, ``seed_two_stage``; ``--strut`` picks another,
+e.g. ``naval_two_stage``) with every equation of state; figures and a table.
 
 Run: ``bondsim study eos --out DIR`` or ``python -m bondsim.models.study``.
 """
@@ -20,6 +21,9 @@ from bondsim.errors import BondsimError, SimulationError
 from .params import load_strut
 from .rigs import drop_test, dynamic_test, loading_curve, quasi_static_test
 
+#: the strut the study runs by default: the seed paper's layout (its quasi-static run makes 11–14
+#: events in 6–30 s per EOS; the support seal slides steadily in the second stage)
+DEFAULT_STRUT = "seed_two_stage"
 EOS_LIST = (
     ("ideal", "Ideal gas"),
     ("vdw", "van der Waals"),
@@ -50,7 +54,7 @@ def _run_case(strut, eos, rig, quasi_duration):
 
 
 def run_study(
-    out="eos-study", strut="naval_two_stage", eos_list=EOS_LIST, progress=print, quasi_duration=6000.0, workers=None
+    out="eos-study", strut=DEFAULT_STRUT, eos_list=EOS_LIST, progress=print, quasi_duration=6000.0, workers=None
 ):
     """Run every rig with every EOS (in parallel worker processes), write figures
     and the table into ``out``; returns the table rows."""
@@ -196,7 +200,7 @@ def _plot(curves, out):
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="bondsim study eos", description=__doc__)
     ap.add_argument("--out", default="eos-study", help="output folder (default ./eos-study)")
-    ap.add_argument("--strut", default="naval_two_stage", help="strut parameter set or TOML path")
+    ap.add_argument("--strut", default=DEFAULT_STRUT, help="strut parameter set or TOML path")
     args = ap.parse_args(argv)
     run_study(args.out, args.strut)
     return 0
