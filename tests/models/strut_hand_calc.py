@@ -38,18 +38,19 @@ def isothermal_force(p: dict, eos_key: str, x: float, piston_force: float, speed
             V1 = g["lower_oil_volume"] - A * x + V_prim0 + A_fp * y - V_oil
             return float(eos.pressure(T, m1 / V1)) - p1
 
-        return brentq(gas_residual, 1e5, 2e8), p2
+        return brentq(gas_residual, 1e5, 1e9), p2
 
     def seated(y: float) -> float:  # stop force Kb·(−y) holds the piston against p2 − p1
         p1, p2 = pressures(y)
         return (p1 - p2) * A_fp - Kb * y
 
-    # the primary gas at 400 kg/m^3 (far above any pressure reached) bounds the piston from below
-    y_lo = max(0.0, (A * x + V_oil0 - g["lower_oil_volume"] - V_prim0 + m1 / 400.0) / A_fp)
+    # the primary gas at 800 kg/m^3 (70 MPa as an ideal gas, more as a real one: above any
+    # pressure reached) bounds the piston from below
+    y_lo = max(0.0, (A * x + V_oil0 - g["lower_oil_volume"] - V_prim0 + m1 / 800.0) / A_fp)
     if y_lo == 0.0 and seated(0.0) < 0:
         y = brentq(seated, -1e-3, 0.0)
     else:
-        y_hi = (sec["volume"] - m2 / 500.0) / A_fp  # the secondary gas at 500 kg/m^3: likewise
+        y_hi = (sec["volume"] - m2 / 800.0) / A_fp  # the secondary gas at 800 kg/m^3: likewise
         y = brentq(lambda yy: np.subtract(*pressures(yy)) * A_fp - piston_force, y_lo, y_hi)
     fr = p["friction"]["seals"]
     seal = fr["coulomb"] + (fr["stiction"] - fr["coulomb"]) * np.exp(-3 * speed / fr["stribeck_velocity"])
