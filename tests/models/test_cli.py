@@ -319,7 +319,9 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
     from bondsim.models.study import run_study
 
     eos_list = (("ideal", "Ideal gas"), ("pr", "Peng-Robinson"))
-    rows = run_study(tmp_path, eos_list=eos_list, progress=lambda msg: None, quasi_duration=10.0)
+    rows = run_study(
+        tmp_path, strut="naval_two_stage", eos_list=eos_list, progress=lambda msg: None, quasi_duration=10.0
+    )
     ideal, pr = rows
     for name in (
         "fig4_force_stroke.png",
