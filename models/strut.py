@@ -70,38 +70,9 @@ class _Strut(Component):
         sec, sup, st = p["secondary"], p["support"], p["end_stops"]
         prim_force = p["primary"]["pressure"] * p["geometry"]["pneumatic_area"]
         x0 = -(sec["pressure"] * sup["area"] - prim_force) / st["stiffness"]  # pressed onto its seat
-        self.secondary = self.add(
-            GasChamber(
-                "secondary",
-                eos,
-                V0=sec["volume"],
-                p0=sec["pressure"],
-                T0=sec["temperature"],
-                walls={"support": WallSpec(sup["area"], +1, x0)},
-            )
+        self.support, self.support_stops, self.support_friction = self._add_secondary_stage(
+            p, eos, x0, "support", ("support", "support_stops", "support_friction")
         )
-        self.support = self.add(Mass("support", sup["mass"], s_start=x0))
-        self.support_stops = self.add(
-            EndStop("support_stops", 0.0, sup["travel"], st["stiffness"], st["damping"], st["penetration"])
-        )
-        fr = p["friction"]["support"]
-        self.support_friction = self.add(
-            KarnoppFriction(
-                "support_friction",
-                fr["stiction"],
-                fr["coulomb"],
-                fr["viscous"],
-                fr["stribeck_velocity"],
-                stuck=fr["stiction"] > 0,
-                free_range=(0.0, sup["travel"]),
-            )
-        )
-        parts = (self.support_stops, self.support_friction)
-        self.connect(self.flange_a, self.secondary.housing, *[c.flange_a for c in parts])
-        self.connect(self.support.flange, self.secondary.walls["support"].port, *[c.flange_b for c in parts])
-        self.secondary_heat = self.add(HeatTransfer("secondary_heat", sec["heat_conductance"]))
-        self.connect(self.secondary.heat, self.secondary_heat.port_a)
-        self.connect(self.secondary_heat.port_b, self.wall_temperature.port)
         self.housing = self.support.flange
         self.static_extension += x0
         self.stroke_limit += sup["travel"]
@@ -199,8 +170,21 @@ class _Strut(Component):
         self.connect(self.flange_b, self.seals.flange_b)
 
     def _add_secondary(self, p, eos, x0):
-        """Secondary gas behind the floating piston, its stops and its seal friction."""
-        sec, fp, st = p["secondary"], p["floating_piston"], p["end_stops"]
+        """Secondary gas behind the floating piston, its stops and its seal friction; the piston is
+        also the primary chamber's moving wall."""
+        self.piston, self.piston_stops, self.piston_friction = self._add_secondary_stage(
+            p, eos, x0, "floating_piston", ("floating_piston", "piston_stops", "piston_friction")
+        )
+        self.connect(self.piston.flange, self.primary.walls["float"].port)
+
+    def _add_secondary_stage(self, p, eos, x0, key, names):
+        """The secondary gas chamber closed by a separator (``key``: "floating_piston" or "support"):
+        a Mass starting at ``x0`` [m] on one-sided stops over its travel, its seal friction acting
+        while it is off the stops (none when the file's friction is zero: no events), and the gas's
+        wall heat transfer.  ``names``: the (mass, stops, friction) component names.  Returns the
+        three components (the friction None when absent)."""
+        sec, part, st, fr = p["secondary"], p[key], p["end_stops"], p["friction"][key]
+        wall = "float" if key == "floating_piston" else key
         self.secondary = self.add(
             GasChamber(
                 "secondary",
@@ -208,42 +192,31 @@ class _Strut(Component):
                 V0=sec["volume"],
                 p0=sec["pressure"],
                 T0=sec["temperature"],
-                walls={"float": WallSpec(fp["area"], +1, x0)},
+                walls={wall: WallSpec(part["area"], +1, x0)},
             )
         )
-        self.piston = self.add(Mass("floating_piston", fp["mass"], s_start=x0))
-        self.piston_stops = self.add(
-            EndStop("piston_stops", 0.0, fp["travel"], st["stiffness"], st["damping"], st["penetration"])
-        )
-        fr = p["friction"]["floating_piston"]
-        piston_parts = []
-        if fr["stiction"] > 0 or fr["viscous"] > 0:  # zero friction: no component, no events
-            # the seal friction acts while the piston is off its stops (on a stop, the stop carries the load)
-            self.piston_friction = self.add(
+        mass = self.add(Mass(names[0], part["mass"], s_start=x0))
+        stops = self.add(EndStop(names[1], 0.0, part["travel"], st["stiffness"], st["damping"], st["penetration"]))
+        friction = None
+        if fr["stiction"] > 0 or fr["viscous"] > 0:
+            friction = self.add(
                 KarnoppFriction(
-                    "piston_friction",
+                    names[2],
                     fr["stiction"],
                     fr["coulomb"],
                     fr["viscous"],
                     fr["stribeck_velocity"],
                     stuck=fr["stiction"] > 0,
-                    free_range=(0.0, fp["travel"]),
+                    free_range=(0.0, part["travel"]),
                 )
             )
-            piston_parts = [self.piston_friction]
+        parts = [stops] if friction is None else [stops, friction]
+        self.connect(self.flange_a, self.secondary.housing, *[c.flange_a for c in parts])
+        self.connect(mass.flange, self.secondary.walls[wall].port, *[c.flange_b for c in parts])
         self.secondary_heat = self.add(HeatTransfer("secondary_heat", sec["heat_conductance"]))
-        self.connect(
-            self.flange_a, self.secondary.housing, self.piston_stops.flange_a, *[c.flange_a for c in piston_parts]
-        )
-        self.connect(
-            self.piston.flange,
-            self.primary.walls["float"].port,
-            self.secondary.walls["float"].port,
-            self.piston_stops.flange_b,
-            *[c.flange_b for c in piston_parts],
-        )
         self.connect(self.secondary.heat, self.secondary_heat.port_a)
         self.connect(self.secondary_heat.port_b, self.wall_temperature.port)
+        return mass, stops, friction
 
     def channels(self, prefix):
         """Flat variable names behind the standard result channels."""
