@@ -27,12 +27,6 @@ def measured():
     return pd.DataFrame({"t": res.t[every], "stroke": res["stroke"][every], "force": res["force"][every]})
 
 
-@pytest.mark.xfail(
-    reason="since strut physics v2 the fitted values are within 0.04 % of the truth but the "
-    "residual RMS is 1.17e-3 (> 1e-3): a run through the fit's compiled-once model differs from the "
-    "direct call that made the data (open in issue 12)",
-    strict=True,
-)
 def test_noise_free_data_give_the_truth_back_within_one_percent(measured, tmp_path):
     result = fit("naval_two_stage", "drop", measured, FREE, fixed=FIXED)
     for key, truth in TRUTH.items():
