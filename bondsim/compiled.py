@@ -222,7 +222,10 @@ class CompiledModel:
         - equilibrium: True to start from static equilibrium (every state except temperatures,
           unit K, with its derivative zero; torn unknowns consistent), or a list of state names;
         - linear_solver: "dense", "sparse" (SuperLU_MT, one thread, on the Jacobian's pattern; CVODE
-          in C only) or "auto" (sparse from bondsim.solve.SPARSE_STATES unknowns on).
+          in C only) or "auto" (sparse from bondsim.solve.SPARSE_STATES unknowns on);
+        - quadrature_error_control: put the energy audit's states (compiled with energy=True) in the
+          solver's error control (default False, as SUNDIALS' quadratures: the trajectory is then the
+          one without the audit, and the audit's closure is the integration error it gets).
 
         Raises ParameterError for bad options and SimulationError (with ``.result``, the partial
         Result, and ``.stats``) when the solver fails or a value is non-finite or out of bounds.

@@ -41,7 +41,7 @@ SUNLinearSolver SUNLinSol_SuperLUMT(N_Vector y, SUNMatrix A, int num_threads, SU
 int SUNLinSolFree(SUNLinearSolver S);
 void *CVodeCreate(int lmm, SUNContext ctx);
 int CVodeInit(void *mem, CVRhsFn f, sunrealtype t0, N_Vector y0);
-int CVodeSStolerances(void *mem, sunrealtype rtol, sunrealtype atol);
+int CVodeSVtolerances(void *mem, sunrealtype rtol, N_Vector atol);
 int CVodeSetUserData(void *mem, void *data);
 int CVodeSetLinearSolver(void *mem, SUNLinearSolver LS, SUNMatrix A);
 int CVodeSetJacFn(void *mem, CVLsJacFn jac);
@@ -134,13 +134,13 @@ static int f_root(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
  * error-test failures, nonlinear convergence failures. */
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
                           const double *p, const double *z, double t0, const double *y0, int n_out,
-                          const double *t_out, double rtol, double atol, double max_step, long max_steps,
+                          const double *t_out, double rtol, const double *atol, double max_step, long max_steps,
                           int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
                           double *t_res, double *y_res, int *n_res, double *t_root, double *y_root,
                           int *roots_found, long *stats)
 {
     SUNContext ctx = NULL;
-    N_Vector y = NULL;
+    N_Vector y = NULL, abstol = NULL;
     SUNMatrix A = NULL;
     SUNLinearSolver LS = NULL;
     void *mem = NULL;
@@ -153,16 +153,18 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
         goto done;
     SUNContext_ClearErrHandlers(ctx); /* flags are returned; nothing is printed */
     y = N_VNew_Serial(n, ctx);
+    abstol = N_VNew_Serial(n, ctx);
     A = sparse ? SUNSparseMatrix(n, n, nnz, CSC_MAT, ctx) : SUNDenseMatrix(n, n, ctx);
     mem = CVodeCreate(CV_BDF, ctx);
-    if (!y || !A || !mem)
+    if (!y || !abstol || !A || !mem)
         goto done;
     memcpy(N_VGetArrayPointer(y), y0, sizeof(double) * (size_t)n);
+    memcpy(N_VGetArrayPointer(abstol), atol, sizeof(double) * (size_t)n);
     LS = sparse ? SUNLinSol_SuperLUMT(y, A, 1, ctx) : SUNLinSol_Dense(y, A, ctx);
     if (!LS)
         goto done;
     if ((flag = CVodeInit(mem, f_rhs, t0, y)) < 0 || (flag = CVodeSetUserData(mem, &m)) < 0
-        || (flag = CVodeSStolerances(mem, rtol, atol)) < 0 || (flag = CVodeSetLinearSolver(mem, LS, A)) < 0
+        || (flag = CVodeSVtolerances(mem, rtol, abstol)) < 0 || (flag = CVodeSetLinearSolver(mem, LS, A)) < 0
         || (flag = CVodeSetJacFn(mem, f_jac)) < 0 || (flag = CVodeSetMaxNumSteps(mem, max_steps)) < 0
         || (flag = CVodeSetStopTime(mem, t_out[n_out - 1])) < 0)
         goto done;
@@ -213,6 +215,8 @@ done:
         SUNMatDestroy(A);
     if (y)
         N_VDestroy(y);
+    if (abstol)
+        N_VDestroy(abstol);
     if (ctx)
         SUNContext_Free(&ctx);
     free(dirs);

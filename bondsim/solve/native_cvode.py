@@ -29,7 +29,7 @@ from .segment import Segment, SegmentFailed, SegmentTask
 _DRIVER_CDEF = """
 int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
                           const double *p, const double *z, double t0, const double *y0, int n_out,
-                          const double *t_out, double rtol, double atol, double max_step, long max_steps,
+                          const double *t_out, double rtol, const double *atol, double max_step, long max_steps,
                           int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
                           double *t_res, double *y_res, int *n_res, double *t_root,
                           double *y_root, int *roots_found, long *stats);
@@ -162,6 +162,8 @@ def segment(task: SegmentTask) -> Segment | None:
     dirs, roots = np.asarray(task.directions, dtype=np.intc), np.zeros(max(nr, 1), dtype=np.intc)
     n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[5]")
     native, opt = task.native, task.options
+    rtol, atol = opt.tolerances(n)
+    atol = np.ascontiguousarray(np.broadcast_to(atol, n), dtype=float)
     rhs, jac, ind, nnz, colptr, rowind = _model_arguments(ffi, native)
     flag = drv.bondsim_cvode_segment(
         n,
@@ -176,8 +178,8 @@ def segment(task: SegmentTask) -> Segment | None:
         fb(D, y0),
         m,
         fb(D, t_out),
-        float(opt.rtol),
-        float(opt.atol),
+        float(rtol),
+        fb(D, atol),
         float(opt.max_step),
         int(opt.max_num_steps),
         int(opt.max_order or 0),

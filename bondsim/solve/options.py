@@ -36,6 +36,25 @@ class RunOptions:
     solver_options: SolverOptions
 
 
+def _flag(kwargs: dict, name: str) -> bool:
+    value = kwargs.get(name, False)
+    if not isinstance(value, bool):
+        raise ParameterError(f"{name}= must be True or False, got {value!r}")
+    return value
+
+
+def quadrature_positions(model: Any) -> tuple[int, ...]:
+    """Positions in y of the energy audit's states (bondsim.energy): integrals of the model's
+    powers that feed nothing back, so by default (as SUNDIALS' quadratures) the solver's error
+    control leaves them out and the trajectory is the one without the audit;
+    ``quadrature_error_control=True`` puts them in (CVodeSetQuadErrCon), for a tighter balance."""
+    audit = getattr(model, "energy_audit", None)
+    if audit is None:
+        return ()
+    names = {name for c in audit.components for name in (c.work, c.dissipated) if name is not None}
+    return tuple(k for k, symbol in enumerate(model.layout.y) if symbol.name in names)
+
+
 def mapping(value: Any, what: str) -> dict:
     """A dict from ``initial=``, ``params=`` or ``inputs=`` (None: empty)."""
     if value is None:
@@ -101,6 +120,7 @@ OPTIONS = (
     "max_order",
     "equilibrium",
     "linear_solver",
+    "quadrature_error_control",
 )
 
 
@@ -126,6 +146,7 @@ def parse(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
         max_num_steps=int(_number(kwargs.get("max_num_steps", 100000), "max_num_steps", 1)),
         max_order=None if not order else int(_number(order, "max_order", 1)),
         sparse=linear == "sparse" or (linear == "auto" and len(model.layout.y) >= SPARSE_STATES),
+        quadratures=() if _flag(kwargs, "quadrature_error_control") else quadrature_positions(model),
     )
     if solver == "auto":
         solver = "ida" if model.layout.tears else "cvode"

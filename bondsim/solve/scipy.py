@@ -76,6 +76,7 @@ def _evaluation_budget(task: SegmentTask) -> int:
 
 def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable) -> Any:
     opt = task.options
+    rtol, atol = opt.tolerances(task.n)
     return solve_ivp(
         fun,
         (task.t0, task.t_end),
@@ -84,8 +85,8 @@ def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable) -> 
         t_eval=task.t_out,
         events=_events(task) or None,
         dense_output=task.n_indicators > 0,
-        rtol=opt.rtol,
-        atol=opt.atol,
+        rtol=rtol,
+        atol=atol,
         jac=jac,
         max_step=opt.max_step or np.inf,
     )

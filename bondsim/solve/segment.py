@@ -22,7 +22,9 @@ class SolverOptions:
 
     rtol [-], atol [units of y]: local error tolerances; max_step [s] (0: none);
     max_num_steps: steps per output interval; max_order: of the BDF formula (None:
-    the solver's own); sparse: factor the Jacobian as a sparse matrix (C CVODE only).
+    the solver's own); sparse: factor the Jacobian as a sparse matrix (C CVODE only);
+    quadratures: positions in y of states that only integrate others and feed nothing
+    back (the energy audit's), kept out of the error control (``tolerances``).
     """
 
     rtol: float = 1e-6
@@ -31,6 +33,20 @@ class SolverOptions:
     max_num_steps: int = 100000
     max_order: int | None = None
     sparse: bool = False
+    quadratures: tuple[int, ...] = ()
+
+    def tolerances(self, n: int) -> tuple[float, float | np.ndarray]:
+        """(rtol, atol) for a solver of the first ``n`` entries of y.  A quadrature's weight
+        vanishes (atol 1e300), and the other tolerances shrink by √(N₀/n) (N₀ of the n are not
+        quadratures), so the weighted RMS norm over n entries equals the norm over the N₀:
+        the solver takes the steps it takes without the quadratures."""
+        quad = [k for k in self.quadratures if k < n]
+        if not quad:
+            return self.rtol, self.atol
+        scale = float(np.sqrt((n - len(quad)) / n))
+        atol = np.full(n, self.atol * scale)
+        atol[quad] = 1e300
+        return self.rtol * scale, atol
 
 
 class BoundFunctions(Mapping):

@@ -21,9 +21,10 @@ from .segment import Segment, SegmentFailed, SegmentTask
 
 def _options(task: SegmentTask, with_yp: bool) -> dict:
     opt = task.options
+    rtol, atol = opt.tolerances(task.n)
     opts: dict[str, Any] = {
-        "rtol": opt.rtol,
-        "atol": opt.atol,
+        "rtol": rtol,
+        "atol": atol,
         "max_num_steps": opt.max_num_steps,
         "max_step": opt.max_step,
     }

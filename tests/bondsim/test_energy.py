@@ -21,8 +21,8 @@ K, M, X0 = 4e4, 10.0, 0.01  # N/m, kg, m: ω = 63.2 rad/s
 OMEGA = math.sqrt(K / M)
 
 
-def _oscillator(d: float) -> bs.CompiledModel:
-    system = bs.System("oscillator", energy=True)
+def _oscillator(d: float, energy: bool = True) -> bs.CompiledModel:
+    system = bs.System("oscillator", energy=energy)
     ground, spring = system.add(Fixed("ground")), system.add(Spring("spring", k=K))
     damper, body = system.add(Damper("damper", d=d)), system.add(Mass("body", m=M))
     system.connect(ground.flange, spring.flange_a, damper.flange_a)
@@ -30,12 +30,32 @@ def _oscillator(d: float) -> bs.CompiledModel:
     return system.compile()
 
 
+def test_the_audit_stays_out_of_the_error_control_by_default():
+    """By default the audit's quadratures are out of the error control (as SUNDIALS' are; the
+    other tolerances are rescaled so the norm is the unaudited model's): the audited run is as
+    accurate as the plain one against the closed form, takes fewer steps than with the
+    quadratures controlled, and its balance still closes well inside the strut goal."""
+    d = 4.0
+    zeta, t = d / (2 * math.sqrt(K * M)), np.linspace(0.0, 0.25, 51)
+    wd = OMEGA * math.sqrt(1 - zeta**2)
+    exact = X0 * np.exp(-zeta * OMEGA * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t))
+    kw = {"initial": {"body.s": X0}, "output": t, "rtol": 1e-6}
+    audited, plain = _oscillator(d).simulate(0.25, **kw), _oscillator(d, energy=False).simulate(0.25, **kw)
+    controlled = _oscillator(d).simulate(0.25, quadrature_error_control=True, **kw)
+    for res in (audited, plain, controlled):  # measured 1.5e-5, 5.0e-5, 7.4e-6
+        assert np.max(np.abs(res["body.s"] - exact)) < 1e-4 * X0
+    assert audited.info["stats"]["nsteps"] < controlled.info["stats"]["nsteps"]  # measured 195 < 302
+    assert audited.energy().attrs["relative_closure"] < 1e-4
+    with pytest.raises(bs.ParameterError, match="quadrature_error_control= must be True or False"):
+        _oscillator(d).simulate(0.1, quadrature_error_control="yes")
+
+
 def test_lossless_mass_spring_exchanges_half_k_x0_squared():
     model = _oscillator(0.0)
     assert {"body.E_in", "spring.E_in"} <= set(model.states)  # quadratures integrated by the solver
     quarter = 0.5 * math.pi / OMEGA
     times = np.array([0.0, quarter, 0.25])  # x = 0 at a quarter period: all the energy is kinetic
-    res = model.simulate(0.25, initial={"body.s": X0}, output=times, rtol=1e-8)
+    res = model.simulate(0.25, initial={"body.s": X0}, output=times, rtol=1e-8, quadrature_error_control=True)
     e0 = 0.5 * K * X0**2
     at_quarter = res.energy(until=quarter)
     assert at_quarter.loc["spring", "stored"] == pytest.approx(-e0, rel=1e-6)
@@ -83,7 +103,7 @@ def test_adiabatic_gas_spring_stores_the_change_of_m_u(eos):
     piston = system.add(Position("piston", s=STROKE * (bs.t - sympy.sin(2 * sympy.pi * bs.t) / (2 * sympy.pi))))
     system.connect(gas.housing, ground.flange)
     system.connect(gas.wall, piston.flange)
-    res = system.compile().simulate(1.0, rtol=1e-8, atol=1e-12, output=11)
+    res = system.compile().simulate(1.0, rtol=1e-8, atol=1e-12, output=11, quadrature_error_control=True)
     m, T, rho = res["gas.m"], res["gas.T"], res["gas.m"] / res["gas.V"]
     delta_mu = m[-1] * eos.internal_energy(T[-1], rho[-1]) - m[0] * eos.internal_energy(T[0], rho[0])
     table = res.energy()
