@@ -143,6 +143,19 @@ def read_checked(path: Path) -> bytes | None:
     return payload
 
 
+def read_entry(name: str) -> bytes | None:
+    """The checked payload of the cache entry ``name`` (:func:`read_checked`); None without a cache."""
+    folder = cache_dir()
+    return None if folder is None else read_checked(folder / name)
+
+
+def write_entry(name: str, payload: bytes) -> None:
+    """Store the cache entry ``name`` with its sha256 (:func:`write_checked`); nothing without a cache."""
+    folder = cache_dir()
+    if folder is not None:
+        write_checked(folder / name, payload)
+
+
 def _code_path(key: str) -> Path | None:
     folder = cache_dir()
     return folder / f"{key}.{importlib.util.MAGIC_NUMBER.hex()}.pyc" if folder else None

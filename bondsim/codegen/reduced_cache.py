@@ -168,24 +168,20 @@ def unpacked(state: dict, flat: FlatModel) -> ReducedModel:
 
 def store(key: str, reduced: ReducedModel, code_key: str) -> None:
     """Keep ``reduced`` (and the key of its code) for the next compile of the same flat model."""
-    folder = cache.cache_dir()
-    if folder is None:
+    if cache.cache_dir() is None:
         return
     out = io.BytesIO()
     try:
         Pickler(out, reduced.flat).dump(packed(reduced, code_key))
     except (pickle.PicklingError, TypeError, AttributeError):
         return  # something of the model cannot be stored: every compile runs the passes
-    cache.write_checked(folder / f"{key}.reduced", out.getvalue())
+    cache.write_entry(f"{key}.reduced", out.getvalue())
 
 
 def load(key: str, flat: FlatModel) -> tuple[ReducedModel, str] | None:
     """(the reduced model of ``flat``, the key of its code) from the cache, or None.
     A damaged entry is discarded with a warning."""
-    folder = cache.cache_dir()
-    if folder is None:
-        return None
-    payload = cache.read_checked(folder / f"{key}.reduced")
+    payload = cache.read_entry(f"{key}.reduced")
     if payload is None:
         return None
     try:

@@ -291,8 +291,7 @@ def tree_key(root: Component, options: dict) -> str | None:
 
 def store(key: str, flat: FlatModel, reduced: ReducedModel, code_key: str, has_functions: bool) -> None:
     """Keep the flat equations and ``reduced`` for the next compile of the same tree."""
-    folder = cache.cache_dir()
-    if folder is None or has_functions:
+    if cache.cache_dir() is None or has_functions:
         return
     state = reduced_cache.packed(reduced, code_key)
     state["equations"], state["initial_equations"] = flat.equations, flat.initial_equations
@@ -301,7 +300,7 @@ def store(key: str, flat: FlatModel, reduced: ReducedModel, code_key: str, has_f
         reduced_cache.Pickler(out, flat).dump(state)
     except (pickle.PicklingError, TypeError, AttributeError):
         return
-    cache.write_checked(folder / f"{key}.compiled", out.getvalue())
+    cache.write_entry(f"{key}.compiled", out.getvalue())
 
 
 def load(key: str, root: Component) -> tuple[FlatModel, ReducedModel, str] | None:
@@ -310,10 +309,7 @@ def load(key: str, root: Component) -> tuple[FlatModel, ReducedModel, str] | Non
     its callables); the equations and the reduced structure from the entry."""
     from ..flatten import declarations
 
-    folder = cache.cache_dir()
-    if folder is None:
-        return None
-    payload = cache.read_checked(folder / f"{key}.compiled")
+    payload = cache.read_entry(f"{key}.compiled")
     if payload is None:
         return None
     flat = declarations(root)
