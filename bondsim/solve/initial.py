@@ -38,7 +38,7 @@ def start_vector(model: Any, initial: dict) -> tuple[np.ndarray, dict]:
         if not held:
             raise
         ports = sorted(set(held.values()))
-        named = ", ".join(f"{port} ({loose[port]} port of {port.rsplit('.', 1)[0]})" for port in ports)
+        named = ", ".join(f"{port} ({loose[port].name} port of {port.rsplit('.', 1)[0]})" for port in ports)
         raise StructureError(
             f"{named} {'is' if len(ports) == 1 else 'are'} not connected: nothing holds or moves it, so "
             f"{sorted(held)} has no initial value; connect the port (e.g. to a Fixed) or give its position "
@@ -47,12 +47,12 @@ def start_vector(model: Any, initial: dict) -> tuple[np.ndarray, dict]:
         ) from exc
 
 
-def unconnected_ports(model: Any) -> dict[str, str]:
-    """{port path: domain name} of every port of the model's components that no connection joins."""
+def unconnected_ports(model: Any) -> dict[str, Any]:
+    """{port path: domain} of every port of the model's components that no connection joins."""
     components = model.flat.components.values()
     joined = {port.path for component in components for connection in component.connections for port in connection}
     return {
-        port.path: port.domain.name
+        port.path: port.domain
         for component in components
         for port in component.ports.values()
         if port.path not in joined
@@ -142,9 +142,23 @@ def consistent_tears(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> np.nda
     if not sol.success or not np.all(np.isfinite(sol.x)):
         names = run.tear_names
         raise SimulationError(
-            f"t = {t:.6g} s: cannot make the algebraic unknowns {names} consistent: {sol.message}", t, names
+            f"t = {t:.6g} s: cannot make the algebraic unknowns {names} consistent: {sol.message}"
+            + _loose_ports_hint(run.model, names),
+            t,
+            names,
         )
     return y
+
+
+def _loose_ports_hint(model: Any, names: list[str]) -> str:
+    """A note naming the unconnected ports of the components that own ``names``: an unconnected
+    port has zero through variable (a chamber wall nothing pushes makes its pressure zero)."""
+    owners = {name.rsplit(".", 1)[0] for name in names if "." in name}
+    loose = {port: domain for port, domain in unconnected_ports(model).items() if port.rsplit(".", 1)[0] in owners}
+    if not loose:
+        return ""
+    ports = ", ".join(f"{port} ({port}.{domain.through} = 0)" for port, domain in sorted(loose.items()))
+    return f"; these ports are not connected, so nothing acts on them: {ports}"
 
 
 def initial_modes(run: Any, t: float, y: np.ndarray, overrides: dict | None = None):

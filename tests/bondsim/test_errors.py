@@ -389,3 +389,15 @@ def test_an_initial_value_outside_its_declared_range_names_component_and_value()
     sys.connect(ground.flange, gas.housing)
     with pytest.raises(bs.ParameterError, match=r"initial value of gas\.T = 20 K \(gas: gas temperature\) is outside"):
         sys.compile().simulate(0.01, initial={"gas.T": 20.0})  # Span N2 is valid from 63.151 K
+
+
+def test_a_start_that_cannot_be_consistent_names_the_unconnected_wall():
+    """Fuzz seed 593: a lone polytropic chamber, its wall unconnected, so the wall's force balance
+    asks for zero pressure and no gas volume gives it; the error names the loose wall."""
+    from bondsim.components import PolytropicGasChamber
+
+    sys = bs.System("lone")
+    sys.add(PolytropicGasChamber("c0", V0=1e-3, p0=1e6, n=1.3, area=1e-3))
+    loose = r"not connected, so nothing acts on them: c0\.wall \(c0\.wall\.f = 0\)"
+    with pytest.raises(bs.SimulationError, match=loose):
+        sys.compile().simulate(0.01, solver="ida")
