@@ -39,6 +39,8 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
     def jac(t, y):
         jj = np.zeros((n, n))
         jacobian(t, np.ascontiguousarray(y, dtype=float), jj)
+        if not np.all(np.isfinite(jj)):  # scipy's LU would raise a bare ValueError
+            raise _NonFiniteJacobian(t, y)
         return jj
 
     opt = task.options
@@ -50,6 +52,9 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
             f"evaluations, max_num_steps = {opt.max_num_steps} steps per output interval)"
         )
         raise SegmentFailed(message, float(last[0]), last[1], empty_segment(n)) from None
+    except _NonFiniteJacobian as bad:
+        message = f"{method} failed at t = {bad.t:.9g} s: the Jacobian is not finite (the model left its domain)"
+        raise SegmentFailed(message, bad.t, bad.y, empty_segment(n)) from None
     ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float).reshape(n, -1).T
     stats = {"nfev": int(sol.nfev), "njev": int(sol.njev)}
     if sol.status < 0:
@@ -65,6 +70,14 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
 
 class _OverBudget(Exception):
     """Raised inside the right-hand side when a segment has used up its evaluations."""
+
+
+class _NonFiniteJacobian(Exception):
+    """Raised inside the Jacobian when it holds NaN or Inf, with the time and state."""
+
+    def __init__(self, t: float, y: np.ndarray):
+        super().__init__(t)
+        self.t, self.y = float(t), np.array(y, dtype=float)
 
 
 def _evaluation_budget(task: SegmentTask) -> int:

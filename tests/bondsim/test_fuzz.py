@@ -29,3 +29,9 @@ def test_fuzz_seed_134_a_nonsense_gas_temperature_is_named_as_a_parameter_error(
     """Seed 134 gives a GasChamber an initial temperature of 0.0039 K against its T = T0: once an
     unclear 'cannot make the algebraic unknowns consistent' SimulationError."""
     assert fuzz_networks.example(134) == ("typed", "ParameterError")
+
+
+def test_fuzz_seed_1706_a_non_finite_jacobian_under_scipy_radau_is_a_simulation_error():
+    """Seed 1706 (stop, friction and two prescribed positions on scipy-radau): a Jacobian holding
+    NaN/Inf at the start made scipy's LU raise a bare ValueError."""
+    assert fuzz_networks.example(1706) == ("typed", "SimulationError")
