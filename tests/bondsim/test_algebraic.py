@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import sympy
 from bondsim.components.interfaces import PartialCompliant
@@ -10,21 +13,10 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 import bondsim as bs
-from bondsim import der
 from bondsim.structure import TornBlock
 
-
-class Implicit(bs.Component):
-    """x + exp(x) = 2 + sin(w t) (dimensionless x), and q = ∫ x dt."""
-
-    def __init__(self, name, w=3.0):
-        super().__init__(name)
-        self.w = self.parameter("w", w, "1/s", "angular frequency")
-        self.x = self.variable("x", "1", "implicit unknown")
-        self.q = self.variable("q", "s", "integral of x", start=0.0)
-
-    def equations(self):
-        return [sympy.Eq(self.x + sympy.exp(self.x), 2 + sympy.sin(self.w * bs.t)), sympy.Eq(der(self.q), self.x)]
+sys.path.append(str(Path(__file__).resolve().parents[1]))  # tests/bondsim must not shadow bondsim
+from implicit_models import Implicit  # noqa: E402
 
 
 def _x_ref(tt, w=3.0):

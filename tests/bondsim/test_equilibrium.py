@@ -1,10 +1,16 @@
 """Static-equilibrium initialisation against hand calculations."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from bondsim.components import Damper, Fixed, Force, Mass, Spring
 
 import bondsim as bs
+
+sys.path.append(str(Path(__file__).resolve().parents[1]))  # tests/bondsim must not shadow bondsim
+from implicit_models import SoftSpring  # noqa: E402
 
 
 def _hanging_mass(F=0.0):
@@ -35,28 +41,6 @@ def test_equilibrium_for_chosen_states_and_bad_choices():
         model.simulate(0.1, equilibrium=["m.s"], initial={"m.v": 1.0})
 
 
-class SoftSpring(bs.Component):
-    """A spring whose force solves f + F0·sin(f/F0)/2 = k·x implicitly (a torn unknown)."""
-
-    def __init__(self, name, k=2e3, F0=10.0):
-        super().__init__(name)
-        self.k = self.parameter("k", k, "N/m", "stiffness")
-        self.F0 = self.parameter("F0", F0, "N", "force scale")
-        self.flange_a = self.port("flange_a", bs.Translational)
-        self.flange_b = self.port("flange_b", bs.Translational)
-        self.f = self.variable("f", "N", "tension")
-
-    def equations(self):
-        import sympy
-
-        x = self.flange_b.s - self.flange_a.s
-        return [
-            sympy.Eq(self.f + self.F0 * sympy.sin(self.f / self.F0) / 2, self.k * x),
-            sympy.Eq(self.flange_b.f, self.f),
-            sympy.Eq(self.flange_a.f, -self.f),
-        ]
-
-
 def test_equilibrium_of_a_torn_dae():
     sys = bs.System("soft_hang")
     ground, spring, body = sys.add(Fixed("g")), sys.add(SoftSpring("k")), sys.add(Mass("m", m=2.0, g=9.81))
@@ -72,19 +56,23 @@ def test_equilibrium_of_a_torn_dae():
     assert np.ptp(res["m.s"]) < 1e-12
 
 
-@pytest.mark.parametrize("load", [100e3, 200e3])
-def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
+def _static_strut(load, overrides=None):
     from bondsim.models import load_strut
 
-    off = {f"friction.{part}.{law}": 0.0 for part in ("seals", "floating_piston") for law in ("stiction", "coulomb")}
-    strut = load_strut("naval_two_stage", overrides=off)
+    strut = load_strut("naval_two_stage", overrides=overrides or {})
     sys = bs.System("static_strut")
     sys.add(strut)
     ground, rod = sys.add(Fixed("ground")), sys.add(Mass("rod", 50.0, s_start=strut.static_extension))
     push = sys.add(Force("load", F=load))
     sys.connect(ground.flange, strut.flange_a)
     sys.connect(push.flange, rod.flange, strut.flange_b)
-    model = sys.compile()
+    return sys.compile(), strut
+
+
+@pytest.mark.parametrize("load", [100e3, 200e3])
+def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
+    off = {f"friction.{part}.{law}": 0.0 for part in ("seals", "floating_piston") for law in ("stiction", "coulomb")}
+    model, _ = _static_strut(load, off)
     res = model.simulate(0.5, equilibrium=True)
     area = 0.0100  # pneumatic area of naval_two_stage.toml [m^2]
     assert res["strut.primary.p"][0] * area == pytest.approx(load, rel=1e-9)  # the gas carries the load
@@ -100,19 +88,6 @@ def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
     # (since strut physics v2 the primary chamber starts with its own oil, primary.oil_volume)
     oil0 = start["strut.lower.rho"][0] * (start["strut.lower.V"][0] + start["strut.primary.V_liquid"][0])
     assert oil[0] == pytest.approx(oil0, rel=0.03)
-
-
-def _static_strut(load, overrides=None):
-    from bondsim.models import load_strut
-
-    strut = load_strut("naval_two_stage", overrides=overrides or {})
-    sys = bs.System("static_strut")
-    sys.add(strut)
-    ground, rod = sys.add(Fixed("ground")), sys.add(Mass("rod", 50.0, s_start=strut.static_extension))
-    push = sys.add(Force("load", F=load))
-    sys.connect(ground.flange, strut.flange_a)
-    sys.connect(push.flange, rod.flange, strut.flange_b)
-    return sys.compile(), strut
 
 
 def test_two_stage_strut_with_seal_friction_rests_at_the_friction_free_equilibrium():

@@ -4,6 +4,9 @@ solver, and the plain ODE and the torn DAE with their closed forms / references.
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy
@@ -11,44 +14,13 @@ from bondsim.components import Damper, EndStop, Fixed, Mass, Position, Spring
 from scipy.optimize import brentq
 
 import bondsim as bs
-from bondsim import der
 from bondsim.structure import TornBlock
+
+sys.path.append(str(Path(__file__).resolve().parents[1]))  # tests/bondsim must not shadow bondsim
+from implicit_models import Implicit, SoftSpring  # noqa: E402
 
 SOLVERS = ["auto", "cvode", "ida", "scipy-radau", "scipy-bdf", "scipy-lsoda"]
 TOL = {"rtol": 1e-9, "atol": 1e-12}
-
-
-class Implicit(bs.Component):
-    """x + exp(x) = 2 + sin(w t) (dimensionless x, torn), and q = ∫ x dt."""
-
-    def __init__(self, name, w=3.0):
-        super().__init__(name)
-        self.w = self.parameter("w", w, "1/s", "angular frequency")
-        self.x = self.variable("x", "1", "implicit unknown")
-        self.q = self.variable("q", "s", "integral of x", start=0.0)
-
-    def equations(self):
-        return [sympy.Eq(self.x + sympy.exp(self.x), 2 + sympy.sin(self.w * bs.t)), sympy.Eq(der(self.q), self.x)]
-
-
-class SoftSpring(bs.Component):
-    """A spring whose force solves f + F0·sin(f/F0)/2 = k·x implicitly (a torn unknown)."""
-
-    def __init__(self, name, k=2e3, F0=10.0):
-        super().__init__(name)
-        self.k = self.parameter("k", k, "N/m", "stiffness")
-        self.F0 = self.parameter("F0", F0, "N", "force scale")
-        self.flange_a = self.port("flange_a", bs.Translational)
-        self.flange_b = self.port("flange_b", bs.Translational)
-        self.f = self.variable("f", "N", "force on flange_b (pulls towards a)")
-
-    def equations(self):
-        x = self.flange_b.s - self.flange_a.s
-        return [
-            sympy.Eq(self.f + self.F0 * sympy.sin(self.f / self.F0) / 2, self.k * x),
-            sympy.Eq(self.flange_b.f, self.f),
-            sympy.Eq(self.flange_a.f, -self.f),
-        ]
 
 
 def plain_ode():
