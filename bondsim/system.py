@@ -42,11 +42,13 @@ class System(Component):
 
     def _from_cache(self, flat, reduced, code_key: str, energy: bool):
         from .compiled import CompiledModel
-        from .energy import declare_energy_audit
 
         t0 = time.perf_counter()
-        # the entry holds the audit's equations; its variables are declared on the live tree again
-        audit = declare_energy_audit(flat) if energy else None
+        audit = None
+        if energy:  # the entry holds the audit's equations; its variables are declared on the live tree again
+            from .energy import declare_energy_audit
+
+            audit = declare_energy_audit(flat)
         model = CompiledModel(reduced, code_key=code_key, atoms=set())  # (a stored model has no implemented functions)
         self.timings = {"codegen": time.perf_counter() - t0}
         model.structure_from_cache = model.tree_from_cache = True

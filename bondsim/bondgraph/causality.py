@@ -17,8 +17,7 @@ on both or on neither.
 from __future__ import annotations
 
 from collections import deque
-
-import pandas as pd
+from typing import Any
 
 from ..component import Component
 from ..errors import StructureError
@@ -166,7 +165,7 @@ def _dummy_derivatives(system: Component, elements: list[str]) -> dict[str, str]
     return {e: ", ".join(d for d in reduced.dummies if d.split("(")[-1].startswith(e + ".")) for e in elements}
 
 
-def causality(system: Component) -> pd.DataFrame:
+def causality(system: Component) -> Any:
     """Causality of every storage element of ``system`` (bond-graph elements and domain components).
 
     Columns: ``element`` (dotted name), ``kind`` ("C" or "I"), ``causality`` ("integral" or
@@ -180,6 +179,8 @@ def causality(system: Component) -> pd.DataFrame:
     rows = [(bg.graph.nodes[n]["component"], bg.graph.nodes[n]["kind"], integral[n]) for n in sorted(integral)]
     derivative = [name for name, _, is_integral in rows if not is_integral]
     dummies = _dummy_derivatives(system, derivative) if derivative else {}
+    import pandas as pd  # (imported on use: the energy audit imports this package)
+
     table = pd.DataFrame(
         [(name, kind, "integral" if ok else "derivative", dummies.get(name, "")) for name, kind, ok in rows],
         columns=["element", "kind", "causality", "dummy_derivative"],

@@ -8,17 +8,25 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import networkx as nx
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import networkx as nx  # noqa: E402
-import numpy as np  # noqa: E402
+from ..component import Component
+from ..domains import Hydraulic, Thermal, Translational
+from .causality import assign
+from .graph import bond_graph, connection_sets, leaves
 
-from ..component import Component  # noqa: E402
-from ..domains import Hydraulic, Thermal, Translational  # noqa: E402
-from .causality import assign  # noqa: E402
-from .graph import bond_graph, connection_sets, leaves  # noqa: E402
+
+def _figure(figsize: tuple[float, float]):
+    """A new figure and axes on the file-only Agg backend (matplotlib is imported on first drawing:
+    compiling a model with the energy audit imports this package, not a plotting library)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=figsize)
+
 
 POWER_VARIABLES = {Translational: "F, v", Hydraulic: "p, Q", Thermal: "T, Q̇"}
 
@@ -47,6 +55,8 @@ def _bond(ax, tail: np.ndarray, head: np.ndarray, stroke_at_head: bool | None, s
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
     fig.savefig(path, dpi=130, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
     plt.close(fig)
     return path
 
@@ -57,7 +67,7 @@ def draw(system: Component, path: str | Path) -> Path:
     strokes, _, _ = assign(bg)
     pos = {n: np.asarray(p, dtype=float) for n, p in _layout(bg.graph).items()}
     span = np.ptp(np.array(list(pos.values())), axis=0).max() if len(pos) > 1 else 1.0
-    fig, ax = plt.subplots(figsize=(max(6, len(pos) * 0.5), max(4, len(pos) * 0.35)))
+    fig, ax = _figure((max(6, len(pos) * 0.5), max(4, len(pos) * 0.35)))
     for u, v, k in bg.bonds():
         setter = strokes.get(k)
         _bond(ax, pos[u], pos[v], None if setter is None else setter == u, span)
@@ -108,7 +118,7 @@ def draw_word(system: Component, path: str | Path) -> Path:
     pos = _layout(graph)
     components = [n for n, kind in graph.nodes(data="kind") if kind == "component"]
     junctions = [n for n in graph if n not in components]
-    fig, ax = plt.subplots(figsize=(11, 8))
+    fig, ax = _figure((11, 8))
     nx.draw_networkx_nodes(graph, pos, nodelist=components, ax=ax, node_color="#dde8f6", node_size=2200)
     nx.draw_networkx_nodes(graph, pos, nodelist=junctions, ax=ax, node_color="k", node_size=30)
     nx.draw_networkx_labels(graph, pos, labels={n: n.split(".")[-1] for n in components}, ax=ax, font_size=8)
