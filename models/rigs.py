@@ -256,14 +256,14 @@ def drop_energy_split(table) -> dict:
     energy the masses give up (> 0), ``energy_lift`` the sources' supply (the lift's, < 0 as
     the body falls).  energy_kinetic_potential + energy_lift = the sum of the other items,
     to the audit's closure."""
-    types = table.attrs["types"]
-    split = {}
-    for key, (classes, columns) in DROP_ENERGY_SPLIT.items():
-        rows = [name for name, cls in types.items() if cls in classes]
-        split[key] = float(table.loc[rows, list(columns)].to_numpy().sum())
+    types, rows = table.attrs["types"], table.to_dict("index")  # plain dicts: pandas indexing per item cost ms
+    split = {
+        key: sum(rows[name][c] for name, cls in types.items() if cls in classes for c in columns)
+        for key, (classes, columns) in DROP_ENERGY_SPLIT.items()
+    }
     split["energy_kinetic_potential"] = -split["energy_kinetic_potential"]
-    split["energy_lift"] = float(table["supplied"].sum())
-    return split
+    split["energy_lift"] = sum(row["supplied"] for row in rows.values())
+    return {key: float(value) for key, value in split.items()}
 
 
 def _drop_balance(res, strut) -> dict:
@@ -271,18 +271,17 @@ def _drop_balance(res, strut) -> dict:
     (the rig's masses and sources), the strut's and the tyre's work, the split, and the
     relative closure ``energy_balance_error``."""
     table = res.energy(until=res.info["t_max_stroke"])
-    prefix = f"{strut.name}."
-    in_strut = [name for name in table.index if name.startswith(prefix)]
-    rig = table.drop(index=in_strut)
-    masses = [name for name in rig.index if table.attrs["types"][name] == "Mass"]
-    e_in = float(rig["supplied"].sum() - rig.loc[masses, "stored"].sum())
-    strut_work = float(table.loc[in_strut, ["stored", "dissipated"]].to_numpy().sum())
-    tyre_work = float(table.loc["tyre", ["stored", "dissipated"]].sum()) if "tyre" in table.index else 0.0
+    types, rows = table.attrs["types"], table.to_dict("index")
+    in_strut = {name for name in rows if name.startswith(f"{strut.name}.")}
+    rig = {name: row for name, row in rows.items() if name not in in_strut}
+    e_in = sum(row["supplied"] - (row["stored"] if types[name] == "Mass" else 0.0) for name, row in rig.items())
+    strut_work = sum(rows[name]["stored"] + rows[name]["dissipated"] for name in in_strut)
+    tyre_work = rows["tyre"]["stored"] + rows["tyre"]["dissipated"] if "tyre" in rows else 0.0
     balance = {
-        "energy_in": e_in,
-        "strut_work": strut_work,
-        "tyre_work": tyre_work,
-        "energy_balance_error": abs(e_in - strut_work - tyre_work) / max(abs(e_in), 1.0),
+        "energy_in": float(e_in),
+        "strut_work": float(strut_work),
+        "tyre_work": float(tyre_work),
+        "energy_balance_error": float(abs(e_in - strut_work - tyre_work) / max(abs(e_in), 1.0)),
     }
     return {**balance, **drop_energy_split(table)}
 
