@@ -221,6 +221,19 @@ class NativeCode:
         self.raise_pending()
         return dict(zip(self.output_names, self._values.tolist(), strict=True))
 
+    def indicators(self, t: float, y: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray) -> None:
+        """Every event indicator at one instant into ``out`` (as the generated Python's)."""
+        f = ffi()
+        fb, D = f.from_buffer, f.typeof("double[]")
+        self.lib.indicators(
+            float(t),
+            fb(D, np.ascontiguousarray(y, dtype=float)),
+            fb(D, p),
+            fb(D, np.ascontiguousarray(z, dtype=float)),
+            fb(D, out),
+        )
+        self.raise_pending()
+
     def raise_pending(self) -> None:
         """Raise an exception a called-back Python function raised during a solver run."""
         if self.error is not None:

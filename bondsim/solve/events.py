@@ -127,7 +127,8 @@ def indicator_values(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> np.nda
     """Every indicator (an inactive event's held at 1) at one instant under modes z."""
     g = np.zeros(run.model.n_indicators)
     if len(g):
-        run.model.code.indicators(t, np.ascontiguousarray(y, dtype=float), run.p, z, g)
+        code = run.model.code
+        (code.native or code).indicators(t, np.ascontiguousarray(y, dtype=float), run.p, z, g)
     return g
 
 
