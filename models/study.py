@@ -149,18 +149,26 @@ def _rows(results, eos_list):
 
 
 def deviations(rows, ref):
-    """Every numeric column of every row as a deviation from the reference row ``ref`` [%];
-    "failed" where either value failed."""
+    """Every numeric column of every row as a deviation from the reference row ``ref`` [%]."""
     table = []
     for row in rows:
         dev = {"eos": row["eos"]}
         for key, value in row.items():
             if key == "eos":
                 continue
-            failed = isinstance(value, str) or isinstance(ref[key], str)
-            dev[f"{key.split(' [')[0]} vs ref [%]"] = "failed" if failed else 100 * (value / ref[key] - 1)
+            dev[f"{key.split(' [')[0]} vs ref [%]"] = _deviation(value, ref[key])
         table.append(dev)
     return table
+
+
+def _deviation(value, ref):
+    """100·(value/ref − 1) [%]; "failed" where either failed; where the reference is zero (a
+    rigid ground's tyre energy) 0 if the value is too, else "n/a"."""
+    if isinstance(value, str) or isinstance(ref, str):
+        return "failed"
+    if ref == 0:
+        return 0.0 if value == 0 else "n/a"
+    return 100 * (value / ref - 1)
 
 
 def _write_table(rows, out, ref):

@@ -318,6 +318,20 @@ def test_study_writes_table_and_figures_from_stub_results(tmp_path, monkeypatch)
     assert study.STUDY_OVERRIDES == {}  # the study runs the shipped parameters, friction included
 
 
+def test_study_deviations_by_hand_including_a_zero_reference():
+    """A rigid ground's tyre energy is 0 for every EOS: its deviation is 0, not a division by zero."""
+    from bondsim.models.study import deviations
+
+    rows = [
+        {"eos": "a", "F [kN]": 110.0, "tyre [kJ]": 0.0, "heat [kJ]": 1.0, "x [m]": "failed"},
+        {"eos": "ref", "F [kN]": 100.0, "tyre [kJ]": 0.0, "heat [kJ]": 0.0, "x [m]": 0.4},
+    ]
+    first, ref = deviations(rows, rows[-1])
+    assert first["F vs ref [%]"] == pytest.approx(10.0)
+    assert first["tyre vs ref [%]"] == 0.0 and first["heat vs ref [%]"] == "n/a" and first["x vs ref [%]"] == "failed"
+    assert ref["F vs ref [%]"] == 0.0 and ref["tyre vs ref [%]"] == 0.0
+
+
 def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
     """The real study pipeline on a reduced list (ideal gas, Peng-Robinson; 10 s
     quasi-static ramp): measured 17 s alone, 33 s under load, on 2 cores (full study: 5-7 min)."""
