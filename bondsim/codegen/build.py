@@ -209,29 +209,21 @@ class NativeCode:
     def values(self, t: float, y: np.ndarray, p: np.ndarray, z: np.ndarray) -> dict:
         """Every variable at one instant: {name: value} (NaN or inf where the
         modes make a value undefined)."""
-        f = ffi()
-        fb, D = f.from_buffer, f.typeof("double[]")
-        self.lib.values(
-            float(t),
-            fb(D, np.ascontiguousarray(y, dtype=float)),
-            fb(D, p),
-            fb(D, np.ascontiguousarray(z, dtype=float)),
-            fb(D, self._values),
-        )
-        self.raise_pending()
+        self._at_instant(self.lib.values, t, y, p, z, self._values)
         return dict(zip(self.output_names, self._values.tolist(), strict=True))
 
     def indicators(self, t: float, y: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray) -> None:
         """Every event indicator at one instant into ``out`` (as the generated Python's)."""
+        self._at_instant(self.lib.indicators, t, y, p, z, out)
+
+    def _at_instant(
+        self, function: Any, t: float, y: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray
+    ) -> None:
+        """Call a library function of (t, y, p, z) -> out on numpy arrays."""
         f = ffi()
         fb, D = f.from_buffer, f.typeof("double[]")
-        self.lib.indicators(
-            float(t),
-            fb(D, np.ascontiguousarray(y, dtype=float)),
-            fb(D, p),
-            fb(D, np.ascontiguousarray(z, dtype=float)),
-            fb(D, out),
-        )
+        ys, zs = np.ascontiguousarray(y, dtype=float), np.ascontiguousarray(z, dtype=float)
+        function(float(t), fb(D, ys), fb(D, p), fb(D, zs), fb(D, out))
         self.raise_pending()
 
     def raise_pending(self) -> None:
