@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import sympy
-from bondsim.components import Damper, Fixed, GasChamber, Mass, Orifice, Position, Spring
+from bondsim.components import Fixed, GasChamber, Mass, Orifice, Position
 from bondsim.components.media import IdealGas, PengRobinson
 from scipy.integrate import quad
 
@@ -21,16 +21,18 @@ K, M, X0 = 4e4, 10.0, 0.01  # N/m, kg, m: ω = 63.2 rad/s
 OMEGA = math.sqrt(K / M)
 
 
-def _oscillator(d: float, energy: bool = True) -> bs.CompiledModel:
-    system = bs.System("oscillator", energy=energy)
-    ground, spring = system.add(Fixed("ground")), system.add(Spring("spring", k=K))
-    damper, body = system.add(Damper("damper", d=d)), system.add(Mass("body", m=M))
-    system.connect(ground.flange, spring.flange_a, damper.flange_a)
-    system.connect(spring.flange_b, damper.flange_b, body.flange)
-    return system.compile()
+@pytest.fixture
+def oscillator(build_msd):
+    """``oscillator(d, energy=True)``: the conftest mass–spring(–damper) compiled with or without the audit."""
+
+    def make(d: float, energy: bool = True) -> bs.CompiledModel:
+        system, _ = build_msd(k=K, d=d, m=M, name="oscillator")
+        return system.compile(energy=energy)
+
+    return make
 
 
-def test_the_audit_stays_out_of_the_error_control_by_default():
+def test_the_audit_stays_out_of_the_error_control_by_default(oscillator):
     """By default the audit's quadratures are out of the error control (as SUNDIALS' are; the
     other tolerances are rescaled so the norm is the unaudited model's): the audited run is as
     accurate as the plain one against the closed form, takes fewer steps than with the
@@ -40,18 +42,18 @@ def test_the_audit_stays_out_of_the_error_control_by_default():
     wd = OMEGA * math.sqrt(1 - zeta**2)
     exact = X0 * np.exp(-zeta * OMEGA * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t))
     kw = {"initial": {"body.s": X0}, "output": t, "rtol": 1e-6}
-    audited, plain = _oscillator(d).simulate(0.25, **kw), _oscillator(d, energy=False).simulate(0.25, **kw)
-    controlled = _oscillator(d).simulate(0.25, quadrature_error_control=True, **kw)
+    audited, plain = oscillator(d).simulate(0.25, **kw), oscillator(d, energy=False).simulate(0.25, **kw)
+    controlled = oscillator(d).simulate(0.25, quadrature_error_control=True, **kw)
     for res in (audited, plain, controlled):  # measured 1.5e-5, 5.0e-5, 7.4e-6
         assert np.max(np.abs(res["body.s"] - exact)) < 1e-4 * X0
     assert audited.info["stats"]["nsteps"] < controlled.info["stats"]["nsteps"]  # measured 195 < 302
     assert audited.energy().attrs["relative_closure"] < 1e-4
     with pytest.raises(bs.ParameterError, match="quadrature_error_control= must be True or False"):
-        _oscillator(d).simulate(0.1, quadrature_error_control="yes")
+        oscillator(d).simulate(0.1, quadrature_error_control="yes")
 
 
-def test_lossless_mass_spring_exchanges_half_k_x0_squared():
-    model = _oscillator(0.0)
+def test_lossless_mass_spring_exchanges_half_k_x0_squared(oscillator):
+    model = oscillator(0.0)
     assert {"body.E_in", "spring.E_in"} <= set(model.states)  # quadratures integrated by the solver
     quarter = 0.5 * math.pi / OMEGA
     times = np.array([0.0, quarter, 0.25])  # x = 0 at a quarter period: all the energy is kinetic
@@ -69,11 +71,11 @@ def test_lossless_mass_spring_exchanges_half_k_x0_squared():
     assert work == pytest.approx(table.loc["body", "stored"], abs=1e-5 * e0)
 
 
-def test_damped_oscillator_dissipation_matches_the_closed_form():
+def test_damped_oscillator_dissipation_matches_the_closed_form(oscillator):
     zeta = 0.05
     d = 2 * zeta * math.sqrt(K * M)
     t_end = 0.3
-    res = _oscillator(d).simulate(t_end, initial={"body.s": X0}, rtol=1e-8, atol=1e-12)
+    res = oscillator(d).simulate(t_end, initial={"body.s": X0}, rtol=1e-8, atol=1e-12)
     wd = OMEGA * math.sqrt(1 - zeta**2)
 
     def velocity(t: float) -> float:  # x = X0 e^{-ζωt}(cos ω_d t + ζω/ω_d sin ω_d t)
@@ -135,8 +137,8 @@ def test_bond_graph_source_supplies_what_is_stored_and_dissipated():
     assert table.attrs["relative_closure"] <= 1e-9
 
 
-def test_without_the_audit_energy_is_refused_and_a_hydraulic_port_needs_a_density(tmp_path):
-    res = _oscillator(1.0).simulate(0.01, initial={"body.s": X0})
+def test_without_the_audit_energy_is_refused_and_a_hydraulic_port_needs_a_density(tmp_path, oscillator):
+    res = oscillator(1.0).simulate(0.01, initial={"body.s": X0})
     ax = res.plot_energy(tmp_path / "energy.png")
     assert (tmp_path / "energy.png").stat().st_size > 0 and ax.get_xlabel() == "energy [kJ]"
     system = bs.System("plain")
