@@ -24,6 +24,7 @@ SCHEMA = {
     "geometry.pneumatic_area": ("m^2", ">0", "area compressing the primary gas"),
     "geometry.hydraulic_area": ("m^2", ">0", "area pushing oil through the orifice"),
     "geometry.lower_oil_volume": ("m^3", ">0", "lower oil chamber volume at full extension"),
+    "geometry.pin_area": ("m^2", ">0", "metering-pin cross-section A_mp (its end sees the upper chamber's pressure)"),
     "primary.volume": ("m^3", ">0", "primary gas volume at full extension"),
     "primary.pressure": ("Pa", ">0", "primary precharge pressure"),
     "primary.temperature": ("K", ">0", "primary precharge temperature"),
@@ -38,6 +39,9 @@ SCHEMA = {
     "support.area": ("m^2", ">0", "secondary-chamber area A_HP closed by the orifice support"),
     "support.mass": ("kg", ">0", "orifice support mass"),
     "support.travel": ("m", ">0", "orifice support travel (second-stage stroke)"),
+    "support.oil_area": ("m^2", ">0", "area A_ph of the oil volume in the orifice support (pressure p_ph)"),
+    "support.oil_volume": ("m^3", ">0", "oil volume in the orifice support at full extension"),
+    "support.hole_area": ("m^2", ">0", "flow area of the holes between the orifice-support oil and the upper chamber"),
     "orifice.discharge_coefficient": ("1", "0..1", "discharge coefficient c_q"),
     "orifice.area_extended": ("m^2", ">0", "net orifice area at full extension"),
     "orifice.area_compressed": ("m^2", ">0", "net orifice area at full stroke"),
@@ -69,6 +73,13 @@ SCHEMA = {
 #: keys a file may omit, with the value used then (None: the feature is absent)
 OPTIONAL_DEFAULTS: dict[str, float | None] = {
     "orifice.recoil_area": None,  # no recoil path: the extension flow passes the metering pin
+    # no pin section: the whole hydraulic area sees the lower chamber's pressure (a pin of
+    # negligible section, as in naval_two_stage and single-stage files)
+    "geometry.pin_area": None,
+    # no orifice-support oil volume (all three keys or none)
+    "support.oil_area": None,
+    "support.oil_volume": None,
+    "support.hole_area": None,
     # 0.1 L: a thin oil layer over the orifice plate (a strut is serviced with oil above it)
     "primary.oil_volume": 1.0e-4,
     # free convection at the gas-oil interface, h ~ 200 W/(m^2 K), on ~0.01 m^2 (the bore)
@@ -88,6 +99,8 @@ def setting(params: dict, dotted: str):
     return node
 
 
+#: the keys of the orifice-support oil volume (p_ph, A_ph), given together or not at all
+SUPPORT_OIL = ("support.oil_area", "support.oil_volume", "support.hole_area")
 _FLOATING = ("floating_piston.", "friction.floating_piston.")
 _SUPPORT = ("support.", "friction.support.")
 #: the keys a kind of strut does without
@@ -160,6 +173,12 @@ def validate(params: dict, source="parameters") -> dict:
     for part, f in fr.items():
         if f["coulomb"] > f["stiction"]:
             raise ParameterError(f"{source}: friction.{part}.coulomb exceeds friction.{part}.stiction")
+    given = [k for k in SUPPORT_OIL if k in flat]
+    if given and len(given) < len(SUPPORT_OIL):
+        raise ParameterError(f"{source}: the orifice-support oil volume needs {', '.join(SUPPORT_OIL)} together")
+    geometry = params.get("geometry", {})
+    if geometry.get("pin_area", 0.0) >= geometry["hydraulic_area"]:
+        raise ParameterError(f"{source}: geometry.pin_area must be below geometry.hydraulic_area")
     if kind != "single_stage" and params["secondary"]["pressure"] <= params["primary"]["pressure"]:
         raise ParameterError(f"{source}: secondary.pressure must exceed primary.pressure")
     return params

@@ -54,11 +54,15 @@ class _Strut(Component):
         self.static_extension = -p["primary"]["pressure"] * p["geometry"]["pneumatic_area"] / st["stiffness"]
         self.stroke_limit = p["geometry"]["stroke"]
         self.housing = self.flange_a  # what the primary unit's chambers and stops are fixed to
+        # the seed's orifice-support oil volume (p_ph, A_ph)
+        self.has_support_oil = secondary == "support" and setting(p, "support.oil_area") is not None
         if secondary == "support":
             self._add_support(p, eos)
         x0 = self._floating_piston_seat(p) if secondary is True else None
         self._add_oil_path(p)
         self._add_primary(p, eos, x0)
+        if self.has_support_oil:
+            self._add_support_oil(p)
         self._add_seals(p)
         if secondary is True:
             self._add_secondary(p, eos, x0)
@@ -94,12 +98,13 @@ class _Strut(Component):
     def _add_oil_path(self, p):
         """Lower oil chamber and metering-pin orifice (upstream density, enthalpy upwind)."""
         g, prim, orf = p["geometry"], p["primary"], p["orifice"]
+        pin = setting(p, "geometry.pin_area")
         self.lower = self.add(
             OilChamber(
                 "lower",
                 self.oil,
                 V0=g["lower_oil_volume"],
-                area=g["hydraulic_area"],
+                area=g["hydraulic_area"] - (pin or 0.0),  # A_L − A_mp: the pin's section sees p_u
                 p_start=prim["pressure"],
                 T_start=prim["temperature"],
             )
@@ -120,12 +125,17 @@ class _Strut(Component):
         self._oil_to_wall("lower_heat", self.lower.heat, setting(p, "thermal.oil_conductance"))
 
     def _add_primary(self, p, eos, x0):
-        """Primary gas over its oil; walls: an annulus if A_p > A_h, the floating piston."""
+        """Primary gas over its oil; walls: an annulus if A_p > A_h, the metering pin (A_mp) and the
+        piston's ring over the orifice-support volume (A_ph) entering it, the floating piston."""
         g, prim = p["geometry"], p["primary"]
         A_h, A_p = g["hydraulic_area"], g["pneumatic_area"]
         walls = {}
         if A_p > A_h:
             walls["annulus"] = WallSpec(A_p - A_h, +1, 0.0)
+        if setting(p, "geometry.pin_area") is not None:
+            walls["pin"] = WallSpec(g["pin_area"], +1, 0.0)
+        if self.has_support_oil:
+            walls["ring"] = WallSpec(p["support"]["oil_area"], +1, 0.0)
         if x0 is not None:
             walls["float"] = WallSpec(p["floating_piston"]["area"], -1, x0)
         oil_volume = setting(p, "primary.oil_volume")
@@ -145,14 +155,49 @@ class _Strut(Component):
         )
         if walls:
             self.connect(self.housing, self.primary.housing)
-        if "annulus" in walls:
-            self.connect(self.flange_b, self.primary.walls["annulus"].port)
+        for name in ("annulus", "pin", "ring"):  # the walls that move with the piston
+            if name in walls:
+                self.connect(self.flange_b, self.primary.walls[name].port)
         self.connect(self.orifice.port_b, self.primary.liquid)
         self.connect(self.orifice.heat_b, self.primary.heat_liquid)
         self._oil_to_wall("primary_oil_heat", self.primary.heat_liquid, setting(p, "thermal.oil_conductance"))
         self.primary_heat = self.add(HeatTransfer("primary_heat", prim["heat_conductance"]))
         self.connect(self.primary.heat, self.primary_heat.port_a)
         self.connect(self.primary_heat.port_b, self.wall_temperature.port)
+
+    def _add_support_oil(self, p):
+        """The oil volume in the orifice support (pressure p_ph): the piston's ring of area A_ph
+        enlarges it as the strut compresses (and shrinks the upper chamber by as much), and it
+        fills from and empties into the upper chamber's oil through the support's holes, a
+        constant-area orifice (upstream density, enthalpy upwind; the holes' loss heats the
+        receiving oil).  Its own heat link to the housing wall."""
+        sup, prim = p["support"], p["primary"]
+        self.support_oil = self.add(
+            OilChamber(
+                "support_oil",
+                self.oil,
+                V0=sup["oil_volume"],
+                area=sup["oil_area"],
+                direction=-1,  # the piston's compression stroke enlarges it
+                p_start=prim["pressure"],
+                T_start=prim["temperature"],
+            )
+        )
+        self.support_holes = self.add(
+            Orifice(
+                "support_holes",
+                MeteringPin.constant(sup["hole_area"]),
+                Cd=p["orifice"]["discharge_coefficient"],
+                oil=self.oil,
+            )
+        )
+        self.connect(self.housing, self.support_oil.housing)
+        self.connect(self.flange_b, self.support_oil.wall)
+        self.connect(self.primary.liquid, self.support_holes.port_a)  # the liquid port sums both flows
+        self.connect(self.support_holes.port_b, self.support_oil.port_a)
+        self.connect(self.primary.heat_liquid, self.support_holes.heat_a)
+        self.connect(self.support_holes.heat_b, self.support_oil.heat)
+        self._oil_to_wall("support_oil_heat", self.support_oil.heat, setting(p, "thermal.oil_conductance"))
 
     def _add_seals(self, p):
         seals = p["friction"]["seals"]
@@ -233,6 +278,8 @@ class _Strut(Component):
             "T_oil_lower": f"{base}lower.T",
             "T_oil_primary": f"{base}primary.T_liquid",
         }
+        if self.has_support_oil:
+            ch.update({"p_support_oil": f"{base}support_oil.p", "T_oil_support": f"{base}support_oil.T"})
         if hasattr(self, "support"):
             ch.update({"p_secondary": f"{base}secondary.p", "T_secondary": f"{base}secondary.T"})
             ch["support"] = f"{base}support_stops.x"  # relative to the cylinder
