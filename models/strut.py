@@ -72,8 +72,10 @@ class _Strut(Component):
         high-pressure chamber (area A_HP, precharge P_HP) on the cylinder; it rests on its seat
         until the primary stops' force exceeds P_HP·A_HP plus its seal stiction F_μ3."""
         sec, sup, st = p["secondary"], p["support"], p["end_stops"]
-        prim_force = p["primary"]["pressure"] * p["geometry"]["pneumatic_area"]
-        x0 = -(sec["pressure"] * sup["area"] - prim_force) / st["stiffness"]  # pressed onto its seat
+        # pressed onto its seat by P_HP·A_HP alone: the primary gas's push on the support is held
+        # by the primary extension stop, which pulls the support back as hard (it subtracted
+        # p0·A_p here, so the support started 25 kN out of balance and jumped in the first ms)
+        x0 = -sec["pressure"] * sup["area"] / st["stiffness"]
         self.support, self.support_stops, self.support_friction = self._add_secondary_stage(
             p, eos, x0, "support", ("support", "support_stops", "support_friction")
         )
