@@ -18,7 +18,7 @@ import numpy as np
 
 from bondsim.errors import BondsimError, SimulationError
 
-from .params import load_strut
+from .params import load_parameters, load_strut
 from .rigs import drop_test, dynamic_test, loading_curve, quasi_static_test
 
 #: the strut the study runs by default: the seed paper's layout (its quasi-static run makes 11–14
@@ -33,6 +33,8 @@ EOS_LIST = (
 )
 # Every test runs the shipped parameter set as it is, friction included.
 STUDY_OVERRIDES: dict = {}
+#: where the quasi-static ramp ends [m] (the rigs' default ramp target)
+RAMP_END = 0.44
 CHANNELS = ("stroke", "stroke_rate", "force", "p_primary", "p_secondary", "T_primary", "T_secondary")
 RIGS = ("quasi-static", "dynamic", "drop")
 #: where the drop energy goes up to the maximum stroke (solver-integrated audit, res.info keys)
@@ -47,12 +49,45 @@ DROP_ENERGY_COLUMNS = {
 }
 
 
+def engagement_stroke(params: dict) -> float | None:
+    """Stroke [m] at which the strut's second stage engages, from its parameters alone (so the same for every
+    EOS): the primary stroke of the seed layout (the piston lands on its stops on the orifice support); for the
+    floating piston the stroke at which the primary gas, isothermal and ideal, reaches the secondary precharge,
+    V0·(1 − p1/p2)/A_p; None for a single-stage strut."""
+    kind, g = params.get("kind", "two_stage"), params["geometry"]
+    if kind == "seed_two_stage":
+        return g["stroke"]
+    if kind == "two_stage":
+        p1, p2 = params["primary"]["pressure"], params["secondary"]["pressure"]
+        return params["primary"]["volume"] * (1 - p1 / p2) / g["pneumatic_area"]
+    return None
+
+
+def checkpoints(params: dict, ramp_end: float = RAMP_END) -> tuple[tuple[str, float], ...]:
+    """The quasi-static checkpoints (name, stroke [m]) of a strut's table columns: three quarters of the way to
+    the second stage's engagement (inside the primary stroke), midway between the engagement and the ramp's end
+    (in the second stage), and the ramp's end.  None falls on the engagement, where the force jumps (the seed
+    strut's vertical line) and a reading there interpolates across the jump.  Rounded to the centimetre of the
+    column header."""
+    x_e = engagement_stroke(params)
+    if x_e is None or not 0 < x_e < ramp_end:
+        points = (("mid-stroke", ramp_end / 2), ("ramp end", ramp_end))
+    else:
+        points = (("primary", 0.75 * x_e), ("second stage", (x_e + ramp_end) / 2), ("ramp end", ramp_end))
+    return tuple((name, round(x, 2)) for name, x in points)
+
+
+def checkpoint_column(name: str, stroke: float) -> str:
+    """Table header of a quasi-static checkpoint, e.g. ``F_qs primary @0.30m [kN]``."""
+    return f"F_qs {name} @{stroke:.2f}m [kN]"
+
+
 def _run_case(strut, eos, rig, quasi_duration):
     """One rig with one EOS, in a worker process; returns plain arrays (picklable)."""
     t0 = time.perf_counter()
     component = load_strut(strut, eos=eos, overrides=STUDY_OVERRIDES)
     if rig == "quasi-static":
-        res = quasi_static_test(component, duration=quasi_duration)
+        res = quasi_static_test(component, stroke=RAMP_END, duration=quasi_duration)
     elif rig == "dynamic":
         res = dynamic_test(component)
     else:
@@ -100,7 +135,7 @@ def run_study(
         raise SimulationError(f"every equation of state failed at least one rig: {failed}", None, [])
     if failed:
         progress(f"failed cases (shown as 'failed' in the table): {sorted(f'{labels[k]} {r}' for k, r in failed)}")
-    rows = _rows(results, complete)
+    rows = _rows(results, complete, checkpoints(load_parameters(strut)))
     _write_table(rows, out, rows[-1] if complete[-1][0] == "span" else None)  # Span is the reference
     _plot(
         {
@@ -118,8 +153,9 @@ def run_study(
     return rows
 
 
-def _rows(results, eos_list):
-    """One table row per equation of state (all three rigs ran)."""
+def _rows(results, eos_list, points):
+    """One table row per equation of state (all three rigs ran); ``points``: the quasi-static checkpoints
+    (name, stroke [m])."""
     rows = []
     for key, label in eos_list:
         qs = results.get((key, "quasi-static"), (None,))[0]
@@ -127,8 +163,9 @@ def _rows(results, eos_list):
         drop, drop_info = results[key, "drop"]
         row = {"eos": label}
         loading = None if qs is None else loading_curve(qs["stroke"], qs["force"])
-        for x in (0.30, 0.40, 0.44):
-            row[f"F_qs@{x:.2f}m [kN]"] = "failed" if loading is None else float(np.interp(x, *loading)) / 1e3
+        for name, x in points:
+            value = "failed" if loading is None else float(np.interp(x, *loading)) / 1e3
+            row[checkpoint_column(name, x)] = value
         row["dyn max stroke [m]"] = float(np.max(dyn["stroke"]))
         row["drop max stroke [m]"] = drop_info["max_stroke"]
         row["drop max force [kN]"] = drop_info["max_force"] / 1e3

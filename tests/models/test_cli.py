@@ -342,6 +342,7 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
         tmp_path, strut="naval_two_stage", eos_list=eos_list, progress=lambda msg: None, quasi_duration=10.0
     )
     ideal, pr = rows
+    first, second, end = (k for k in ideal if k.startswith("F_qs"))  # the strut's checkpoints (study.checkpoints)
     for name in (
         "fig4_force_stroke.png",
         "fig6_stroke.png",
@@ -353,12 +354,12 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
         assert (tmp_path / name).stat().st_size > 0, name
     # the ideal gas is the softer spring in the second stage: more stroke, less force and pressure
     assert ideal["drop max stroke [m]"] > pr["drop max stroke [m]"]
-    assert ideal["F_qs@0.44m [kN]"] < pr["F_qs@0.44m [kN]"]
+    assert ideal[end] < pr[end]
     assert ideal["drop max force [kN]"] < pr["drop max force [kN]"]
     assert ideal["dyn max stroke [m]"] > pr["dyn max stroke [m]"]
     for row in rows:  # inside the 0.45 m stroke; the 10 s ramp reaches 0.44 m
         assert 0.3 < row["drop max stroke [m]"] < 0.45
-        assert row["F_qs@0.30m [kN]"] < row["F_qs@0.40m [kN]"] < row["F_qs@0.44m [kN]"]
+        assert row[first] < row[second] < row[end]
     assert not (tmp_path / "eos_deviation.csv").exists()  # no Span reference in the list
 
 
