@@ -154,7 +154,7 @@ def _check_value(params: dict, key: str, value, unit: str, rule: str, source: st
     _set(params, key, value)
 
 
-def validate(params: dict, source="parameters") -> dict:
+def validate(params: dict, source: str = "parameters") -> dict:
     """Check every key against SCHEMA; returns the params (floats normalised)."""
     flat = dict(_flatten(params))
     for key in flat:

@@ -67,7 +67,7 @@ class _Strut(Component):
         if secondary is True:
             self._add_secondary(p, eos, x0)
 
-    def _add_support(self, p, eos):
+    def _add_support(self, p: dict, eos) -> None:
         """The seed's second stage: the orifice support carries the primary unit and closes a
         high-pressure chamber (area A_HP, precharge P_HP) on the cylinder; it rests on its seat
         until the primary stops' force exceeds P_HP·A_HP plus its seal stiction F_μ3."""
@@ -97,7 +97,7 @@ class _Strut(Component):
         self.connect(port, link.port_a)
         self.connect(link.port_b, self.wall_temperature.port)
 
-    def _add_oil_path(self, p):
+    def _add_oil_path(self, p: dict) -> None:
         """Lower oil chamber and metering-pin orifice (upstream density, enthalpy upwind)."""
         g, prim, orf = p["geometry"], p["primary"], p["orifice"]
         pin = setting(p, "geometry.pin_area")
@@ -126,7 +126,7 @@ class _Strut(Component):
         self.connect(self.lower.heat, self.orifice.heat_a)
         self._oil_to_wall("lower_heat", self.lower.heat, setting(p, "thermal.oil_conductance"))
 
-    def _add_primary(self, p, eos, x0):
+    def _add_primary(self, p: dict, eos, x0: float | None) -> None:
         """Primary gas over its oil; walls: an annulus if A_p > A_h, the metering pin (A_mp) and the
         piston's ring over the orifice-support volume (A_ph) entering it, the floating piston."""
         g, prim = p["geometry"], p["primary"]
@@ -167,7 +167,7 @@ class _Strut(Component):
         self.connect(self.primary.heat, self.primary_heat.port_a)
         self.connect(self.primary_heat.port_b, self.wall_temperature.port)
 
-    def _add_support_oil(self, p):
+    def _add_support_oil(self, p: dict) -> None:
         """The oil volume in the orifice support (pressure p_ph): the piston's ring of area A_ph
         enlarges it as the strut compresses (and shrinks the upper chamber by as much), and it
         fills from and empties into the upper chamber's oil through the support's holes, a
@@ -265,7 +265,7 @@ class _Strut(Component):
         self.connect(self.secondary_heat.port_b, self.wall_temperature.port)
         return mass, stops, friction
 
-    def channels(self, prefix):
+    def channels(self, prefix: str) -> dict:
         """Flat variable names behind the standard result channels."""
         base = f"{prefix}." if prefix else ""
         ch = {

@@ -70,6 +70,7 @@ def checkpoints(params: dict, ramp_end: float = RAMP_END) -> tuple[tuple[str, fl
     strut's vertical line) and a reading there interpolates across the jump.  Rounded to the centimetre of the
     column header."""
     x_e = engagement_stroke(params)
+    points: tuple[tuple[str, float], ...]
     if x_e is None or not 0 < x_e < ramp_end:
         points = (("mid-stroke", ramp_end / 2), ("ramp end", ramp_end))
     else:
