@@ -107,6 +107,9 @@ def test_quasi_static_support_oil_follows_the_upper_chamber(strut):
     """Quasi-statically the holes pass the ring's A_ph·dx/dt ≈ 3e-7 m³/s at a pressure drop of a few pascal, so
     p_ph = p_u and eq. 1's A_ph term vanishes against the force."""
     res = quasi_static_test(strut)
+    # (energy closure of this rig too: measured 1.6e-5; the holes dissipate only ~0.5 mJ in the 6000 s, less than
+    # the audit's quadrature error outside CVODE's error control, so their dissipation's sign is not checked here)
+    assert res.energy().attrs["relative_closure"] <= 1e-4
     gap = res["strut.primary.p"] - res["strut.support_oil.p"]
     assert np.max(np.abs(gap)) < 10.0  # Pa, against 2.5-30 MPa
     assert np.max(np.abs(A_PH * gap)) < 1e-7 * np.max(res["force"])
@@ -125,6 +128,14 @@ def test_oil_mass_is_conserved_over_the_three_volumes(strut):
     total = sum(masses)
     assert np.max(np.abs(total / total[0] - 1)) <= 1e-9
     assert np.max(masses[2]) - masses[2][0] > 0.5  # kg into the support's volume during the stroke
+
+
+@pytest.mark.parametrize("rig", ["drop", "dynamic"])
+def test_energy_audit_closes_and_nothing_dissipates_negatively(rig, request):
+    table = request.getfixturevalue(rig).energy()
+    assert table.attrs["relative_closure"] <= 1e-4  # measured 5.6e-7 (drop), 1.1e-7 (dynamic)
+    assert (table["dissipated"] >= -1e-9 * table.attrs["input"]).all(), table[table["dissipated"] < 0]
+    assert table.loc["strut.support_holes", "dissipated"] > 0
 
 
 def test_drop_energy_closes_with_the_support_oil_and_its_holes(drop):
