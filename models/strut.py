@@ -10,6 +10,13 @@ The oil pushed through the orifice (hydraulic area A_h) rises under the
 primary gas and compresses it; an annulus of (pneumatic − hydraulic) area,
 if any, compresses it directly.  The floating piston rests on its stop until
 the primary pressure overcomes the secondary precharge.
+
+SeedTwoStageStrut (seed paper, eq. 1): the orifice support carries the primary
+unit and engages the secondary chamber once the piston is on its stops; a
+metering pin of section A_mp reaches into the upper chamber (it displaces A_mp
+of it per metre of stroke and sees p_u), and a ring of the piston (A_ph) moves
+oil from the upper chamber into the orifice-support volume (p_ph) through the
+support's holes.
 """
 
 from __future__ import annotations
@@ -313,7 +320,11 @@ class SeedTwoStageStrut(_Strut):
     metering-pin orifice, primary gas over oil) strokes until its piston reaches its end-stops
     on the orifice support; then the support, held on its seat by the secondary chamber's
     P_HP·A_HP and its seal friction F_μ3, engages the secondary chamber (Fig. 4's vertical
-    line).  The main cylinder's friction F_μ2 acts between flange_a and flange_b.
+    line).  The main cylinder's friction F_μ2 acts between flange_a and flange_b.  Eq. 1's
+    pressure terms in full: the metering pin's end (area A_mp, ``geometry.pin_area``) sees the
+    upper chamber's p_u, the rest of the piston (A_L − A_mp) the lower chamber's p_L, and the
+    piston's ring (A_ph, ``support.oil_area``) has p_u above it and the orifice-support oil
+    volume (p_ph, ``support_oil``, filled through ``support_holes``) below it.
     Ports: flange_a (cylinder), flange_b (piston)."""
 
     def __init__(self, name, params, eos="pr"):
