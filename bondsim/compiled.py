@@ -61,10 +61,13 @@ class CompiledModel:
         self.n_indicators = len(reduced.relations) + len(reduced.events)
         # relations flip both ways; component events watch only their declared direction
         self.event_directions = [0] * len(reduced.relations) + [int(e.direction) for e in reduced.events]
+        self.direction_vector = np.array(self.event_directions, dtype=float)  # (the same, for vector tests)
         self.energy_audit: EnergyAudit | None = None  # when compiled with energy=True (bondsim.energy)
         self._bounded = [
             (v.name, v.min, v.max) for v in flat.variables.values() if v.min is not None or v.max is not None
         ]
+        self._bound_rows: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
+        self.units = {v.name: v.unit for v in flat.variables.values()}  # of every variable, by name
 
     # -- names ------------------------------------------------------------------
     @property
@@ -200,6 +203,23 @@ class CompiledModel:
             if bad.any():
                 out.append((name, int(np.argmax(bad))))
         return out
+
+    def bound_rows(self, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """(lowest, highest) finite value each of the series ``names`` may take: the declared
+        bounds, else the largest finite doubles, so that a table ``columns`` (one row per name)
+        is in bounds and finite exactly when ``columns.min(axis=1) >= lowest`` and
+        ``columns.max(axis=1) <= highest`` (a NaN fails both).  Built once per list of names."""
+        found = self._bound_rows.get(names)
+        if found is None:
+            big = np.finfo(float).max
+            lowest, highest = np.full(len(names), -big), np.full(len(names), big)
+            position = {name: k for k, name in enumerate(names)}
+            for name, lo, hi in self._bounded:
+                if name in position:
+                    lowest[position[name]] = -big if lo is None else max(float(lo), -big)
+                    highest[position[name]] = big if hi is None else min(float(hi), big)
+            found = self._bound_rows[names] = (lowest, highest)
+        return found
 
     # -- user API ------------------------------------------------------------------
     def simulate(self, t_end: float, **kwargs: Any):

@@ -223,3 +223,13 @@ done:
     free(m.jbuf);
     return flag;
 }
+
+/* The values of every variable at n_rows instants under one set of modes: row k of out (width
+ * doubles apart) from t[k] and the states y + k n, by the model library's values function. */
+void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
+                         const double *z, double *out, int width)
+{
+    model_fn f = (model_fn)values;
+    for (int k = 0; k < n_rows; k++)
+        f(t[k], y + (size_t)k * n, p, z, out + (size_t)k * width);
+}

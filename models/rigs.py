@@ -272,7 +272,7 @@ def _drop_balance(res, strut) -> dict:
     relative closure ``energy_balance_error``."""
     table = res.energy(until=res.info["t_max_stroke"])
     types, rows = table.attrs["types"], table.to_dict("index")
-    in_strut = {name for name in rows if name.startswith(f"{strut.name}.")}
+    in_strut = [name for name in rows if name.startswith(f"{strut.name}.")]  # (in the table's order: sums repeat)
     rig = {name: row for name, row in rows.items() if name not in in_strut}
     e_in = sum(row["supplied"] - (row["stored"] if types[name] == "Mass" else 0.0) for name, row in rig.items())
     strut_work = sum(rows[name]["stored"] + rows[name]["dissipated"] for name in in_strut)

@@ -8,7 +8,8 @@ Result up to the last good time.
 
 from __future__ import annotations
 
-import threading
+import weakref
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,16 +18,69 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..result import EventRecord, Result
+from . import native_cvode
 
 _FFI = cffi.FFI()  # only to pass numpy buffers to the compiled library (C types are shared by every FFI)
-_values_lock = threading.Lock()  # the compiled library evaluates all variables into one shared buffer
 
 
-def scalar_values(model: Any, p: np.ndarray, t: float, y: np.ndarray, z: np.ndarray) -> dict:
+class InstantValues(Mapping):
+    """Every variable at one instant by name, over the compiled library's output array: the
+    initial solve and the event affects read a few of the model's hundreds of variables, many
+    times per run, so no dictionary of all of them is built."""
+
+    __slots__ = ("_index", "_values")
+
+    def __init__(self, index: dict[str, int], values: np.ndarray):
+        self._index, self._values = index, values
+
+    def __getitem__(self, name: str) -> float:
+        return float(self._values[self._index[name]])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._index)
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+
+#: compiled library -> {output name: position in its values array} (forgotten with the library)
+_output_index: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+class InstantReader:
+    """Every variable at one instant, as a function of (t, y) under the parameters p and modes z;
+    bound once for many evaluations (a Newton solve).  NaN where the modes make a value undefined."""
+
+    def __init__(self, model: Any, p: np.ndarray, z: np.ndarray):
+        self.model, self.p, self.z = model, p, np.ascontiguousarray(z, dtype=float)
+        self.native = native = model.code.native
+        if native is not None:
+            index = _output_index.get(native)
+            if index is None:
+                index = _output_index[native] = {name: k for k, name in enumerate(native.output_names)}
+            self.index, D = index, _FFI.typeof("double[]")
+            self.pointers = (_FFI.from_buffer(D, p), _FFI.from_buffer(D, self.z))
+
+    def __call__(self, t: float, y: np.ndarray) -> Mapping[str, float]:
+        native = self.native
+        if native is None:
+            return _generated_values(self.model, self.p, t, y, self.z)
+        out = np.empty(len(self.index))
+        fb, D = _FFI.from_buffer, _FFI.typeof("double[]")
+        native.lib.values(float(t), fb(D, np.ascontiguousarray(y, dtype=float)), *self.pointers, fb(D, out))
+        native.raise_pending()
+        return InstantValues(self.index, out)
+
+
+def scalar_values(model: Any, p: np.ndarray, t: float, y: np.ndarray, z: np.ndarray) -> Mapping[str, float]:
     """Every variable at one instant; NaN where the current modes make a value undefined."""
     if model.code.native is not None:
-        with _values_lock:
-            return model.code.native.values(t, y, p, z)
+        return InstantReader(model, p, z)(t, y)
+    return _generated_values(model, p, t, y, z)
+
+
+def _generated_values(model: Any, p: np.ndarray, t: float, y: np.ndarray, z: np.ndarray) -> dict:
+    """scalar_values with the generated Python code."""
     try:
         with np.errstate(all="ignore"):
             return model.code.values(t, y, p, z)
@@ -75,23 +129,36 @@ def table(run: Any, track: Track) -> tuple[np.ndarray, list[str], np.ndarray]:
 
 
 def _native_table(run: Any, track: Track, native: Any) -> tuple[np.ndarray, list[str], np.ndarray]:
-    """The table from the compiled library's ``values``, one C call per instant into the table's own
-    rows (a stick-slip run has thousands of one-instant pieces; a chain hundreds of variables)."""
-    ffi = _FFI
-    fb, D = ffi.from_buffer, ffi.typeof("double[]")
+    """The table from the compiled library's ``values`` into the table's own rows: one C loop per
+    piece (bondsim.solve.native_cvode.values_rows), else one call per instant (a stick-slip run has
+    thousands of one-instant pieces; a chain hundreds of variables)."""
     names, modes = list(native.output_names), run.model.mode_names
     t_all = np.concatenate([ts for ts, _, _ in track.pieces])
     rows = np.empty((len(t_all), len(names) + len(modes)))
-    f_values, p = native.lib.values, fb(D, run.p)
     start = 0
     for ts, ys, z in track.pieces:
-        zp = fb(D, np.ascontiguousarray(z, dtype=float))
-        for k in range(len(ts)):
-            f_values(float(ts[k]), fb(D, ys[k]), p, zp, fb(D, rows[start + k]))
-        rows[start : start + len(ts), len(names) :] = z
+        block = rows[start : start + len(ts)]
+        if not native_cvode.values_rows(native, ts, ys, run.p, z, block):
+            _values_one_by_one(native, ts, ys, run.p, z, block)
+        block[:, len(names) :] = z
         start += len(ts)
     native.raise_pending()
     return t_all, names + list(modes), rows.T
+
+
+def _values_one_by_one(native: Any, ts: np.ndarray, ys: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray):
+    """values_rows without the C driver: one call of the library per instant."""
+    ffi = _FFI
+    D = ffi.typeof("double[]")
+    ys, zp, pp = (
+        np.ascontiguousarray(ys, dtype=float),
+        ffi.from_buffer(D, np.ascontiguousarray(z, dtype=float)),
+        ffi.from_buffer(D, p),
+    )
+    y_row, out_row = ffi.cast("double *", ffi.from_buffer(D, ys)), ffi.cast("double *", ffi.from_buffer(D, out))
+    n, width = ys.shape[1], out.shape[1]
+    for k, time in enumerate(ts.tolist()):
+        native.lib.values(time, y_row + k * n, pp, zp, out_row + k * width)
 
 
 def _fill_instant(block: np.ndarray, names: list[str], values: dict, picks: dict) -> bool:
@@ -111,6 +178,9 @@ def _fill_instant(block: np.ndarray, names: list[str], values: dict, picks: dict
 
 def first_violation(run: Any, names: list[str], columns: np.ndarray) -> tuple[str, int, str] | None:
     """(variable, first index, why) of the earliest non-finite or out-of-bounds value."""
+    lowest, highest = run.model.bound_rows(tuple(names))
+    if not columns.size or ((columns.min(axis=1) >= lowest).all() and (columns.max(axis=1) <= highest).all()):
+        return None  # (the usual case, in two passes over the table; else find the first offender)
     series = dict(zip(names, columns, strict=True))
     found = [(name, idx, "bounds") for name, idx in run.model.bound_violations(series)]
     bad = ~np.isfinite(columns)
@@ -128,7 +198,7 @@ def result(run: Any, track: Track, until: int | None = None, checked: bool = Fal
         _check(run, track, t_all, names, columns)
     if until is not None:
         t_all, columns = t_all[:until], columns[:, :until]
-    units = {v.name: v.unit for v in run.model.flat.variables.values()}
+    units = run.model.units
     info = {"solver": run.options.solver, "params": run.parameter_values(), "stats": dict(run.stats)}
     events = [e for e in track.events if until is None or len(t_all) and e.time <= t_all[-1]]
     series = dict(zip(names, columns, strict=True))

@@ -138,14 +138,11 @@ def coincident_crossings(
     """The fired indicators and every other one that has crossed zero, in its watched direction,
     between the start of the segment (indicators ``g_start``) and the event state (t, y): they
     cross at the located instant, within its tolerance (the backend reports the earliest root)."""
-    reported = {k for k, _ in fired}
     g = indicator_values(run, t, y, z)
-    more = []
-    for k, direction in enumerate(run.model.event_directions):
-        crossed = g_start[k] != 0.0 and np.sign(g[k]) == -np.sign(g_start[k])
-        if k not in reported and crossed and direction in (0, int(np.sign(g[k]))):
-            more.append((k, int(np.sign(g[k]))))
-    return list(fired) + more
+    sign, directions = np.sign(g), run.model.direction_vector
+    crossed = (g_start != 0.0) & (sign == -np.sign(g_start)) & ((directions == 0) | (directions == sign))
+    crossed[[k for k, _ in fired]] = False  # (reported already)
+    return list(fired) + [(k, int(sign[k])) for k in np.flatnonzero(crossed).tolist()]
 
 
 def apply_start_rules(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, dict]:

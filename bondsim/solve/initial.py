@@ -20,6 +20,8 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import ParameterError, SimulationError, StructureError
+from .assemble import InstantReader
+from .events import indicator_values
 from .matching import InitialEquations, prepared
 
 NEWTON_XTOL = 1e-13
@@ -172,10 +174,9 @@ def initial_modes(run: Any, t: float, y: np.ndarray, overrides: dict | None = No
     relations = model.reduced.relations
     if not relations:
         return z, consistent_tears(run, t, y, z)
-    g = np.zeros(model.n_indicators)
     for _ in range(10):
         y = consistent_tears(run, t, y, z)
-        model.code.indicators(t, y, run.p, z, g)
+        g = indicator_values(run, t, y, z)
         new = z.copy()
         for k, rel in enumerate(relations):
             new[model.mode_index[rel.mode]] = rel.initial_mode(g[k])
@@ -212,7 +213,7 @@ def check_given_conflicts(run: Any, t: float, y: np.ndarray, given: set[str]) ->
         return
     states = set(run.model.states)
     _, unmatched = eqs.match(given)
-    direct = [k for k in unmatched if all(kind != "v" or key in states for kind, key in eqs.sides[k][1])]
+    direct = [k for k in unmatched if all(kind != "v" or key in states for kind, key in eqs.sources[k])]
     _check_unmatched(run, eqs, t, y, run.model.initial_mode_vector(), direct, given)
 
 
@@ -221,15 +222,17 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
     and the torn residuals for the freed states and the torn unknowns."""
     code, p, ns = run.model.code, run.p, run.n_states
     res, zero = np.zeros(len(y)), np.zeros(len(y))
-    start = eqs.all_sides(t, run.values(t, y, z), p)
-    scale = np.array([max(abs(start[k][0]), abs(start[k][1]), 1e-300) for k in matched])
+    values = InstantReader(run.model, p, z)
+    rows, at = np.asarray(matched, dtype=np.intp), np.asarray(unknown, dtype=np.intp)
+    start = eqs.side_table(t, values(t, y), p)[rows].tolist()
+    scale = np.array([max(abs(lhs), abs(rhs), 1e-300) for lhs, rhs in start])
     if not np.all(np.isfinite(scale)):
         scale = np.ones(len(matched))
 
     def fun(x):
-        y[unknown] = x
-        sides = eqs.all_sides(t, run.values(t, y, z), p)
-        out = np.array([sides[k][0] - sides[k][1] for k in matched]) / scale
+        y[at] = x
+        sides = eqs.side_table(t, values(t, y), p)[rows]
+        out = (sides[:, 0] - sides[:, 1]) / scale
         if run.n_tears:
             code.residual(t, y, zero, p, z, res)
             out = np.concatenate([res[ns:], out])

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import threading
 import weakref
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import networkx as nx
+import numpy as np
 import sympy
 
 from ..errors import StructureError
@@ -68,17 +69,25 @@ class InitialEquations:
         self.no_start = {s.name for s in states if getattr(flat.variables.get(s.name), "start", 0.0) is None}
         owner = {s.name: s.name.rsplit(".", 1)[0] if "." in s.name else "" for s in states}
         deps = state_dependencies(reduced)
-        self.sides, self.depends, self.weights = [], [], []
+        self.sources, self.depends, self.weights = [], [], []
+        sides = []
         for eq in self.equations:
             lhs, rhs = (self._evaluable(model, e, eq) for e in (eq.lhs, eq.rhs))
-            self.sides.append(self._compile(model, lhs, rhs))
+            sides += [lhs, rhs]
             symbols = (lhs - rhs).free_symbols
+            self.sources.append(self._sources(model, symbols))
             depends = {s.name for sym in symbols for s in deps.get(sym, ())}
             direct = {sym.name for sym in symbols if sym in deps and sym in set(states)}
             self.depends.append(depends)
             self.weights.append(
                 {n: 4 * (owner[n] == eq.origin) + 2 * (n in direct) + (n in self.no_start) + 1 for n in depends}
             )
+        self.candidates = frozenset().union(*self.depends)  # the states any equation could free
+        # every side of every equation in one function of the symbols they use, [lhs0, rhs0, lhs1, ...]
+        symbols = set().union(*(side.free_symbols for side in sides))
+        self._arguments = self._sources(model, symbols)
+        self._sides = sympy.lambdify(sorted(symbols, key=lambda s: s.name), sides, modules="math")
+        self._matchings: dict[frozenset[str], tuple] = {}  # given candidates -> (freed, unmatched)
 
     @staticmethod
     def _evaluable(model: Any, expr: Any, eq: Any) -> Any:
@@ -105,28 +114,28 @@ class InitialEquations:
         return expr.replace(lambda e: isinstance(e, der), lambda e: derivative(e.args[0]))
 
     @staticmethod
-    def _compile(model: Any, lhs: Any, rhs: Any) -> tuple:
-        symbols = sorted((lhs - rhs).free_symbols, key=lambda s: s.name)
-        sources = []
-        for s in symbols:
+    def _sources(model: Any, symbols: set) -> list[tuple[str, Any]]:
+        """Where the value of each symbol (sorted by name) comes from: ("t", None), ("p", position
+        in the parameter vector) or ("v", the variable's name among an instant's values)."""
+        sources: list[tuple[str, Any]] = []
+        for s in sorted(symbols, key=lambda s: s.name):
             if s == t:
                 sources.append(("t", None))
             elif s in model.param_index:
                 sources.append(("p", model.param_index[s]))
             else:
                 sources.append(("v", s.name))
-        fn = sympy.lambdify(symbols, [lhs, rhs], modules="math")
-        return fn, sources
+        return sources
 
-    def sides_at(self, k: int, t_now: float, values: dict, p: Any) -> tuple[float, float]:
-        fn, sources = self.sides[k]
-        args = [t_now if kind == "t" else p[key] if kind == "p" else values[key] for kind, key in sources]
-        lhs, rhs = fn(*args)
-        return float(lhs), float(rhs)
+    def side_table(self, t_now: float, values: Mapping[str, float], p: Any) -> np.ndarray:
+        """(lhs, rhs) of every initial equation at one instant as rows of an array (``values``:
+        every variable by name)."""
+        args = [t_now if kind == "t" else p[key] if kind == "p" else values[key] for kind, key in self._arguments]
+        return np.fromiter(self._sides(*args), dtype=float, count=2 * len(self.equations)).reshape(-1, 2)
 
-    def all_sides(self, t_now: float, values: dict, p: Any) -> list[tuple[float, float]]:
-        """(lhs, rhs) of every initial equation at one instant."""
-        return [self.sides_at(k, t_now, values, p) for k in range(len(self.equations))]
+    def all_sides(self, t_now: float, values: Mapping[str, float], p: Any) -> list[tuple[float, float]]:
+        """(lhs, rhs) of every initial equation at one instant (``values``: every variable by name)."""
+        return [(float(lhs), float(rhs)) for lhs, rhs in self.side_table(t_now, values, p).tolist()]
 
     def label(self, k: int) -> str:
         eq = self.equations[k]
@@ -134,7 +143,17 @@ class InitialEquations:
 
     def match(self, given: set[str]) -> tuple[list[str], list[int]]:
         """(the states the equations free, aligned with the matched equations;
-        the indices of equations left without a free state)."""
+        the indices of equations left without a free state).  The matching depends only on
+        which of the candidate states are given, so it is computed once per such set (a sweep
+        or a drop test from touchdown starts every run from the same given states)."""
+        key = frozenset(self.candidates.intersection(given))
+        found = self._matchings.get(key)
+        if found is None:
+            found = self._matchings[key] = self._match(key)
+        freed, unmatched = found
+        return list(freed), list(unmatched)
+
+    def _match(self, given: frozenset[str]) -> tuple[tuple[str, ...], tuple[int, ...]]:
         graph = nx.Graph()
         for k, weights in enumerate(self.weights):
             graph.add_node(("eq", k))
@@ -146,5 +165,5 @@ class InitialEquations:
         for a, b in pairs:
             eq, st = (a, b) if a[0] == "eq" else (b, a)
             freed[eq[1]] = st[1]
-        unmatched = [k for k in range(len(self.equations)) if k not in freed]
-        return [freed[k] for k in sorted(freed)], unmatched
+        unmatched = tuple(k for k in range(len(self.equations)) if k not in freed)
+        return tuple(freed[k] for k in sorted(freed)), unmatched

@@ -33,6 +33,8 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
                           int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
                           double *t_res, double *y_res, int *n_res, double *t_root,
                           double *y_root, int *roots_found, long *stats);
+void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
+                         const double *z, double *out, int width);
 """
 _SUNDIALS_PARTS = (
     "core",
@@ -147,6 +149,43 @@ def _model_arguments(ffi, native) -> tuple:
     return args
 
 
+_values_function: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # library -> its values as void *
+
+
+def values_rows(native, t: np.ndarray, y: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray) -> bool:
+    """Every variable at the instants t [s] with the states y (rows) under p and z into the leading
+    columns of the rows of ``out``, in one C loop over the library's ``values`` (a run's result
+    table: hundreds of instants); False when the driver is unavailable (nothing is written)."""
+    driver = cvode_driver()
+    if driver is None:
+        return False
+    ffi, drv = driver
+    fb, D = ffi.from_buffer, ffi.typeof("double[]")
+    values = _values_function.get(native)
+    if values is None:
+        values = _values_function[native] = ffi.cast("void *", native.lib.values)
+    t, y = np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y, dtype=float)
+    z = np.ascontiguousarray(z, dtype=float)
+    assert out.flags.c_contiguous and out.shape[0] == len(t) and y.shape[0] == len(t)
+    drv.bondsim_values_rows(
+        values, len(t), fb(D, t), fb(D, y), y.shape[1], fb(D, p), fb(D, z), fb(D, out), out.shape[1]
+    )
+    return True
+
+
+_direction_args: dict[tuple[int, ...], tuple] = {}  # watched directions -> (C array, its int pointer)
+
+
+def _directions(ffi, directions: list[int]):
+    """The indicators' watched directions as the driver's ``const int *`` (one array per list of them)."""
+    key = tuple(directions)
+    found = _direction_args.get(key)
+    if found is None:
+        array = ffi.new("int[]", list(key) or [0])
+        found = _direction_args[key] = (array, ffi.cast("int *", array))
+    return found[1]
+
+
 def segment(task: SegmentTask) -> Segment | None:
     """One CVODE segment of an ODE in C (cvode_driver.c); None when the driver is unavailable or
     refuses the input (scikit-sundae's interface runs it then); SegmentFailed where CVODE fails."""
@@ -156,14 +195,11 @@ def segment(task: SegmentTask) -> Segment | None:
     ffi, drv = driver
     fb, D = ffi.from_buffer, ffi.typeof("double[]")
     n, m, nr = task.n, len(task.t_out), task.n_indicators
-    y0 = np.ascontiguousarray(task.y0, dtype=float)
-    t_out = np.ascontiguousarray(task.t_out, dtype=float)
     t_res, y_res, y_root = np.empty(m), np.empty((m, n)), np.empty(n)
-    dirs, roots = np.asarray(task.directions, dtype=np.intc), np.zeros(max(nr, 1), dtype=np.intc)
+    roots = np.zeros(max(nr, 1), dtype=np.intc)
     n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[5]")
     native, opt = task.native, task.options
-    rtol, atol = opt.tolerances(n)
-    atol = np.ascontiguousarray(np.broadcast_to(atol, n), dtype=float)
+    rtol, atol = opt.tolerance_vector(n)
     rhs, jac, ind, nnz, colptr, rowind = _model_arguments(ffi, native)
     flag = drv.bondsim_cvode_segment(
         n,
@@ -171,14 +207,14 @@ def segment(task: SegmentTask) -> Segment | None:
         jac,
         ind,
         nr,
-        ffi.cast("int *", fb(dirs)),
+        _directions(ffi, task.directions),
         fb(D, task.p),
         fb(D, task.z),
         float(task.t0),
-        fb(D, y0),
+        fb(D, np.ascontiguousarray(task.y0, dtype=float)),
         m,
-        fb(D, t_out),
-        float(rtol),
+        fb(D, np.ascontiguousarray(task.t_out, dtype=float)),
+        rtol,
         fb(D, atol),
         float(opt.max_step),
         int(opt.max_num_steps),
@@ -196,7 +232,7 @@ def segment(task: SegmentTask) -> Segment | None:
         stats,
     )
     native.raise_pending()
-    k = n_res[0]
+    k, stats = n_res[0], list(stats)
     counts = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2], "netfails": stats[3], "nncfails": stats[4]}
     counts["c_segments"] = 1
     if flag in _FAILURES:  # the integration itself failed: no point in repeating it elsewhere

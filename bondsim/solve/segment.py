@@ -34,6 +34,18 @@ class SolverOptions:
     max_order: int | None = None
     sparse: bool = False
     quadratures: tuple[int, ...] = ()
+    _vectors: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def tolerance_vector(self, n: int) -> tuple[float, np.ndarray]:
+        """``tolerances(n)`` with atol as a contiguous vector of n entries, computed once per n
+        (read-only: every segment of a run shares it)."""
+        found = self._vectors.get(n)
+        if found is None:
+            rtol, atol = self.tolerances(n)
+            vector = np.ascontiguousarray(np.broadcast_to(atol, n), dtype=float)
+            vector.flags.writeable = False
+            found = self._vectors[n] = (float(rtol), vector)
+        return found
 
     def tolerances(self, n: int) -> tuple[float, float | np.ndarray]:
         """(rtol, atol) for a solver of the first ``n`` entries of y.  A quadrature's weight
