@@ -9,10 +9,16 @@ from touchdown up to DURATION, before the floating piston leaves its seat (the f
 after touchdown, at about 0.049 s); the strut's extension stop, preloaded at touchdown and
 released within microseconds, is a max() in CasADi and located events in bondsim.  Same CVODE
 settings (BDF, Newton with a dense Jacobian, rtol 1e-6, atol 1e-9), same output grid; bondsim
-runs its usual simulate (initial equations, event indicators watched, the result table).
+runs its usual simulate (initial equations, event indicators watched, the checked result table).
+
+Two bondsim models are timed: the same equations as the CasADi model (the rig compiled without
+the energy audit: the goal's comparison), and the drop rig as it ships, whose energy audit adds
+15 quadrature states (the work, storage and dissipation of every component) that CasADi's model
+does not compute.
 
 Printed: the largest differences of the trajectories (to check it is the same model), the CVODE
-work of each, the best wall time of REPEAT interleaved runs of each (compile excluded) and the ratio.
+work of each, the best wall time and the best CPU time (this thread: what a loaded machine does
+not inflate) of REPEAT interleaved runs of each (compile excluded) and the ratios.
 
 Run: python benchmarks/casadi_strut_drop.py   (needs the bench extra: pip install -e ".[bench]")
 """
@@ -126,15 +132,17 @@ def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
     return x, rhs
 
 
-def best_times(*runs) -> list[float]:
-    """The best of REPEAT wall times of each run, the runs interleaved so that all see the same load."""
-    best = [float("inf")] * len(runs)
+def best_times(*runs) -> tuple[list[float], list[float]]:
+    """(best wall times, best CPU times of this thread) [s] of REPEAT runs of each, the runs
+    interleaved so that all see the same load."""
+    wall, cpu = [float("inf")] * len(runs), [float("inf")] * len(runs)
     for _ in range(REPEAT):
         for k, run in enumerate(runs):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             run()
-            best[k] = min(best[k], time.perf_counter() - t0)
-    return best
+            cpu[k] = min(cpu[k], time.thread_time() - c0)
+            wall[k] = min(wall[k], time.perf_counter() - t0)
+    return wall, cpu
 
 
 def segment_share(run) -> tuple[float, float, int]:
@@ -157,38 +165,23 @@ def segment_share(run) -> tuple[float, float, int]:
         native_cvode.segment = segment
 
 
-def main() -> None:
-    strut = load_strut("naval_two_stage", eos="ideal")
-    t_out = np.linspace(0.0, DURATION, N_OUT)
-    res = drop_test(strut, duration=DURATION, output=t_out, rtol=RTOL, atol=ATOL)  # the rig, compiled once
-    model, par = res.model, res.info["params"]
-    touchdown = {name: float(res[name][0]) for name in model.states if name.endswith(".v")}
-
-    def run_bondsim():
-        return model.simulate(DURATION, initial=touchdown, output=t_out, rtol=RTOL, atol=ATOL)
-
-    res = run_bondsim()
-    late = [e.name for e in res.events if e.time > FREE_AFTER]
-    assert not late, f"the segment must be free of events after touchdown, found {late}"
-    try:
-        import casadi as ca
-    except ImportError:
-        print("casadi is not installed (pip install -e '.[bench]'): only bondsim was timed")
-        print(f"bondsim {best_times(run_bondsim)[0] * 1e3:.1f} ms")
-        return
-    oil = strut.params["oil"]
-    start = {name: float(res[name][0]) for name in model.states}
-    x, rhs = strut_ode(ca, par, oil, start["strut.primary.m"], start["strut.secondary.m"])
-    options = {"abstol": ATOL, "reltol": RTOL, "max_num_steps": 100000}  # BDF, Newton, dense LU: the defaults
-    integrator = ca.integrator("strut", "cvodes", {"x": x, "ode": rhs}, 0.0, t_out[1:], options)
-    x0 = np.array([start[name] for name in STATES])
-    xf = np.hstack([x0[:, None], np.array(integrator(x0=x0)["xf"])])
-    t_bondsim, t_casadi = best_times(run_bondsim, lambda: integrator(x0=x0))
-
-    print(
-        f"naval two-stage strut, ideal gas, drop from touchdown to {DURATION:g} s, {N_OUT} outputs; "
-        f"bondsim located {len(res.events)} events (all before {FREE_AFTER:g} s)"
+def compiled_drop(strut, t_out: np.ndarray, energy: bool):
+    """(the drop rig's model compiled with or without the energy audit, a simulate from touchdown)."""
+    res = drop_test(
+        strut,
+        duration=DURATION,
+        output=t_out,
+        rtol=RTOL,
+        atol=ATOL,
+        compiler=lambda system: system.compile(energy=energy),
     )
+    model = res.model
+    touchdown = {name: float(res[name][0]) for name in model.states if name.endswith(".v")}
+    return model, lambda: model.simulate(DURATION, initial=touchdown, output=t_out, rtol=RTOL, atol=ATOL)
+
+
+def compare(res, xf: np.ndarray, t_out: np.ndarray) -> None:
+    """The largest difference of each state between bondsim's result and CasADi's states xf (rows)."""
     print(f"  {'state':28s} {'max |bondsim - CasADi|':>24s} {'range':>12s} {'relative':>10s}")
     worst = 0.0
     for k, name in enumerate(STATES):
@@ -197,20 +190,60 @@ def main() -> None:
         worst = max(worst, diff / span)
         print(f"  {name:28s} {diff:24.3e} {span:12.3e} {diff / span:10.1e}")
     print(f"  largest difference / range: {worst:.1e} (the same model: the two runs agree to the tolerances)")
+
+
+def main() -> None:
+    strut = load_strut("naval_two_stage", eos="ideal")
+    t_out = np.linspace(0.0, DURATION, N_OUT)
+    model, run_bondsim = compiled_drop(strut, t_out, energy=False)  # the rig, compiled once
+    _, run_audited = compiled_drop(strut, t_out, energy=True)
+    res = run_bondsim()
+    par = res.info["params"]
+    late = [e.name for e in res.events if e.time > FREE_AFTER]
+    assert not late, f"the segment must be free of events after touchdown, found {late}"
+    try:
+        import casadi as ca
+    except ImportError:
+        print("casadi is not installed (pip install -e '.[bench]'): only bondsim was timed")
+        print(f"bondsim {best_times(run_bondsim)[0][0] * 1e3:.1f} ms")
+        return
+    oil = strut.params["oil"]
+    start = {name: float(res[name][0]) for name in model.states}
+    x, rhs = strut_ode(ca, par, oil, start["strut.primary.m"], start["strut.secondary.m"])
+    options = {"abstol": ATOL, "reltol": RTOL, "max_num_steps": 100000}  # BDF, Newton, dense LU: the defaults
+    integrator = ca.integrator("strut", "cvodes", {"x": x, "ode": rhs}, 0.0, t_out[1:], options)
+    x0 = np.array([start[name] for name in STATES])
+    xf = np.hstack([x0[:, None], np.array(integrator(x0=x0)["xf"])])
+    wall, cpu = best_times(run_bondsim, run_audited, lambda: integrator(x0=x0))
+
+    print(
+        f"naval two-stage strut, ideal gas, drop from touchdown to {DURATION:g} s, {N_OUT} outputs; "
+        f"bondsim located {len(res.events)} events (all before {FREE_AFTER:g} s)"
+    )
+    compare(res, xf, t_out)
     stats, theirs = res.info["stats"], integrator.stats()
     print(f"CVODE work   bondsim: {stats['nsteps']} steps, {stats['nfev']} right-hand sides, {stats['njev']} Jacobians")
     print(
         f"             CasADi:  {theirs['nsteps']} steps, {theirs['nfevals']} right-hand sides, "
         f"{theirs['n_call_jacF']} Jacobians"
     )
-    wall, inside, segments = min((segment_share(run_bondsim) for _ in range(REPEAT)), key=lambda w: w[0])
+    for label, run in (("same equations", run_bondsim), ("with the energy audit", run_audited)):
+        total, inside, segments = min((segment_share(run) for _ in range(REPEAT)), key=lambda w: w[0])
+        print(
+            f"bondsim ({label}): {inside * 1e3:.2f} of {total * 1e3:.2f} ms in its {segments} C CVODE segments "
+            f"({100 * inside / total:.0f} %); the rest is Python per simulate (initial equations, events, result table)"
+        )
+    print(f"best of {REPEAT}, interleaved        wall [ms]   CPU [ms]   bondsim / CasADi (wall, CPU)")
+    rows = (("bondsim, same equations", 0), ("bondsim, with energy audit", 1), ("CasADi + CVODES", 2))
+    for label, k in rows:
+        ratios = f"{wall[k] / wall[2]:8.2f} {cpu[k] / cpu[2]:6.2f}" if k < 2 else ""
+        print(f"  {label:30s} {wall[k] * 1e3:8.2f} {cpu[k] * 1e3:9.2f}   {ratios}")
+    ratio = wall[0] / wall[2]
     print(
-        f"bondsim's time in its {segments} C CVODE segments: {inside * 1e3:.2f} of {wall * 1e3:.2f} ms "
-        f"({100 * inside / wall:.0f} %); the rest is Python per simulate (initial equations, events, result table)"
+        f"bondsim / CasADi = {ratio:.2f} on the same equations  "
+        f"(goal <= {GOAL:g}: {'met' if ratio <= GOAL else 'NOT met'})"
     )
-    ratio = t_bondsim / t_casadi
-    print(f"bondsim {t_bondsim * 1e3:.2f} ms, CasADi+CVODES {t_casadi * 1e3:.2f} ms (best of {REPEAT}, interleaved)")
-    print(f"bondsim / CasADi = {ratio:.2f}  (goal <= {GOAL:g}: {'met' if ratio <= GOAL else 'NOT met'})")
+    print(f"  with the energy audit: {wall[1] / wall[2]:.2f}; machine load average {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

@@ -54,6 +54,10 @@ class CompiledModel:
         self.mode_index = {s: k for k, s in enumerate(self.layout.modes)}
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}
         self.mode_names = [s.name for s in modes]
+        self._initial_modes = np.zeros(len(modes))
+        for m in flat.modes.values():
+            self._initial_modes[self.mode_index[m.symbol]] = m.initial
+        self._y_names = {s.name for s in self.layout.y}
         self._defaults = np.array([p.value for p in flat.parameters.values()], dtype=float)
         self._defaults.flags.writeable = False
         self._p = self._defaults  # the default parameter vector (a run owns its own copy)
@@ -129,11 +133,9 @@ class CompiledModel:
                     table[derivative_name(name, k)] = impl(k)
         return table
 
-    def initial_mode_vector(self):
-        z = np.zeros(len(self.layout.modes))
-        for m in self.flat.modes.values():
-            z[self.mode_index[m.symbol]] = m.initial
-        return z
+    def initial_mode_vector(self) -> np.ndarray:
+        """The modes at the start: each component mode's declared initial value, relations' 0 (a copy)."""
+        return self._initial_modes.copy()
 
     def initial_vector(self, initial: dict) -> np.ndarray:
         """The solver vector at the start: ``initial`` {name: value} over the declared starts."""
@@ -171,7 +173,7 @@ class CompiledModel:
 
     def _state_of(self, name: Any) -> tuple[str, float]:
         """(state, d name / d state) of a state or an alias of one; ParameterError otherwise."""
-        if name in {s.name for s in self.layout.y}:
+        if name in self._y_names:
             return name, 1.0
         info = self.flat.variables.get(name)
         if info is None:

@@ -91,12 +91,36 @@ class ComponentAudit:
             dissipated = zero if self.lossless else work - stored
         return zero, stored, dissipated
 
+    def totals(self, series: dict[str, np.ndarray], k: int) -> tuple[float, float, float]:
+        """(supplied, stored, dissipated) [J] from the start to output index ``k``: the last
+        entries of ``terms``, computed from the two instants alone (the same arithmetic)."""
+
+        def change(name: str | None) -> Any:
+            return None if name is None else series[name][k] - series[name][0]
+
+        work, stored, dissipated = change(self.work), change(self.stored), change(self.dissipated)
+        assert work is not None
+        if self.role == "source":
+            return float(0.0 - work), 0.0, 0.0
+        if self.role == "conservative":
+            return 0.0, 0.0, 0.0
+        if stored is None:
+            stored = work - dissipated if dissipated is not None else (work if self.role == "storage" else 0.0)
+        if dissipated is None:
+            dissipated = 0.0 if self.lossless else work - stored
+        return 0.0, float(stored), float(dissipated)
+
 
 @dataclass
 class EnergyAudit:
     """The audit of one compiled model: one ComponentAudit per component with power ports."""
 
     components: list[ComponentAudit] = field(default_factory=list)
+
+    def totals(self, series: dict[str, np.ndarray], k: int) -> dict[str, tuple[float, float, float]]:
+        """{component: (supplied, stored, dissipated) [J]} from the start to output index ``k``:
+        the rows of ``table`` without pandas (a sweep reads them once per run)."""
+        return {c.name: c.totals(series, k) for c in self.components}
 
     def table(self, series: dict[str, np.ndarray], k: int) -> Any:
         """pandas DataFrame (index: dotted component names; columns supplied, stored,
@@ -108,9 +132,7 @@ class EnergyAudit:
         import pandas as pd
 
         terms = {c.name: c.terms(series, k) for c in self.components}
-        df = pd.DataFrame.from_dict(
-            {name: [float(col[-1]) for col in cols] for name, cols in terms.items()}, orient="index", columns=COLUMNS
-        )
+        df = pd.DataFrame.from_dict(self.totals(series, k), orient="index", columns=COLUMNS)
         df.index.name = "component"
         released = sum(
             (np.clip(s, 0, None) - np.clip(st, None, 0) - np.clip(d, None, 0) for s, st, d in terms.values()),

@@ -136,14 +136,27 @@ class Result:
         time ≤ ``until`` [s]).  Integrated by the solver (bondsim.energy); needs a model
         compiled with ``energy=True``.  ``attrs``: ``closure`` = Σ supplied − Σ stored −
         Σ dissipated [J], ``input`` (energy released) [J], ``relative_closure``, ``types``."""
+        return self._audit().table(self._series, self._audit_index(until))
+
+    def energy_totals(self, until: float | None = None) -> dict[str, dict[str, float]]:
+        """The rows of ``energy(until)`` as plain numbers, {component: {"supplied": ..., "stored":
+        ..., "dissipated": ...}} [J], without building the DataFrame (a sweep reads them per run)."""
+        totals = self._audit().totals(self._series, self._audit_index(until))
+        return {name: dict(zip(("supplied", "stored", "dissipated"), row, strict=True)) for name, row in totals.items()}
+
+    def _audit(self) -> EnergyAudit:
         if self.energy_audit is None:
             raise ParameterError("this result has no energy audit: compile the model with compile(energy=True)")
+        return self.energy_audit
+
+    def _audit_index(self, until: float | None) -> int:
+        """The last output index at or before ``until`` [s] (the end when None)."""
         if not len(self.t):
             raise ParameterError("the result has no output points")
         k = len(self.t) - 1 if until is None else int(np.searchsorted(self.t, until, side="right")) - 1
         if k < 0:
             raise ParameterError(f"until = {until} s is before the first output time {self.t[0]} s")
-        return self.energy_audit.table(self._series, k)
+        return k
 
     def plot_energy(self, path=None, until: float | None = None, ax=None):
         """Bar chart of the energy audit (supplied, stored, dissipated per component [kJ]);

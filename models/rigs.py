@@ -256,7 +256,11 @@ def drop_energy_split(table) -> dict:
     energy the masses give up (> 0), ``energy_lift`` the sources' supply (the lift's, < 0 as
     the body falls).  energy_kinetic_potential + energy_lift = the sum of the other items,
     to the audit's closure."""
-    types, rows = table.attrs["types"], table.to_dict("index")  # plain dicts: pandas indexing per item cost ms
+    return _energy_split(table.attrs["types"], table.to_dict("index"))
+
+
+def _energy_split(types: dict[str, str], rows: dict[str, dict[str, float]]) -> dict:
+    """drop_energy_split from the audit's rows {component: {column: J}} and classes {component: class}."""
     split = {
         key: sum(rows[name][c] for name, cls in types.items() if cls in classes for c in columns)
         for key, (classes, columns) in DROP_ENERGY_SPLIT.items()
@@ -269,9 +273,9 @@ def drop_energy_split(table) -> dict:
 def _drop_balance(res, strut) -> dict:
     """The energy balance up to the maximum stroke from the solver-integrated audit: energy in
     (the rig's masses and sources), the strut's and the tyre's work, the split, and the
-    relative closure ``energy_balance_error``."""
-    table = res.energy(until=res.info["t_max_stroke"])
-    types, rows = table.attrs["types"], table.to_dict("index")
+    relative closure ``energy_balance_error``.  (From the audit's totals: no DataFrame.)"""
+    rows = res.energy_totals(until=res.info["t_max_stroke"])
+    types = {c.name: c.type for c in res.energy_audit.components}
     in_strut = [name for name in rows if name.startswith(f"{strut.name}.")]  # (in the table's order: sums repeat)
     rig = {name: row for name, row in rows.items() if name not in in_strut}
     e_in = sum(row["supplied"] - (row["stored"] if types[name] == "Mass" else 0.0) for name, row in rig.items())
@@ -283,7 +287,7 @@ def _drop_balance(res, strut) -> dict:
         "tyre_work": float(tyre_work),
         "energy_balance_error": float(abs(e_in - strut_work - tyre_work) / max(abs(e_in), 1.0)),
     }
-    return {**balance, **drop_energy_split(table)}
+    return {**balance, **_energy_split(types, rows)}
 
 
 def _drop_summary(res, strut, mass, g):

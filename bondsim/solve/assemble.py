@@ -9,7 +9,7 @@ Result up to the last good time.
 from __future__ import annotations
 
 import weakref
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -70,6 +70,22 @@ class InstantReader:
         native.lib.values(float(t), fb(D, np.ascontiguousarray(y, dtype=float)), *self.pointers, fb(D, out))
         native.raise_pending()
         return InstantValues(self.index, out)
+
+    def bound(self, t: float, y: np.ndarray) -> Callable[[], list[float]]:
+        """(native code only) A function () -> every variable at ``t`` with the states as the
+        contiguous float array ``y`` holds them when it is called (a Newton solve changes y in
+        place), as a list in the order of ``self.index``; its buffers are bound once."""
+        native, D = self.native, _FFI.typeof("double[]")
+        assert native is not None and y.flags.c_contiguous and y.dtype == float
+        out = np.empty(len(self.index))
+        f_values, args = native.lib.values, (float(t), _FFI.from_buffer(D, y), *self.pointers, _FFI.from_buffer(D, out))
+
+        def values() -> list[float]:
+            f_values(*args)
+            native.raise_pending()
+            return out.tolist()
+
+        return values
 
 
 def scalar_values(model: Any, p: np.ndarray, t: float, y: np.ndarray, z: np.ndarray) -> Mapping[str, float]:

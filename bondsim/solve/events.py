@@ -61,8 +61,10 @@ class EventContext:
         return float(self.run.values(self.t, self.y, z)[self._flat(sym).name])
 
     def set_mode(self, sym: Any, value: float) -> None:
-        self.z[self.model.mode_index[self._flat(sym)]] = value
-        self._values = None
+        k = self.model.mode_index[self._flat(sym)]
+        if self.z[k] != value:  # (the values seen so far hold on if the mode stays)
+            self.z[k] = value
+            self._values = None
 
     def set_state(self, sym: Any, value: float) -> None:
         """Reset a state; a no-op if index reduction made ``sym`` algebraic."""

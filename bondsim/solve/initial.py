@@ -14,6 +14,7 @@ at the given values, or it is a ParameterError naming it and the values.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -222,16 +223,16 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
     and the torn residuals for the freed states and the torn unknowns."""
     code, p, ns = run.model.code, run.p, run.n_states
     res, zero = np.zeros(len(y)), np.zeros(len(y))
-    values = InstantReader(run.model, p, z)
+    sides_now = _sides_now(run, eqs, t, y, z)
     rows, at = np.asarray(matched, dtype=np.intp), np.asarray(unknown, dtype=np.intp)
-    start = eqs.side_table(t, values(t, y), p)[rows].tolist()
+    start = sides_now()[rows].tolist()
     scale = np.array([max(abs(lhs), abs(rhs), 1e-300) for lhs, rhs in start])
     if not np.all(np.isfinite(scale)):
         scale = np.ones(len(matched))
 
     def fun(x):
         y[at] = x
-        sides = eqs.side_table(t, values(t, y), p)[rows]
+        sides = sides_now()[rows]
         out = (sides[:, 0] - sides[:, 1]) / scale
         if run.n_tears:
             code.residual(t, y, zero, p, z, res)
@@ -251,6 +252,16 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
         )
     y[unknown] = sol.x
     return y
+
+
+def _sides_now(run: Any, eqs: InitialEquations, t: float, y: np.ndarray, z: np.ndarray) -> Callable[[], np.ndarray]:
+    """A function () -> the sides of every initial equation (rows lhs, rhs) at ``t`` with the
+    states as ``y`` holds them when it is called (the Newton solve changes y in place)."""
+    reader = InstantReader(run.model, run.p, z)
+    if reader.native is None:
+        return lambda: eqs.side_table(t, reader(t, y), run.p)
+    values, sides = reader.bound(t, y), eqs.side_function(t, run.p, reader.index)
+    return lambda: sides(values())
 
 
 def _check_unmatched(run, eqs, t, y, z, unmatched, given):

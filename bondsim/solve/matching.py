@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import threading
 import weakref
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import networkx as nx
@@ -132,6 +132,21 @@ class InitialEquations:
         every variable by name)."""
         args = [t_now if kind == "t" else p[key] if kind == "p" else values[key] for kind, key in self._arguments]
         return np.fromiter(self._sides(*args), dtype=float, count=2 * len(self.equations)).reshape(-1, 2)
+
+    def side_function(self, t_now: float, p: Any, index: Mapping[str, int]) -> Callable[[list[float]], np.ndarray]:
+        """``side_table`` at a fixed time and parameter vector as a function of an instant's values
+        given as a list (``index``: variable name -> position in it)."""
+        template = [t_now if kind == "t" else p[key] if kind == "p" else None for kind, key in self._arguments]
+        picks = [(k, index[key]) for k, (kind, key) in enumerate(self._arguments) if kind == "v"]
+        evaluate, count = self._sides, 2 * len(self.equations)
+
+        def sides(values: list[float]) -> np.ndarray:
+            args = template.copy()
+            for k, position in picks:
+                args[k] = values[position]
+            return np.fromiter(evaluate(*args), dtype=float, count=count).reshape(-1, 2)
+
+        return sides
 
     def all_sides(self, t_now: float, values: Mapping[str, float], p: Any) -> list[tuple[float, float]]:
         """(lhs, rhs) of every initial equation at one instant (``values``: every variable by name)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -51,8 +52,16 @@ def quadrature_positions(model: Any) -> tuple[int, ...]:
     audit = getattr(model, "energy_audit", None)
     if audit is None:
         return ()
-    names = {name for c in audit.components for name in (c.work, c.dissipated) if name is not None}
-    return tuple(k for k, symbol in enumerate(model.layout.y) if symbol.name in names)
+    found = _quadratures.get(model)
+    if found is None or found[0] is not audit:  # (looked up once per model and audit)
+        names = {name for c in audit.components for name in (c.work, c.dissipated) if name is not None}
+        found = (audit, tuple(k for k, symbol in enumerate(model.layout.y) if symbol.name in names))
+        _quadratures[model] = found
+    return found[1]
+
+
+#: model -> (its energy audit, the positions of the audit's states in the model's y)
+_quadratures: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def mapping(value: Any, what: str) -> dict:

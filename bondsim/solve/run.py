@@ -98,8 +98,8 @@ class Run:
             z, y = initial_modes(self, t, y, component_modes)
         if self.options.equilibrium:
             y, z = equilibrium(self, t, y, z, self.options.equilibrium, component_modes)
-        bad = [s.name for s, v in zip(model.layout.y, y, strict=True) if not np.isfinite(v)]
-        if bad:
+        if not np.isfinite(y).all():
+            bad = [s.name for s, v in zip(model.layout.y, y, strict=True) if not np.isfinite(v)]
             raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
         return t, y, z
 
