@@ -18,7 +18,7 @@ does not compute.
 
 Printed: the largest differences of the trajectories (to check it is the same model), the CVODE
 work of each, the best wall time and the best CPU time (this thread: what a loaded machine does
-not inflate) of REPEAT interleaved runs of each (compile excluded) and the ratios.
+not inflate) of REPEAT interleaved rounds of BURST runs of each (compile excluded) and the ratios.
 
 Run: python benchmarks/casadi_strut_drop.py   (needs the bench extra: pip install -e ".[bench]")
 """
@@ -36,7 +36,7 @@ from bondsim.models import drop_test, load_strut  # noqa: E402
 
 from bondsim.solve import native_cvode  # noqa: E402
 
-GOAL, REPEAT = 1.5, 15
+GOAL, REPEAT, BURST = 1.5, 15, 3
 DURATION, N_OUT, FREE_AFTER = 0.045, 226, 1e-3
 RTOL, ATOL = 1e-6, 1e-9
 R_N2 = 8.314462618 / 0.0280134  # J/(kg K), the ideal gas of bondsim ("ideal")
@@ -133,15 +133,18 @@ def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
 
 
 def best_times(*runs) -> tuple[list[float], list[float]]:
-    """(best wall times, best CPU times of this thread) [s] of REPEAT runs of each, the runs
-    interleaved so that all see the same load."""
+    """(best wall times, best CPU times of this thread) [s] of each run: REPEAT rounds, the runs
+    interleaved so that all see the same load, each run BURST times in a row within a round (as a
+    sweep or a fit calls one model: alternating models after every call would time the cold
+    caches left by the other one)."""
     wall, cpu = [float("inf")] * len(runs), [float("inf")] * len(runs)
     for _ in range(REPEAT):
         for k, run in enumerate(runs):
-            t0, c0 = time.perf_counter(), time.thread_time()
-            run()
-            cpu[k] = min(cpu[k], time.thread_time() - c0)
-            wall[k] = min(wall[k], time.perf_counter() - t0)
+            for _ in range(BURST):
+                t0, c0 = time.perf_counter(), time.thread_time()
+                run()
+                cpu[k] = min(cpu[k], time.thread_time() - c0)
+                wall[k] = min(wall[k], time.perf_counter() - t0)
     return wall, cpu
 
 
@@ -233,7 +236,7 @@ def main() -> None:
             f"bondsim ({label}): {inside * 1e3:.2f} of {total * 1e3:.2f} ms in its {segments} C CVODE segments "
             f"({100 * inside / total:.0f} %); the rest is Python per simulate (initial equations, events, result table)"
         )
-    print(f"best of {REPEAT}, interleaved        wall [ms]   CPU [ms]   bondsim / CasADi (wall, CPU)")
+    print(f"best of {REPEAT} x {BURST}, interleaved    wall [ms]   CPU [ms]   bondsim / CasADi (wall, CPU)")
     rows = (("bondsim, same equations", 0), ("bondsim, with energy audit", 1), ("CasADi + CVODES", 2))
     for label, k in rows:
         ratios = f"{wall[k] / wall[2]:8.2f} {cpu[k] / cpu[2]:6.2f}" if k < 2 else ""

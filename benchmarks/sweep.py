@@ -2,7 +2,8 @@
 
 Prints, measured in this run:
   * local pool, 2 workers, compile included (a fresh, empty code cache): wall time   goal <= 30 s
-  * overhead per run of the sweep over a bare ``model.simulate`` (in process, warm)  goal <= 20 %
+  * overhead per run of the sweep over a bare ``model.simulate`` (in process, warm;
+    wall and CPU time, best of 3 interleaved tries per run)                          goal <= 20 %
   * the same sweep on a Dask LocalCluster with 2 worker processes (fresh code cache
     again, cluster start-up not counted): wall time and ratio to the local pool       goal <= 1.5x
 
@@ -53,8 +54,10 @@ def local_pool(runs: int) -> tuple[float, float]:
     return seconds, cpu
 
 
-def overhead(n: int = 20) -> tuple[float, float]:
-    """Mean seconds per run: the sweep's own run (build, reuse, metrics) vs a bare simulate."""
+def overhead(n: int = 20, rounds: int = 3) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Seconds per run, (wall, CPU of this thread), of the sweep's own run (build, reuse, metrics)
+    and of a bare simulate: each the mean over n runs of the best of ``rounds`` tries, the two
+    interleaved run by run so that both see the same load."""
     from bondsim.models import drop_test, load_strut
 
     from bondsim.sweep import design, execute, plan
@@ -62,15 +65,23 @@ def overhead(n: int = 20) -> tuple[float, float]:
     area = {"orifice.area_compressed": RANGES["orifice.area_compressed"]}  # the same runs both ways
     runs = plan("naval_two_stage", "drop", design(ranges=area, samples=n, seed=2), FIXED)
     execute(runs[0])  # compiles this process's model
-    swept = np.mean([execute(run)["seconds"] for run in runs])
     model = drop_test(load_strut("naval_two_stage", eos="pr")).model
-    bare = []
-    for run in runs:
-        params = {"strut.orifice.A_comp": run.values["orifice.area_compressed"]}
-        t0 = time.perf_counter()
-        model.simulate(0.6, output=600, params=params)
-        bare.append(time.perf_counter() - t0)
-    return float(swept), float(np.mean(bare))
+    inf = float("inf")
+    best = {what: [[inf, inf] for _ in runs] for what in ("swept", "bare")}
+
+    def timed(what: str, k: int, work) -> None:
+        t0, c0 = time.perf_counter(), time.thread_time()
+        work()
+        c1, t1 = time.thread_time(), time.perf_counter()
+        best[what][k] = [min(best[what][k][0], t1 - t0), min(best[what][k][1], c1 - c0)]
+
+    for _ in range(rounds):
+        for k, run in enumerate(runs):
+            params = {"strut.orifice.A_comp": run.values["orifice.area_compressed"]}
+            timed("swept", k, lambda run=run: execute(run))
+            timed("bare", k, lambda params=params: model.simulate(0.6, output=600, params=params))
+    swept, bare = (tuple(float(x) for x in np.mean(best[what], axis=0)) for what in ("swept", "bare"))
+    return swept, bare
 
 
 def dask_cluster(runs: int) -> float:
@@ -99,11 +110,12 @@ def main(runs: int) -> None:
     idle = "met" if cpu / 2 <= 30 else "MISSED"
     print(f"    CPU time {cpu:.1f} s: {cpu / 2:.1f} s on 2 otherwise idle cores (goal <= 30 s: {idle})")
     swept, bare = overhead()
-    ratio = swept / bare - 1
-    print(
-        f"  per run: sweep {swept * 1e3:6.1f} ms, bare simulate {bare * 1e3:6.1f} ms, overhead {100 * ratio:5.1f} %"
-        f"   (goal <= 20 %: {'met' if ratio <= 0.2 else 'MISSED'})"
-    )
+    for label, k in (("wall", 0), ("CPU", 1)):
+        ratio = swept[k] / bare[k] - 1
+        print(
+            f"  per run ({label:4s}): sweep {swept[k] * 1e3:6.1f} ms, bare simulate {bare[k] * 1e3:6.1f} ms, "
+            f"overhead {100 * ratio:5.1f} %   (goal <= 20 %: {'met' if ratio <= 0.2 else 'MISSED'})"
+        )
     on_dask = dask_cluster(runs)
     factor = on_dask / local
     print(

@@ -54,6 +54,9 @@ class CompiledModel:
         self.mode_index = {s: k for k, s in enumerate(self.layout.modes)}
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}
         self.mode_names = [s.name for s in modes]
+        self.mode_position: dict[str, int] = {}  # name -> position in z (the first of a repeated name)
+        for k, name in enumerate(self.mode_names):
+            self.mode_position.setdefault(name, k)
         self._initial_modes = np.zeros(len(modes))
         for m in flat.modes.values():
             self._initial_modes[self.mode_index[m.symbol]] = m.initial
@@ -70,7 +73,7 @@ class CompiledModel:
         self._bounded = [
             (v.name, v.min, v.max) for v in flat.variables.values() if v.min is not None or v.max is not None
         ]
-        self._bound_rows: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
+        self._bound_rows: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.units = {v.name: v.unit for v in flat.variables.values()}  # of every variable, by name
 
     # -- names ------------------------------------------------------------------
@@ -206,21 +209,19 @@ class CompiledModel:
                 out.append((name, int(np.argmax(bad))))
         return out
 
-    def bound_rows(self, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-        """(lowest, highest) finite value each of the series ``names`` may take: the declared
-        bounds, else the largest finite doubles, so that a table ``columns`` (one row per name)
-        is in bounds and finite exactly when ``columns.min(axis=1) >= lowest`` and
-        ``columns.max(axis=1) <= highest`` (a NaN fails both).  Built once per list of names."""
+    def bound_rows(self, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, lowest, highest): the positions in ``names`` of the variables with declared bounds
+        and their bounds (-inf, inf where only one side is declared), so that a finite table
+        ``columns`` (one row per name) is in bounds exactly when ``columns[rows].min(axis=1) >=
+        lowest`` and ``columns[rows].max(axis=1) <= highest``.  Built once per list of names."""
         found = self._bound_rows.get(names)
         if found is None:
-            big = np.finfo(float).max
-            lowest, highest = np.full(len(names), -big), np.full(len(names), big)
             position = {name: k for k, name in enumerate(names)}
-            for name, lo, hi in self._bounded:
-                if name in position:
-                    lowest[position[name]] = -big if lo is None else max(float(lo), -big)
-                    highest[position[name]] = big if hi is None else min(float(hi), big)
-            found = self._bound_rows[names] = (lowest, highest)
+            bounded = [(position[name], lo, hi) for name, lo, hi in self._bounded if name in position]
+            rows = np.array([k for k, _, _ in bounded], dtype=np.intp)
+            lowest = np.array([-np.inf if lo is None else float(lo) for _, lo, _ in bounded], dtype=float)
+            highest = np.array([np.inf if hi is None else float(hi) for _, _, hi in bounded], dtype=float)
+            found = self._bound_rows[names] = (rows, lowest, highest)
         return found
 
     # -- user API ------------------------------------------------------------------

@@ -71,19 +71,19 @@ class InstantReader:
         native.raise_pending()
         return InstantValues(self.index, out)
 
-    def bound(self, t: float, y: np.ndarray) -> Callable[[], list[float]]:
+    def bound(self, t: float, y: np.ndarray) -> Callable[[], np.ndarray]:
         """(native code only) A function () -> every variable at ``t`` with the states as the
         contiguous float array ``y`` holds them when it is called (a Newton solve changes y in
-        place), as a list in the order of ``self.index``; its buffers are bound once."""
+        place), in the order of ``self.index``: one buffer, bound once and filled by every call."""
         native, D = self.native, _FFI.typeof("double[]")
         assert native is not None and y.flags.c_contiguous and y.dtype == float
         out = np.empty(len(self.index))
         f_values, args = native.lib.values, (float(t), _FFI.from_buffer(D, y), *self.pointers, _FFI.from_buffer(D, out))
 
-        def values() -> list[float]:
+        def values() -> np.ndarray:
             f_values(*args)
             native.raise_pending()
-            return out.tolist()
+            return out
 
         return values
 
@@ -194,9 +194,8 @@ def _fill_instant(block: np.ndarray, names: list[str], values: dict, picks: dict
 
 def first_violation(run: Any, names: list[str], columns: np.ndarray) -> tuple[str, int, str] | None:
     """(variable, first index, why) of the earliest non-finite or out-of-bounds value."""
-    lowest, highest = run.model.bound_rows(tuple(names))
-    if not columns.size or ((columns.min(axis=1) >= lowest).all() and (columns.max(axis=1) <= highest).all()):
-        return None  # (the usual case, in two passes over the table; else find the first offender)
+    if _all_good(run.model, names, columns):
+        return None  # (the usual case; else find the first offender)
     series = dict(zip(names, columns, strict=True))
     found = [(name, idx, "bounds") for name, idx in run.model.bound_violations(series)]
     bad = ~np.isfinite(columns)
@@ -204,6 +203,21 @@ def first_violation(run: Any, names: list[str], columns: np.ndarray) -> tuple[st
         rows = np.flatnonzero(bad.any(axis=1))
         found += [(names[r], int(np.argmax(bad[r])), "finite") for r in rows]
     return min(found, key=lambda f: (f[1], f[2] != "finite")) if found else None
+
+
+def _all_good(model: Any, names: list[str], columns: np.ndarray) -> bool:
+    """Whether every value of the table is finite and in its bounds: one pass for finiteness (a
+    finite sum has no NaN or infinity; one that overflows takes the exact search), then the bounded rows."""
+    if not columns.size:
+        return True
+    with np.errstate(over="ignore"):
+        if not np.isfinite(columns.sum()):
+            return False
+    rows, lowest, highest = model.bound_rows(tuple(names))
+    if not len(rows):
+        return True
+    bounded = columns[rows]
+    return bool((bounded.min(axis=1) >= lowest).all() and (bounded.max(axis=1) <= highest).all())
 
 
 def result(run: Any, track: Track, until: int | None = None, checked: bool = False) -> Result:

@@ -17,6 +17,7 @@ backend reported; the event is the same for every solver.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
 
@@ -24,6 +25,7 @@ import numpy as np
 import sympy
 
 from ..result import EventRecord
+from .assemble import InstantReader
 
 
 class EventContext:
@@ -37,7 +39,8 @@ class EventContext:
         self.run, self.model = run, run.model
         self.t, self.y, self.z = t, np.array(y, dtype=float), np.array(z, dtype=float)
         self.symbol_map: dict = {}
-        self._values: dict | None = None
+        self._values: Mapping[str, float] | None = None
+        self._reader: InstantReader | None = None  # (bound to self.z, which set_mode changes in place)
 
     def _flat(self, sym: Any) -> Any:
         return self.symbol_map.get(sym, sym)
@@ -50,7 +53,9 @@ class EventContext:
         if sym in m.param_index:
             return float(self.run.p[m.param_index[sym]])
         if self._values is None:
-            self._values = self.run.values(self.t, self.y, self.z)
+            if self._reader is None:
+                self._reader = InstantReader(m, self.run.p, self.z)
+            self._values = self._reader(self.t, self.y)
         return float(self._values[sym.name])
 
     def value_with(self, sym: Any, modes: dict) -> float:

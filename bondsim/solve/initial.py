@@ -171,7 +171,7 @@ def initial_modes(run: Any, t: float, y: np.ndarray, overrides: dict | None = No
     model = run.model
     z = model.initial_mode_vector()
     for name, value in (overrides or {}).items():
-        z[model.mode_names.index(name)] = float(value)
+        z[model.mode_position[name]] = float(value)
     relations = model.reduced.relations
     if not relations:
         return z, consistent_tears(run, t, y, z)
@@ -224,16 +224,16 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
     code, p, ns = run.model.code, run.p, run.n_states
     res, zero = np.zeros(len(y)), np.zeros(len(y))
     sides_now = _sides_now(run, eqs, t, y, z)
-    rows, at = np.asarray(matched, dtype=np.intp), np.asarray(unknown, dtype=np.intp)
-    start = sides_now()[rows].tolist()
-    scale = np.array([max(abs(lhs), abs(rhs), 1e-300) for lhs, rhs in start])
+    at, start = np.asarray(unknown, dtype=np.intp), sides_now()
+    scale = [max(abs(float(start[2 * k])), abs(float(start[2 * k + 1])), 1e-300) for k in matched]
     if not np.all(np.isfinite(scale)):
-        scale = np.ones(len(matched))
+        scale = [1.0] * len(matched)
+    rows = [(2 * k, 2 * k + 1, s) for k, s in zip(matched, scale, strict=True)]
 
     def fun(x):
         y[at] = x
-        sides = sides_now()[rows]
-        out = (sides[:, 0] - sides[:, 1]) / scale
+        sides = sides_now()
+        out = np.array([(sides[lhs] - sides[rhs]) / s for lhs, rhs, s in rows], dtype=float)
         if run.n_tears:
             code.residual(t, y, zero, p, z, res)
             out = np.concatenate([res[ns:], out])
@@ -254,12 +254,12 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
     return y
 
 
-def _sides_now(run: Any, eqs: InitialEquations, t: float, y: np.ndarray, z: np.ndarray) -> Callable[[], np.ndarray]:
-    """A function () -> the sides of every initial equation (rows lhs, rhs) at ``t`` with the
-    states as ``y`` holds them when it is called (the Newton solve changes y in place)."""
+def _sides_now(run: Any, eqs: InitialEquations, t: float, y: np.ndarray, z: np.ndarray) -> Callable[[], list]:
+    """A function () -> the sides of every initial equation, [lhs0, rhs0, lhs1, ...], at ``t`` with
+    the states as ``y`` holds them when it is called (the Newton solve changes y in place)."""
     reader = InstantReader(run.model, run.p, z)
     if reader.native is None:
-        return lambda: eqs.side_table(t, reader(t, y), run.p)
+        return lambda: eqs.side_table(t, reader(t, y), run.p).ravel().tolist()
     values, sides = reader.bound(t, y), eqs.side_function(t, run.p, reader.index)
     return lambda: sides(values())
 

@@ -133,18 +133,20 @@ class InitialEquations:
         args = [t_now if kind == "t" else p[key] if kind == "p" else values[key] for kind, key in self._arguments]
         return np.fromiter(self._sides(*args), dtype=float, count=2 * len(self.equations)).reshape(-1, 2)
 
-    def side_function(self, t_now: float, p: Any, index: Mapping[str, int]) -> Callable[[list[float]], np.ndarray]:
-        """``side_table`` at a fixed time and parameter vector as a function of an instant's values
-        given as a list (``index``: variable name -> position in it)."""
+    def side_function(self, t_now: float, p: Any, index: Mapping[str, int]) -> Callable[[np.ndarray], list]:
+        """The sides of every initial equation, [lhs0, rhs0, lhs1, ...], at a fixed time and
+        parameter vector as a function of an instant's values as an array (``index``: variable
+        name -> position in it)."""
         template = [t_now if kind == "t" else p[key] if kind == "p" else None for kind, key in self._arguments]
-        picks = [(k, index[key]) for k, (kind, key) in enumerate(self._arguments) if kind == "v"]
-        evaluate, count = self._sides, 2 * len(self.equations)
+        slots = [k for k, (kind, _) in enumerate(self._arguments) if kind == "v"]
+        positions = np.array([index[key] for kind, key in self._arguments if kind == "v"], dtype=np.intp)
+        evaluate = self._sides
 
-        def sides(values: list[float]) -> np.ndarray:
+        def sides(values: np.ndarray) -> list:
             args = template.copy()
-            for k, position in picks:
-                args[k] = values[position]
-            return np.fromiter(evaluate(*args), dtype=float, count=count).reshape(-1, 2)
+            for k, value in zip(slots, values[positions].tolist(), strict=True):  # (as Python floats)
+                args[k] = value
+            return evaluate(*args)
 
         return sides
 

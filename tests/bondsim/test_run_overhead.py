@@ -1,0 +1,98 @@
+"""The per-simulate shortcuts (issue 11, goal 5) against the paths they replace: the table filled
+in one C loop per piece against the library's values instant by instant, the matching memo
+against a fresh matching, the one-pass table check against the exact search, the energy
+totals against the audit's DataFrame and against the closed form of a damped oscillator."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import bondsim as bs
+from bondsim.solve import assemble, native_cvode
+from bondsim.solve.matching import InitialEquations, prepared
+
+K, M, X0 = 4e4, 10.0, 0.01  # N/m, kg, m
+
+
+@pytest.fixture
+def damped(build_msd) -> bs.CompiledModel:
+    system, _ = build_msd(k=K, d=40.0, m=M, name="damped")
+    return system.compile(energy=True)
+
+
+def test_values_rows_match_the_library_instant_by_instant(damped):
+    """One C call over many instants fills each row as the library's own values function does."""
+    native = damped.code.native
+    if native is None or native_cvode.cvode_driver() is None:
+        pytest.skip("needs the compiled library and the C CVODE driver")
+    p, z = damped.parameter_vector({}), damped.initial_mode_vector()
+    t = np.linspace(0.0, 0.1, 7)
+    y = np.random.default_rng(1).normal(size=(len(t), len(damped.layout.y)))
+    out = np.full((len(t), len(native.output_names) + 3), -1.0)
+    assert native_cvode.values_rows(native, t, y, p, z, out)
+    for k in range(len(t)):
+        expected = native.values(float(t[k]), y[k], p, z)
+        assert out[k, : len(native.output_names)].tolist() == list(expected.values())
+    assert (out[:, len(native.output_names) :] == -1.0).all()  # (the columns after the values are left alone)
+
+
+def test_instant_values_read_the_same_numbers_as_the_library(damped):
+    """The view on the library's output array: Hooke's law at the start, every variable by name."""
+    y, z, p = damped.initial_vector({"body.s": X0}), damped.initial_mode_vector(), damped.parameter_vector({})
+    values = assemble.scalar_values(damped, p, 0.0, y, z)
+    assert values["body.s"] == X0 and values["spring.f"] == pytest.approx(K * X0, rel=1e-12)  # stretched: tension
+    assert {"body.s", "body.v", "spring.f", "damper.f"} <= set(values)
+    assert all(isinstance(values[name], float) for name in values)
+
+
+def test_the_matching_memo_keeps_each_set_of_given_states_apart(build_msd):
+    """Memoised per set of given states: the answers equal a fresh matching for each set, in any order."""
+    from bondsim.models import drop_test, load_strut
+
+    res = drop_test(load_strut("naval_two_stage", eos="ideal"), duration=1e-3, output=3)
+    memo, given_sets = prepared(res.model), [set(), {"strut.primary.T"}, {"strut.primary.T", "body.v"}, set()]
+    for given in given_sets:
+        assert memo.match(given) == InitialEquations(res.model).match(given)
+    freed_all, _ = memo.match(set())
+    freed_t, _ = memo.match({"strut.primary.T"})
+    assert "strut.primary.T" in freed_all and "strut.primary.T" not in freed_t
+
+
+def test_the_table_check_finds_what_the_exact_search_finds(damped):
+    """The one-pass check passes a good table (also one whose sum overflows), and a NaN or a bound
+    violation is still reported at its first index."""
+    res = damped.simulate(0.05, initial={"body.s": X0}, output=11)
+    run = type("Run", (), {"model": damped})()
+    names = list(res.names)
+    columns = np.array([res[n] for n in names])
+    assert assemble.first_violation(run, names, columns) is None
+    huge = columns.copy()
+    huge[names.index("body.s"), :2] = 1e308  # finite, but the sum overflows
+    assert assemble.first_violation(run, names, huge) is None
+    bad = columns.copy()
+    bad[names.index("spring.f"), 4] = np.nan
+    assert assemble.first_violation(run, names, bad) == ("spring.f", 4, "finite")
+
+
+def test_energy_totals_equal_the_table_and_the_closed_form(damped):
+    """energy_totals (no DataFrame) gives the audit table's numbers exactly; the damper's
+    dissipation is the oscillator's lost energy ½kx0² − E(t) of the closed-form solution."""
+    t_end = 0.2
+    res = damped.simulate(t_end, initial={"body.s": X0}, output=201, rtol=1e-9, atol=1e-12)
+    for until in (None, 0.07):
+        table, totals = res.energy(until=until), res.energy_totals(until=until)
+        assert list(totals) == list(table.index)
+        for name, row in totals.items():
+            assert row == {c: float(table.loc[name, c]) for c in ("supplied", "stored", "dissipated")}
+    zeta, omega = 40.0 / (2 * math.sqrt(K * M)), math.sqrt(K / M)
+    wd = omega * math.sqrt(1 - zeta**2)
+    decay, root = math.exp(-zeta * omega * t_end), math.sqrt(1 - zeta**2)
+    x = X0 * decay * (math.cos(wd * t_end) + zeta / root * math.sin(wd * t_end))
+    v = -X0 * omega / root * decay * math.sin(wd * t_end)
+    lost = 0.5 * K * X0**2 - (0.5 * K * x**2 + 0.5 * M * v**2)
+    assert res.energy_totals()["damper"]["dissipated"] == pytest.approx(lost, rel=1e-5)
+    with pytest.raises(bs.ParameterError, match="before the first output time"):
+        res.energy_totals(until=-1.0)
