@@ -61,6 +61,9 @@ class CompiledModel:
         for m in flat.modes.values():
             self._initial_modes[self.mode_index[m.symbol]] = m.initial
         self._y_names = {s.name for s in self.layout.y}
+        self.y_position = {s.name: k for k, s in enumerate(self.layout.y)}  # state or torn unknown -> position in y
+        #: (position in z, name) of the components' modes (the relations' modes come first)
+        self.component_modes = [(k, name) for k, name in enumerate(self.mode_names) if name in flat.modes]
         self._defaults = np.array([p.value for p in flat.parameters.values()], dtype=float)
         self._defaults.flags.writeable = False
         self._p = self._defaults  # the default parameter vector (a run owns its own copy)

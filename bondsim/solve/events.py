@@ -159,5 +159,5 @@ def apply_start_rules(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> tuple
     ctx = EventContext(run, t, y, z)
     for rule in model.reduced.start_rules:
         rule.affect(ctx)
-    chosen = {name: ctx.z[k] for k, name in enumerate(model.mode_names) if name in model.flat.modes}
+    chosen = {name: ctx.z[k] for k, name in model.component_modes}
     return ctx.y, chosen

@@ -194,7 +194,7 @@ def solve_initial_equations(run: Any, t: float, y: np.ndarray, z: np.ndarray, gi
         return y
     freed, unmatched = eqs.match(given)
     ns = run.n_states
-    unknown = [run.model.state_index[run.model.flat.variables[s].symbol] for s in freed]
+    unknown = [run.model.y_position[s] for s in freed]
     unknown += list(range(ns, ns + run.n_tears))
     matched = [k for k in range(len(eqs.equations)) if k not in unmatched]
     y = np.array(y, dtype=float)

@@ -92,7 +92,7 @@ class Run:
         if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
             y, chosen = apply_start_rules(self, t, y, z)
             z, y = initial_modes(self, t, y, {**chosen, **mode_overrides})  # what the user asked for wins
-        component_modes = {n: z[k] for k, n in enumerate(model.mode_names) if n in model.flat.modes}
+        component_modes = {n: z[k] for k, n in model.component_modes}
         if model.flat.initial_equations:
             y = solve_initial_equations(self, t, y, z, set(given))
             z, y = initial_modes(self, t, y, component_modes)
