@@ -10,6 +10,7 @@ with the chosen backend, applies the events between segments
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -59,7 +60,7 @@ class Run:
         self.tear_names = [s.name for s in model.layout.tears]
         self.stats: dict = {}
 
-    def values(self, t: float, y: np.ndarray, z: np.ndarray) -> dict:
+    def values(self, t: float, y: np.ndarray, z: np.ndarray) -> Mapping[str, float]:
         """Every variable at one instant under modes z."""
         return assemble.scalar_values(self.model, self.p, t, y, z)
 
