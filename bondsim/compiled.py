@@ -71,7 +71,6 @@ class CompiledModel:
         self.n_indicators = len(reduced.relations) + len(reduced.events)
         # relations flip both ways; component events watch only their declared direction
         self.event_directions = [0] * len(reduced.relations) + [int(e.direction) for e in reduced.events]
-        self.direction_vector = np.array(self.event_directions, dtype=float)  # (the same, for vector tests)
         self.energy_audit: EnergyAudit | None = None  # when compiled with energy=True (bondsim.energy)
         self._bounded = [
             (v.name, v.min, v.max) for v in flat.variables.values() if v.min is not None or v.max is not None

@@ -224,12 +224,13 @@ done:
     return flag;
 }
 
-/* The values of every variable at n_rows instants under one set of modes: row k of out (width
- * doubles apart) from t[k] and the states y + k n, by the model library's values function. */
+/* The values of every variable at n_rows instants: row k of out (width doubles apart) from t[k],
+ * the states y + k n and the modes z + k z_stride (0: the same modes for every row), by the model
+ * library's values function. */
 void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
-                         const double *z, double *out, int width)
+                         const double *z, int z_stride, double *out, int width)
 {
     model_fn f = (model_fn)values;
     for (int k = 0; k < n_rows; k++)
-        f(t[k], y + (size_t)k * n, p, z, out + (size_t)k * width);
+        f(t[k], y + (size_t)k * n, p, z + (size_t)k * z_stride, out + (size_t)k * width);
 }

@@ -145,36 +145,31 @@ def table(run: Any, track: Track) -> tuple[np.ndarray, list[str], np.ndarray]:
 
 
 def _native_table(run: Any, track: Track, native: Any) -> tuple[np.ndarray, list[str], np.ndarray]:
-    """The table from the compiled library's ``values`` into the table's own rows: one C loop per
-    piece (bondsim.solve.native_cvode.values_rows), else one call per instant (a stick-slip run has
-    thousands of one-instant pieces; a chain hundreds of variables)."""
+    """The table from the compiled library's ``values`` into the table's own rows: one C loop over
+    every instant (bondsim.solve.native_cvode.values_rows), else one call per instant (a stick-slip
+    run has thousands of one-instant pieces; a chain hundreds of variables)."""
     names, modes = list(native.output_names), run.model.mode_names
     t_all = np.concatenate([ts for ts, _, _ in track.pieces])
+    y_all = np.concatenate([ys for _, ys, _ in track.pieces])
+    z_all = np.concatenate([np.broadcast_to(z, (len(ts), len(z))) for ts, _, z in track.pieces])
     rows = np.empty((len(t_all), len(names) + len(modes)))
-    start = 0
-    for ts, ys, z in track.pieces:
-        block = rows[start : start + len(ts)]
-        if not native_cvode.values_rows(native, ts, ys, run.p, z, block):
-            _values_one_by_one(native, ts, ys, run.p, z, block)
-        block[:, len(names) :] = z
-        start += len(ts)
+    if not native_cvode.values_rows(native, t_all, y_all, run.p, z_all, rows):
+        _values_one_by_one(native, t_all, y_all, run.p, z_all, rows)
+    rows[:, len(names) :] = z_all
     native.raise_pending()
     return t_all, names + list(modes), rows.T
 
 
-def _values_one_by_one(native: Any, ts: np.ndarray, ys: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray):
-    """values_rows without the C driver: one call of the library per instant."""
+def _values_one_by_one(native: Any, ts: np.ndarray, ys: np.ndarray, p: np.ndarray, zs: np.ndarray, out: np.ndarray):
+    """values_rows without the C driver: one call of the library per instant (modes ``zs``: a row each)."""
     ffi = _FFI
     D = ffi.typeof("double[]")
-    ys, zp, pp = (
-        np.ascontiguousarray(ys, dtype=float),
-        ffi.from_buffer(D, np.ascontiguousarray(z, dtype=float)),
-        ffi.from_buffer(D, p),
-    )
+    ys, zs = np.ascontiguousarray(ys, dtype=float), np.ascontiguousarray(zs, dtype=float)
     y_row, out_row = ffi.cast("double *", ffi.from_buffer(D, ys)), ffi.cast("double *", ffi.from_buffer(D, out))
-    n, width = ys.shape[1], out.shape[1]
+    z_row, pp = ffi.cast("double *", ffi.from_buffer(D, zs)), ffi.from_buffer(D, p)
+    n, nz, width = ys.shape[1], zs.shape[1], out.shape[1]
     for k, time in enumerate(ts.tolist()):
-        native.lib.values(time, y_row + k * n, pp, zp, out_row + k * width)
+        native.lib.values(time, y_row + k * n, pp, z_row + k * nz, out_row + k * width)
 
 
 def _fill_instant(block: np.ndarray, names: list[str], values: dict, picks: dict) -> bool:

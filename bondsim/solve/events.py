@@ -145,11 +145,19 @@ def coincident_crossings(
     """The fired indicators and every other one that has crossed zero, in its watched direction,
     between the start of the segment (indicators ``g_start``) and the event state (t, y): they
     cross at the located instant, within its tolerance (the backend reports the earliest root)."""
-    g = indicator_values(run, t, y, z)
-    sign, directions = np.sign(g), run.model.direction_vector
-    crossed = (g_start != 0.0) & (sign == -np.sign(g_start)) & ((directions == 0) | (directions == sign))
-    crossed[[k for k, _ in fired]] = False  # (reported already)
-    return list(fired) + [(k, int(sign[k])) for k in np.flatnonzero(crossed).tolist()]
+    reported = {k for k, _ in fired}
+    now = indicator_values(run, t, y, z).tolist()
+    more = []
+    for k, (before, after, direction) in enumerate(zip(g_start.tolist(), now, run.model.event_directions, strict=True)):
+        sign = _sign(after)
+        if before != 0.0 and sign == -_sign(before) and k not in reported and direction in (0, sign):
+            more.append((k, int(sign)))
+    return list(fired) + more
+
+
+def _sign(x: float) -> float:
+    """numpy's sign of a float (NaN for NaN) without numpy's cost per scalar."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x * 0.0
 
 
 def apply_start_rules(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, dict]:

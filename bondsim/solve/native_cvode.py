@@ -34,7 +34,7 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
                           double *t_res, double *y_res, int *n_res, double *t_root,
                           double *y_root, int *roots_found, long *stats);
 void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
-                         const double *z, double *out, int width);
+                         const double *z, int z_stride, double *out, int width);
 """
 _SUNDIALS_PARTS = (
     "core",
@@ -153,9 +153,10 @@ _values_function: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # lib
 
 
 def values_rows(native, t: np.ndarray, y: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray) -> bool:
-    """Every variable at the instants t [s] with the states y (rows) under p and z into the leading
-    columns of the rows of ``out``, in one C loop over the library's ``values`` (a run's result
-    table: hundreds of instants); False when the driver is unavailable (nothing is written)."""
+    """Every variable at the instants t [s] with the states y (rows) under p and the modes z (one
+    row per instant, or one vector for all) into the leading columns of the rows of ``out``, in one
+    C loop over the library's ``values`` (a run's result table: hundreds of instants, thousands of
+    pieces in a stick-slip run); False when the driver is unavailable (nothing is written)."""
     driver = cvode_driver()
     if driver is None:
         return False
@@ -166,9 +167,10 @@ def values_rows(native, t: np.ndarray, y: np.ndarray, p: np.ndarray, z: np.ndarr
         values = _values_function[native] = ffi.cast("void *", native.lib.values)
     t, y = np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y, dtype=float)
     z = np.ascontiguousarray(z, dtype=float)
-    assert out.flags.c_contiguous and out.shape[0] == len(t) and y.shape[0] == len(t)
+    z_stride = z.shape[1] if z.ndim == 2 else 0
+    assert out.flags.c_contiguous and out.shape[0] == len(t) == y.shape[0] and (z.ndim == 1 or len(z) == len(t))
     drv.bondsim_values_rows(
-        values, len(t), fb(D, t), fb(D, y), y.shape[1], fb(D, p), fb(D, z), fb(D, out), out.shape[1]
+        values, len(t), fb(D, t), fb(D, y), y.shape[1], fb(D, p), fb(D, z), z_stride, fb(D, out), out.shape[1]
     )
     return True
 
@@ -196,8 +198,8 @@ def segment(task: SegmentTask) -> Segment | None:
     fb, D = ffi.from_buffer, ffi.typeof("double[]")
     n, m, nr = task.n, len(task.t_out), task.n_indicators
     t_res, y_res, y_root = np.empty(m), np.empty((m, n)), np.empty(n)
-    roots = np.zeros(max(nr, 1), dtype=np.intc)
-    n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[5]")
+    roots, n_res = ffi.new("int[]", max(nr, 1)), ffi.new("int *")  # (zeroed)
+    t_root, stats = ffi.new("double *"), ffi.new("long[5]")
     native, opt = task.native, task.options
     rtol, atol = opt.tolerance_vector(n)
     rhs, jac, ind, nnz, colptr, rowind = _model_arguments(ffi, native)
@@ -228,7 +230,7 @@ def segment(task: SegmentTask) -> Segment | None:
         n_res,
         t_root,
         fb(D, y_root),
-        ffi.cast("int *", fb(roots)),
+        roots,
         stats,
     )
     native.raise_pending()
@@ -242,6 +244,6 @@ def segment(task: SegmentTask) -> Segment | None:
     if flag < 0:
         return None
     if flag == 2:
-        fired = [(int(i), 1 if roots[i] > 0 else -1) for i in np.flatnonzero(roots[:nr])]
+        fired = [(i, 1 if root > 0 else -1) for i, root in enumerate(roots[0:nr]) if root]
         return Segment(t_res[:k], y_res[:k], fired, float(t_root[0]), y_root, counts)
     return Segment(t_res[:k], y_res[:k], stats=counts)

@@ -32,7 +32,7 @@ def test_values_rows_match_the_library_instant_by_instant(damped):
     t = np.linspace(0.0, 0.1, 7)
     y = np.random.default_rng(1).normal(size=(len(t), len(damped.layout.y)))
     out = np.full((len(t), len(native.output_names) + 3), -1.0)
-    assert native_cvode.values_rows(native, t, y, p, z, out)
+    assert native_cvode.values_rows(native, t, y, p, z, out)  # (one vector of modes for every row)
     for k in range(len(t)):
         expected = native.values(float(t[k]), y[k], p, z)
         assert out[k, : len(native.output_names)].tolist() == list(expected.values())
