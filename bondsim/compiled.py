@@ -54,6 +54,16 @@ class CompiledModel:
         self.mode_index = {s: k for k, s in enumerate(self.layout.modes)}
         self.state_index = {s: k for k, s in enumerate(self.layout.y)}
         self.mode_names = [s.name for s in modes]
+        self.mode_position: dict[str, int] = {}  # name -> position in z (the first of a repeated name)
+        for k, name in enumerate(self.mode_names):
+            self.mode_position.setdefault(name, k)
+        self._initial_modes = np.zeros(len(modes))
+        for m in flat.modes.values():
+            self._initial_modes[self.mode_index[m.symbol]] = m.initial
+        self._y_names = {s.name for s in self.layout.y}
+        self.y_position = {s.name: k for k, s in enumerate(self.layout.y)}  # state or torn unknown -> position in y
+        #: (position in z, name) of the components' modes (the relations' modes come first)
+        self.component_modes = [(k, name) for k, name in enumerate(self.mode_names) if name in flat.modes]
         self._defaults = np.array([p.value for p in flat.parameters.values()], dtype=float)
         self._defaults.flags.writeable = False
         self._p = self._defaults  # the default parameter vector (a run owns its own copy)
@@ -65,6 +75,8 @@ class CompiledModel:
         self._bounded = [
             (v.name, v.min, v.max) for v in flat.variables.values() if v.min is not None or v.max is not None
         ]
+        self._bound_rows: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.units = {v.name: v.unit for v in flat.variables.values()}  # of every variable, by name
 
     # -- names ------------------------------------------------------------------
     @property
@@ -126,11 +138,9 @@ class CompiledModel:
                     table[derivative_name(name, k)] = impl(k)
         return table
 
-    def initial_mode_vector(self):
-        z = np.zeros(len(self.layout.modes))
-        for m in self.flat.modes.values():
-            z[self.mode_index[m.symbol]] = m.initial
-        return z
+    def initial_mode_vector(self) -> np.ndarray:
+        """The modes at the start: each component mode's declared initial value, relations' 0 (a copy)."""
+        return self._initial_modes.copy()
 
     def initial_vector(self, initial: dict) -> np.ndarray:
         """The solver vector at the start: ``initial`` {name: value} over the declared starts."""
@@ -168,7 +178,7 @@ class CompiledModel:
 
     def _state_of(self, name: Any) -> tuple[str, float]:
         """(state, d name / d state) of a state or an alias of one; ParameterError otherwise."""
-        if name in {s.name for s in self.layout.y}:
+        if name in self._y_names:
             return name, 1.0
         info = self.flat.variables.get(name)
         if info is None:
@@ -200,6 +210,21 @@ class CompiledModel:
             if bad.any():
                 out.append((name, int(np.argmax(bad))))
         return out
+
+    def bound_rows(self, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, lowest, highest): the positions in ``names`` of the variables with declared bounds
+        and their bounds (-inf, inf where only one side is declared), so that a finite table
+        ``columns`` (one row per name) is in bounds exactly when ``columns[rows].min(axis=1) >=
+        lowest`` and ``columns[rows].max(axis=1) <= highest``.  Built once per list of names."""
+        found = self._bound_rows.get(names)
+        if found is None:
+            position = {name: k for k, name in enumerate(names)}
+            bounded = [(position[name], lo, hi) for name, lo, hi in self._bounded if name in position]
+            rows = np.array([k for k, _, _ in bounded], dtype=np.intp)
+            lowest = np.array([-np.inf if lo is None else float(lo) for _, lo, _ in bounded], dtype=float)
+            highest = np.array([np.inf if hi is None else float(hi) for _, _, hi in bounded], dtype=float)
+            found = self._bound_rows[names] = (rows, lowest, highest)
+        return found
 
     # -- user API ------------------------------------------------------------------
     def simulate(self, t_end: float, **kwargs: Any):

@@ -223,3 +223,14 @@ done:
     free(m.jbuf);
     return flag;
 }
+
+/* The values of every variable at n_rows instants: row k of out (width doubles apart) from t[k],
+ * the states y + k n and the modes z + k z_stride (0: the same modes for every row), by the model
+ * library's values function. */
+void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
+                         const double *z, int z_stride, double *out, int width)
+{
+    model_fn f = (model_fn)values;
+    for (int k = 0; k < n_rows; k++)
+        f(t[k], y + (size_t)k * n, p, z + (size_t)k * z_stride, out + (size_t)k * width);
+}

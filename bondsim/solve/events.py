@@ -17,6 +17,7 @@ backend reported; the event is the same for every solver.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
 
@@ -24,6 +25,7 @@ import numpy as np
 import sympy
 
 from ..result import EventRecord
+from .assemble import InstantReader
 
 
 class EventContext:
@@ -37,7 +39,8 @@ class EventContext:
         self.run, self.model = run, run.model
         self.t, self.y, self.z = t, np.array(y, dtype=float), np.array(z, dtype=float)
         self.symbol_map: dict = {}
-        self._values: dict | None = None
+        self._values: Mapping[str, float] | None = None
+        self._reader: InstantReader | None = None  # (bound to self.z, which set_mode changes in place)
 
     def _flat(self, sym: Any) -> Any:
         return self.symbol_map.get(sym, sym)
@@ -50,7 +53,9 @@ class EventContext:
         if sym in m.param_index:
             return float(self.run.p[m.param_index[sym]])
         if self._values is None:
-            self._values = self.run.values(self.t, self.y, self.z)
+            if self._reader is None:
+                self._reader = InstantReader(m, self.run.p, self.z)
+            self._values = self._reader(self.t, self.y)
         return float(self._values[sym.name])
 
     def value_with(self, sym: Any, modes: dict) -> float:
@@ -61,8 +66,10 @@ class EventContext:
         return float(self.run.values(self.t, self.y, z)[self._flat(sym).name])
 
     def set_mode(self, sym: Any, value: float) -> None:
-        self.z[self.model.mode_index[self._flat(sym)]] = value
-        self._values = None
+        k = self.model.mode_index[self._flat(sym)]
+        if self.z[k] != value:  # (the values seen so far hold on if the mode stays)
+            self.z[k] = value
+            self._values = None
 
     def set_state(self, sym: Any, value: float) -> None:
         """Reset a state; a no-op if index reduction made ``sym`` algebraic."""
@@ -139,13 +146,18 @@ def coincident_crossings(
     between the start of the segment (indicators ``g_start``) and the event state (t, y): they
     cross at the located instant, within its tolerance (the backend reports the earliest root)."""
     reported = {k for k, _ in fired}
-    g = indicator_values(run, t, y, z)
+    now = indicator_values(run, t, y, z).tolist()
     more = []
-    for k, direction in enumerate(run.model.event_directions):
-        crossed = g_start[k] != 0.0 and np.sign(g[k]) == -np.sign(g_start[k])
-        if k not in reported and crossed and direction in (0, int(np.sign(g[k]))):
-            more.append((k, int(np.sign(g[k]))))
+    for k, (before, after, direction) in enumerate(zip(g_start.tolist(), now, run.model.event_directions, strict=True)):
+        sign = _sign(after)
+        if before != 0.0 and sign == -_sign(before) and k not in reported and direction in (0, sign):
+            more.append((k, int(sign)))
     return list(fired) + more
+
+
+def _sign(x: float) -> float:
+    """numpy's sign of a float (NaN for NaN) without numpy's cost per scalar."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x * 0.0
 
 
 def apply_start_rules(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, dict]:
@@ -155,5 +167,5 @@ def apply_start_rules(run: Any, t: float, y: np.ndarray, z: np.ndarray) -> tuple
     ctx = EventContext(run, t, y, z)
     for rule in model.reduced.start_rules:
         rule.affect(ctx)
-    chosen = {name: ctx.z[k] for k, name in enumerate(model.mode_names) if name in model.flat.modes}
+    chosen = {name: ctx.z[k] for k, name in model.component_modes}
     return ctx.y, chosen

@@ -14,12 +14,15 @@ at the given values, or it is a ParameterError naming it and the values.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import scipy.optimize
 
 from ..errors import ParameterError, SimulationError, StructureError
+from .assemble import InstantReader
+from .events import indicator_values
 from .matching import InitialEquations, prepared
 
 NEWTON_XTOL = 1e-13
@@ -168,14 +171,13 @@ def initial_modes(run: Any, t: float, y: np.ndarray, overrides: dict | None = No
     model = run.model
     z = model.initial_mode_vector()
     for name, value in (overrides or {}).items():
-        z[model.mode_names.index(name)] = float(value)
+        z[model.mode_position[name]] = float(value)
     relations = model.reduced.relations
     if not relations:
         return z, consistent_tears(run, t, y, z)
-    g = np.zeros(model.n_indicators)
     for _ in range(10):
         y = consistent_tears(run, t, y, z)
-        model.code.indicators(t, y, run.p, z, g)
+        g = indicator_values(run, t, y, z)
         new = z.copy()
         for k, rel in enumerate(relations):
             new[model.mode_index[rel.mode]] = rel.initial_mode(g[k])
@@ -192,7 +194,7 @@ def solve_initial_equations(run: Any, t: float, y: np.ndarray, z: np.ndarray, gi
         return y
     freed, unmatched = eqs.match(given)
     ns = run.n_states
-    unknown = [run.model.state_index[run.model.flat.variables[s].symbol] for s in freed]
+    unknown = [run.model.y_position[s] for s in freed]
     unknown += list(range(ns, ns + run.n_tears))
     matched = [k for k in range(len(eqs.equations)) if k not in unmatched]
     y = np.array(y, dtype=float)
@@ -212,7 +214,7 @@ def check_given_conflicts(run: Any, t: float, y: np.ndarray, given: set[str]) ->
         return
     states = set(run.model.states)
     _, unmatched = eqs.match(given)
-    direct = [k for k in unmatched if all(kind != "v" or key in states for kind, key in eqs.sides[k][1])]
+    direct = [k for k in unmatched if all(kind != "v" or key in states for kind, key in eqs.sources[k])]
     _check_unmatched(run, eqs, t, y, run.model.initial_mode_vector(), direct, given)
 
 
@@ -221,15 +223,17 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
     and the torn residuals for the freed states and the torn unknowns."""
     code, p, ns = run.model.code, run.p, run.n_states
     res, zero = np.zeros(len(y)), np.zeros(len(y))
-    start = eqs.all_sides(t, run.values(t, y, z), p)
-    scale = np.array([max(abs(start[k][0]), abs(start[k][1]), 1e-300) for k in matched])
+    sides_now = _sides_now(run, eqs, t, y, z)
+    at, start = np.asarray(unknown, dtype=np.intp), sides_now()
+    scale = [max(abs(float(start[2 * k])), abs(float(start[2 * k + 1])), 1e-300) for k in matched]
     if not np.all(np.isfinite(scale)):
-        scale = np.ones(len(matched))
+        scale = [1.0] * len(matched)
+    rows = [(2 * k, 2 * k + 1, s) for k, s in zip(matched, scale, strict=True)]
 
     def fun(x):
-        y[unknown] = x
-        sides = eqs.all_sides(t, run.values(t, y, z), p)
-        out = np.array([sides[k][0] - sides[k][1] for k in matched]) / scale
+        y[at] = x
+        sides = sides_now()
+        out = np.array([(sides[lhs] - sides[rhs]) / s for lhs, rhs, s in rows], dtype=float)
         if run.n_tears:
             code.residual(t, y, zero, p, z, res)
             out = np.concatenate([res[ns:], out])
@@ -248,6 +252,16 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
         )
     y[unknown] = sol.x
     return y
+
+
+def _sides_now(run: Any, eqs: InitialEquations, t: float, y: np.ndarray, z: np.ndarray) -> Callable[[], list]:
+    """A function () -> the sides of every initial equation, [lhs0, rhs0, lhs1, ...], at ``t`` with
+    the states as ``y`` holds them when it is called (the Newton solve changes y in place)."""
+    reader = InstantReader(run.model, run.p, z)
+    if reader.native is None:
+        return lambda: eqs.side_table(t, reader(t, y), run.p).ravel().tolist()
+    values, sides = reader.bound(t, y), eqs.side_function(t, run.p, reader.index)
+    return lambda: sides(values())
 
 
 def _check_unmatched(run, eqs, t, y, z, unmatched, given):

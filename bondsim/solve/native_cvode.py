@@ -33,6 +33,8 @@ int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, c
                           int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
                           double *t_res, double *y_res, int *n_res, double *t_root,
                           double *y_root, int *roots_found, long *stats);
+void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
+                         const double *z, int z_stride, double *out, int width);
 """
 _SUNDIALS_PARTS = (
     "core",
@@ -147,6 +149,45 @@ def _model_arguments(ffi, native) -> tuple:
     return args
 
 
+_values_function: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # library -> its values as void *
+
+
+def values_rows(native, t: np.ndarray, y: np.ndarray, p: np.ndarray, z: np.ndarray, out: np.ndarray) -> bool:
+    """Every variable at the instants t [s] with the states y (rows) under p and the modes z (one
+    row per instant, or one vector for all) into the leading columns of the rows of ``out``, in one
+    C loop over the library's ``values`` (a run's result table: hundreds of instants, thousands of
+    pieces in a stick-slip run); False when the driver is unavailable (nothing is written)."""
+    driver = cvode_driver()
+    if driver is None:
+        return False
+    ffi, drv = driver
+    fb, D = ffi.from_buffer, ffi.typeof("double[]")
+    values = _values_function.get(native)
+    if values is None:
+        values = _values_function[native] = ffi.cast("void *", native.lib.values)
+    t, y = np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y, dtype=float)
+    z = np.ascontiguousarray(z, dtype=float)
+    z_stride = z.shape[1] if z.ndim == 2 else 0
+    assert out.flags.c_contiguous and out.shape[0] == len(t) == y.shape[0] and (z.ndim == 1 or len(z) == len(t))
+    drv.bondsim_values_rows(
+        values, len(t), fb(D, t), fb(D, y), y.shape[1], fb(D, p), fb(D, z), z_stride, fb(D, out), out.shape[1]
+    )
+    return True
+
+
+_direction_args: dict[tuple[int, ...], tuple] = {}  # watched directions -> (C array, its int pointer)
+
+
+def _directions(ffi, directions: list[int]):
+    """The indicators' watched directions as the driver's ``const int *`` (one array per list of them)."""
+    key = tuple(directions)
+    found = _direction_args.get(key)
+    if found is None:
+        array = ffi.new("int[]", list(key) or [0])
+        found = _direction_args[key] = (array, ffi.cast("int *", array))
+    return found[1]
+
+
 def segment(task: SegmentTask) -> Segment | None:
     """One CVODE segment of an ODE in C (cvode_driver.c); None when the driver is unavailable or
     refuses the input (scikit-sundae's interface runs it then); SegmentFailed where CVODE fails."""
@@ -156,14 +197,11 @@ def segment(task: SegmentTask) -> Segment | None:
     ffi, drv = driver
     fb, D = ffi.from_buffer, ffi.typeof("double[]")
     n, m, nr = task.n, len(task.t_out), task.n_indicators
-    y0 = np.ascontiguousarray(task.y0, dtype=float)
-    t_out = np.ascontiguousarray(task.t_out, dtype=float)
     t_res, y_res, y_root = np.empty(m), np.empty((m, n)), np.empty(n)
-    dirs, roots = np.asarray(task.directions, dtype=np.intc), np.zeros(max(nr, 1), dtype=np.intc)
-    n_res, t_root, stats = ffi.new("int *"), ffi.new("double *"), ffi.new("long[5]")
+    roots, n_res = ffi.new("int[]", max(nr, 1)), ffi.new("int *")  # (zeroed)
+    t_root, stats = ffi.new("double *"), ffi.new("long[5]")
     native, opt = task.native, task.options
-    rtol, atol = opt.tolerances(n)
-    atol = np.ascontiguousarray(np.broadcast_to(atol, n), dtype=float)
+    rtol, atol = opt.tolerance_vector(n)
     rhs, jac, ind, nnz, colptr, rowind = _model_arguments(ffi, native)
     flag = drv.bondsim_cvode_segment(
         n,
@@ -171,14 +209,14 @@ def segment(task: SegmentTask) -> Segment | None:
         jac,
         ind,
         nr,
-        ffi.cast("int *", fb(dirs)),
+        _directions(ffi, task.directions),
         fb(D, task.p),
         fb(D, task.z),
         float(task.t0),
-        fb(D, y0),
+        fb(D, np.ascontiguousarray(task.y0, dtype=float)),
         m,
-        fb(D, t_out),
-        float(rtol),
+        fb(D, np.ascontiguousarray(task.t_out, dtype=float)),
+        rtol,
         fb(D, atol),
         float(opt.max_step),
         int(opt.max_num_steps),
@@ -192,11 +230,11 @@ def segment(task: SegmentTask) -> Segment | None:
         n_res,
         t_root,
         fb(D, y_root),
-        ffi.cast("int *", fb(roots)),
+        roots,
         stats,
     )
     native.raise_pending()
-    k = n_res[0]
+    k, stats = n_res[0], list(stats)
     counts = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2], "netfails": stats[3], "nncfails": stats[4]}
     counts["c_segments"] = 1
     if flag in _FAILURES:  # the integration itself failed: no point in repeating it elsewhere
@@ -206,6 +244,6 @@ def segment(task: SegmentTask) -> Segment | None:
     if flag < 0:
         return None
     if flag == 2:
-        fired = [(int(i), 1 if roots[i] > 0 else -1) for i in np.flatnonzero(roots[:nr])]
+        fired = [(i, 1 if root > 0 else -1) for i, root in enumerate(roots[0:nr]) if root]
         return Segment(t_res[:k], y_res[:k], fired, float(t_root[0]), y_root, counts)
     return Segment(t_res[:k], y_res[:k], stats=counts)

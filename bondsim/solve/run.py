@@ -10,6 +10,7 @@ with the chosen backend, applies the events between segments
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -59,7 +60,7 @@ class Run:
         self.tear_names = [s.name for s in model.layout.tears]
         self.stats: dict = {}
 
-    def values(self, t: float, y: np.ndarray, z: np.ndarray) -> dict:
+    def values(self, t: float, y: np.ndarray, z: np.ndarray) -> Mapping[str, float]:
         """Every variable at one instant under modes z."""
         return assemble.scalar_values(self.model, self.p, t, y, z)
 
@@ -92,14 +93,14 @@ class Run:
         if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
             y, chosen = apply_start_rules(self, t, y, z)
             z, y = initial_modes(self, t, y, {**chosen, **mode_overrides})  # what the user asked for wins
-        component_modes = {n: z[k] for k, n in enumerate(model.mode_names) if n in model.flat.modes}
+        component_modes = {n: z[k] for k, n in model.component_modes}
         if model.flat.initial_equations:
             y = solve_initial_equations(self, t, y, z, set(given))
             z, y = initial_modes(self, t, y, component_modes)
         if self.options.equilibrium:
             y, z = equilibrium(self, t, y, z, self.options.equilibrium, component_modes)
-        bad = [s.name for s, v in zip(model.layout.y, y, strict=True) if not np.isfinite(v)]
-        if bad:
+        if not np.isfinite(y).all():
+            bad = [s.name for s, v in zip(model.layout.y, y, strict=True) if not np.isfinite(v)]
             raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
         return t, y, z
 
