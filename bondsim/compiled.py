@@ -64,6 +64,8 @@ class CompiledModel:
         self.y_position = {s.name: k for k, s in enumerate(self.layout.y)}  # state or torn unknown -> position in y
         #: (position in z, name) of the components' modes (the relations' modes come first)
         self.component_modes = [(k, name) for k, name in enumerate(self.mode_names) if name in flat.modes]
+        self.relation_positions = [self.mode_index[r.mode] for r in reduced.relations]  # their modes in z
+        self.parameter_names = [s.name for s in self.layout.params]
         self._defaults = np.array([p.value for p in flat.parameters.values()], dtype=float)
         self._defaults.flags.writeable = False
         self._p = self._defaults  # the default parameter vector (a run owns its own copy)

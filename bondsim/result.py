@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import difflib
 import html
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -14,6 +15,27 @@ from .errors import ParameterError
 
 if TYPE_CHECKING:
     from .energy import EnergyAudit
+
+
+class SeriesTable(Mapping):
+    """Series of one run as the rows of one array: ``names[k]`` -> ``columns[k]`` (a view)."""
+
+    def __init__(self, names: list[str], columns: np.ndarray):
+        if len(names) != len(columns):
+            raise ValueError(f"{len(names)} names for {len(columns)} series")
+        self.names, self.columns = names, columns
+        self._rows: dict[str, int] | None = None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if self._rows is None:
+            self._rows = {n: k for k, n in enumerate(self.names)}
+        return self.columns[self._rows[name]]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
 
 
 @dataclass
@@ -35,15 +57,25 @@ class Result:
     limits), so discontinuous variables are exact at both sides.
     """
 
-    def __init__(self, t, series: dict, events=(), units=None, info=None, symbol_names=None):
+    def __init__(self, t, series: Mapping[str, np.ndarray], events=(), units=None, info=None, symbol_names=None):
+        """``series``: {name: values}, or a SeriesTable (its views by name are made on first use)."""
         self.t = np.asarray(t, dtype=float)
-        self._series = dict(series)
+        self._table = series if isinstance(series, SeriesTable) else None
+        self._built: dict[str, np.ndarray] | None = None if self._table is not None else dict(series)
         self.events = list(events)
         self.units = dict(units or {})
         self.info = dict(info or {})
         # a component's own symbol (``body.s`` in user code) -> its flat name ("body.s")
         self.symbol_names = dict(symbol_names or {})
         self.energy_audit: EnergyAudit | None = None  # when the model was compiled with energy=True
+
+    @property
+    def _series(self) -> dict[str, np.ndarray]:
+        """The series by name (views on the run's table, made on first use)."""
+        if self._built is None:
+            assert self._table is not None
+            self._built = dict(zip(self._table.names, self._table.columns, strict=True))
+        return self._built
 
     def _name(self, key) -> str:
         if isinstance(key, str):

@@ -17,7 +17,7 @@ import cffi
 import numpy as np
 
 from ..errors import SimulationError
-from ..result import EventRecord, Result
+from ..result import EventRecord, Result, SeriesTable
 from . import native_cvode
 
 _FFI = cffi.FFI()  # only to pass numpy buffers to the compiled library (C types are shared by every FFI)
@@ -86,6 +86,15 @@ class InstantReader:
             return out
 
         return values
+
+    def instant(self, t: float, y: np.ndarray) -> Callable[[], Mapping[str, float]]:
+        """A function () -> every variable by name at ``t`` with the states and modes as the float
+        arrays ``y`` and ``self.z`` hold them when it is called (an event affect sets them in place);
+        with native code the values share one buffer, bound once and refilled by every call."""
+        if self.native is None:
+            return lambda: _generated_values(self.model, self.p, t, y, self.z)
+        values, index = self.bound(t, y), self.index
+        return lambda: InstantValues(index, values())
 
 
 def scalar_values(model: Any, p: np.ndarray, t: float, y: np.ndarray, z: np.ndarray) -> Mapping[str, float]:
@@ -226,8 +235,7 @@ def result(run: Any, track: Track, until: int | None = None, checked: bool = Fal
     units = run.model.units
     info = {"solver": run.options.solver, "params": run.parameter_values(), "stats": dict(run.stats)}
     events = [e for e in track.events if until is None or len(t_all) and e.time <= t_all[-1]]
-    series = dict(zip(names, columns, strict=True))
-    return Result(t_all, series, events, units, info, symbol_names=run.model.symbol_names)
+    return Result(t_all, SeriesTable(names, columns), events, units, info, symbol_names=run.model.symbol_names)
 
 
 def _check(run: Any, track: Track, t_all: np.ndarray, names: list[str], columns: np.ndarray) -> None:

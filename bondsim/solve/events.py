@@ -17,7 +17,7 @@ backend reported; the event is the same for every solver.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import lru_cache
 from typing import Any
 
@@ -40,7 +40,8 @@ class EventContext:
         self.t, self.y, self.z = t, np.array(y, dtype=float), np.array(z, dtype=float)
         self.symbol_map: dict = {}
         self._values: Mapping[str, float] | None = None
-        self._reader: InstantReader | None = None  # (bound to self.z, which set_mode changes in place)
+        self._now: Callable[[], Mapping[str, float]] | None = None  # (bound to self.y and self.z, changed in place)
+        self._with: tuple[np.ndarray, Callable[[], Mapping[str, float]]] | None = None  # (its modes, values)
 
     def _flat(self, sym: Any) -> Any:
         return self.symbol_map.get(sym, sym)
@@ -53,17 +54,21 @@ class EventContext:
         if sym in m.param_index:
             return float(self.run.p[m.param_index[sym]])
         if self._values is None:
-            if self._reader is None:
-                self._reader = InstantReader(m, self.run.p, self.z)
-            self._values = self._reader(self.t, self.y)
+            if self._now is None:
+                self._now = InstantReader(m, self.run.p, self.z).instant(self.t, self.y)
+            self._values = self._now()
         return float(self._values[sym.name])
 
     def value_with(self, sym: Any, modes: dict) -> float:
         """Value of ``sym`` if the given modes ({mode symbol: value}) were set."""
-        z = self.z.copy()
+        if self._with is None:
+            z = self.z.copy()
+            self._with = z, InstantReader(self.model, self.run.p, z).instant(self.t, self.y)
+        z, values = self._with
+        z[:] = self.z
         for msym, v in modes.items():
             z[self.model.mode_index[self._flat(msym)]] = v
-        return float(self.run.values(self.t, self.y, z)[self._flat(sym).name])
+        return float(values()[self._flat(sym).name])
 
     def set_mode(self, sym: Any, value: float) -> None:
         k = self.model.mode_index[self._flat(sym)]

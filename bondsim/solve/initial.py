@@ -175,13 +175,14 @@ def initial_modes(run: Any, t: float, y: np.ndarray, overrides: dict | None = No
     relations = model.reduced.relations
     if not relations:
         return z, consistent_tears(run, t, y, z)
+    positions = model.relation_positions
     for _ in range(10):
         y = consistent_tears(run, t, y, z)
-        g = indicator_values(run, t, y, z)
+        g = indicator_values(run, t, y, z).tolist()
         new = z.copy()
-        for k, rel in enumerate(relations):
-            new[model.mode_index[rel.mode]] = rel.initial_mode(g[k])
-        if (new == z).all():
+        for k, rel, value in zip(positions, relations, g, strict=False):  # (relations first, then events)
+            new[k] = rel.initial_mode(value)
+        if new.tolist() == z.tolist():  # (as (new == z).all(): a NaN mode is never equal)
             return z, y
         z = new
     return z, y
@@ -220,7 +221,8 @@ def check_given_conflicts(run: Any, t: float, y: np.ndarray, given: set[str]) ->
 
 def _newton_initial(run, eqs, t, y, z, unknown, matched):
     """One Newton solve (finite-difference Jacobian) of the matched initial equations
-    and the torn residuals for the freed states and the torn unknowns."""
+    and the torn residuals for the freed states and the torn unknowns; none where every
+    residual is exactly zero at the start values (scipy's hybr returns them unchanged then)."""
     code, p, ns = run.model.code, run.p, run.n_states
     res, zero = np.zeros(len(y)), np.zeros(len(y))
     sides_now = _sides_now(run, eqs, t, y, z)
@@ -239,6 +241,8 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
             out = np.concatenate([res[ns:], out])
         return out
 
+    if not run.n_tears and all(start[lhs] == start[rhs] for lhs, rhs, _ in rows):
+        return y  # every equation holds exactly at the start: hybr's first step would be 0, it stops there
     x0 = y[unknown].copy()
     sol = scipy.optimize.root(fun, x0, method="hybr", options={"xtol": NEWTON_XTOL})
     if not sol.success and np.all(np.isfinite(sol.x)):

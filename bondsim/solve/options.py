@@ -22,11 +22,12 @@ SPARSE_STATES = 60
 DEFAULT_POINTS = 501
 
 
-@dataclass
+@dataclass(frozen=True)
 class RunOptions:
     """solver: one of SOLVERS (resolved: never "auto"); t_start, t_end [s]; times: the
-    output times [s] (> t_start, increasing; t_end is added); max_events; equilibrium:
-    False, True or a list of state names; solver: the backend options."""
+    output times [s] (> t_start, increasing; t_end is added; read-only); max_events;
+    equilibrium: False, True or a list of state names; solver: the backend options.
+    (Frozen: the runs of one model with the same options share one record.)"""
 
     solver: str
     t_start: float
@@ -99,7 +100,7 @@ def _times(output: Any, t_start: float, t_end: float) -> np.ndarray:
             raise ParameterError(f"output = {output!r}: give a whole number of points or an array of times")
         return _grid(t_start, t_end, int(points))
     try:
-        times = np.asarray(output, dtype=float)
+        times = np.array(output, dtype=float)  # (a copy: the caller may change its array later)
     except (TypeError, ValueError):
         raise ParameterError("output times must be numbers [s]") from None
     if times.ndim != 1 or not np.all(np.isfinite(times)):
@@ -109,6 +110,7 @@ def _times(output: Any, t_start: float, t_end: float) -> np.ndarray:
         raise ParameterError(f"output times must increase strictly: {times[k]} is followed by {times[k + 1]}")
     if len(times) and (times[0] < t_start or times[-1] > t_end):
         raise ParameterError(f"output times must lie in [t_start, t_end] = [{t_start}, {t_end}] s")
+    times.flags.writeable = False
     return times
 
 
@@ -133,8 +135,52 @@ OPTIONS = (
 )
 
 
+#: the per-run values of simulate(), not part of RunOptions (validated by the Run)
+PER_RUN = frozenset({"initial", "start", "params", "inputs"})
+#: model -> {options key: (the model's energy audit, RunOptions)}: a sweep or a fit simulates one
+#: model many times with the same options (forgotten with the model)
+_parsed: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+MAX_PARSED = 64  # distinct option sets remembered per model
+
+
+def options_key(t_end: Any, kwargs: dict) -> tuple | None:
+    """A hashable key of the options that RunOptions depends on, with each value's type (True
+    and 1 are different options); None where a value other than an output array is unhashable."""
+    items: list[tuple] = [("t_end", type(t_end), t_end)]
+    for name, value in kwargs.items():
+        if name in PER_RUN:
+            continue
+        if type(value) is np.ndarray:  # output times: by content (the caller may reuse its array)
+            value = (value.dtype.str, value.shape, value.tobytes())
+        items.append((name, type(value), value))
+    key = tuple(sorted(items, key=lambda item: item[0]))
+    try:
+        hash(key)
+    except TypeError:
+        return None
+    return key
+
+
 def parse(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
-    """Validate the options of one simulation of ``model``."""
+    """Validate the options of one simulation of ``model``: once per distinct set of options and
+    energy audit of the model (the record is frozen, its output times read-only)."""
+    key = options_key(t_end, kwargs)
+    audit = getattr(model, "energy_audit", None)
+    known = _parsed.get(model)
+    found = None if key is None or known is None else known.get(key)
+    if found is not None and found[0] is audit:
+        return found[1]
+    options = validate(model, t_end, kwargs)
+    if key is not None:
+        known = _parsed.setdefault(model, {})
+        if len(known) >= MAX_PARSED:
+            known.clear()
+        known[key] = (audit, options)
+    return options
+
+
+def validate(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
+    """The options of one simulation of ``model``, validated (ParameterError naming a bad one)."""
     for name in kwargs:
         if name not in OPTIONS:
             raise ParameterError(f"simulate() has no option {name!r}" + did_you_mean(name, OPTIONS))

@@ -65,7 +65,8 @@ class Run:
         return assemble.scalar_values(self.model, self.p, t, y, z)
 
     def parameter_values(self) -> dict:
-        return {s.name: float(v) for s, v in zip(self.model.layout.params, self.p, strict=True)}
+        """The run's parameter values by name."""
+        return dict(zip(self.model.parameter_names, self.p.tolist(), strict=True))
 
     def simulate(self) -> Result:
         """Run to t_end; what SUNDIALS prints is carried in an error or warned once (bondsim.solve.messages)."""
@@ -140,7 +141,7 @@ class Run:
     def segment(self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray, opt: RunOptions) -> Segment:
         """One segment from (t, y) under modes z; a backend failure becomes a SimulationError."""
         code = self.model.code
-        pending = opt.times[opt.times > t]
+        pending = opt.times[np.searchsorted(opt.times, t, side="right") :]  # (increasing: those after t)
         t_out = pending if len(pending) and pending[-1] >= opt.t_end else np.append(pending, opt.t_end)
         lib = code.native or code
         task = SegmentTask(
