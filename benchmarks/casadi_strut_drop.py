@@ -14,7 +14,11 @@ runs its usual simulate (initial equations, event indicators watched, the checke
 Two bondsim models are timed: the same equations as the CasADi model (the rig compiled without
 the energy audit: the goal's comparison), and the drop rig as it ships, whose energy audit adds
 15 quadrature states (the work, storage and dissipation of every component) that CasADi's model
-does not compute.
+does not compute.  bondsim remembers a model's consistent start per set of its inputs
+(bondsim.solve.run.MAX_STARTS), as CasADi is handed its start vector x0: the repeated runs here
+start from it.  The same equations are timed once more with that memo off, the start (modes,
+start rules, the initial equations' Newton solve) computed in every run, as in a sweep whose
+runs change parameters or initial values.
 
 Printed: the largest differences of the trajectories (to check it is the same model), the CVODE
 work of each, the best wall time and the best CPU time (this thread: what a loaded machine does
@@ -35,6 +39,7 @@ os.environ.setdefault("BONDSIM_CACHE", tempfile.mkdtemp(prefix="bondsim-bench-ca
 from bondsim.models import drop_test, load_strut  # noqa: E402
 
 from bondsim.solve import native_cvode  # noqa: E402
+from bondsim.solve import run as solve_run  # noqa: E402
 
 GOAL, REPEAT, BURST = 1.5, 15, 3
 DURATION, N_OUT, FREE_AFTER = 0.045, 226, 1e-3
@@ -168,6 +173,19 @@ def segment_share(run) -> tuple[float, float, int]:
         native_cvode.segment = segment
 
 
+def start_solved(run):
+    """``run`` with the memo of consistent starts off: every call solves its start again."""
+
+    def fresh():
+        remembered, solve_run.MAX_STARTS = solve_run.MAX_STARTS, 0
+        try:
+            return run()
+        finally:
+            solve_run.MAX_STARTS = remembered
+
+    return fresh
+
+
 def compiled_drop(strut, t_out: np.ndarray, energy: bool):
     """(the drop rig's model compiled with or without the energy audit, a simulate from touchdown)."""
     res = drop_test(
@@ -181,6 +199,13 @@ def compiled_drop(strut, t_out: np.ndarray, energy: bool):
     model = res.model
     touchdown = {name: float(res[name][0]) for name in model.states if name.endswith(".v")}
     return model, lambda: model.simulate(DURATION, initial=touchdown, output=t_out, rtol=RTOL, atol=ATOL)
+
+
+def compare_runs(a, b) -> bool:
+    """Whether two bondsim results have the same times, series and events, bit for bit."""
+    same = a.t.tobytes() == b.t.tobytes() and a.names == b.names
+    same = same and all(a[n].tobytes() == b[n].tobytes() for n in a.names)
+    return same and [(e.time, e.name) for e in a.events] == [(e.time, e.name) for e in b.events]
 
 
 def compare(res, xf: np.ndarray, t_out: np.ndarray) -> None:
@@ -217,7 +242,9 @@ def main() -> None:
     integrator = ca.integrator("strut", "cvodes", {"x": x, "ode": rhs}, 0.0, t_out[1:], options)
     x0 = np.array([start[name] for name in STATES])
     xf = np.hstack([x0[:, None], np.array(integrator(x0=x0)["xf"])])
-    wall, cpu = best_times(run_bondsim, run_audited, lambda: integrator(x0=x0))
+    fresh = start_solved(run_bondsim)
+    assert compare_runs(fresh(), run_bondsim()), "the remembered start must give the same run"
+    wall, cpu = best_times(run_bondsim, run_audited, lambda: integrator(x0=x0), fresh)
 
     print(
         f"naval two-stage strut, ideal gas, drop from touchdown to {DURATION:g} s, {N_OUT} outputs; "
@@ -230,23 +257,32 @@ def main() -> None:
         f"             CasADi:  {theirs['nsteps']} steps, {theirs['nfevals']} right-hand sides, "
         f"{theirs['n_call_jacF']} Jacobians"
     )
-    for label, run in (("same equations", run_bondsim), ("with the energy audit", run_audited)):
+    timed = (("same equations", run_bondsim), ("with the energy audit", run_audited), ("start solved", fresh))
+    for label, run in timed:
         total, inside, segments = min((segment_share(run) for _ in range(REPEAT)), key=lambda w: w[0])
         print(
             f"bondsim ({label}): {inside * 1e3:.2f} of {total * 1e3:.2f} ms in its {segments} C CVODE segments "
             f"({100 * inside / total:.0f} %); the rest is Python per simulate (initial equations, events, result table)"
         )
     print(f"best of {REPEAT} x {BURST}, interleaved    wall [ms]   CPU [ms]   bondsim / CasADi (wall, CPU)")
-    rows = (("bondsim, same equations", 0), ("bondsim, with energy audit", 1), ("CasADi + CVODES", 2))
+    rows = (
+        ("bondsim, same equations", 0),
+        ("bondsim, same eq., start solved", 3),
+        ("bondsim, with energy audit", 1),
+        ("CasADi + CVODES", 2),
+    )
     for label, k in rows:
-        ratios = f"{wall[k] / wall[2]:8.2f} {cpu[k] / cpu[2]:6.2f}" if k < 2 else ""
-        print(f"  {label:30s} {wall[k] * 1e3:8.2f} {cpu[k] * 1e3:9.2f}   {ratios}")
+        ratios = f"{wall[k] / wall[2]:8.2f} {cpu[k] / cpu[2]:6.2f}" if k != 2 else ""
+        print(f"  {label:31s} {wall[k] * 1e3:8.2f} {cpu[k] * 1e3:9.2f}   {ratios}")
     ratio = wall[0] / wall[2]
     print(
         f"bondsim / CasADi = {ratio:.2f} on the same equations  "
         f"(goal <= {GOAL:g}: {'met' if ratio <= GOAL else 'NOT met'})"
     )
-    print(f"  with the energy audit: {wall[1] / wall[2]:.2f}; machine load average {os.getloadavg()[0]:.1f}")
+    print(
+        f"  start solved in every run: {wall[3] / wall[2]:.2f}; with the energy audit: {wall[1] / wall[2]:.2f}; "
+        f"machine load average {os.getloadavg()[0]:.1f}"
+    )
 
 
 if __name__ == "__main__":

@@ -47,12 +47,14 @@ class EventContext:
         return self.symbol_map.get(sym, sym)
 
     def __getitem__(self, sym: Any) -> float:
-        sym = self._flat(sym)
+        sym = self.symbol_map.get(sym, sym)
         m = self.model
-        if sym in m.mode_index:
-            return float(self.z[m.mode_index[sym]])
-        if sym in m.param_index:
-            return float(self.run.p[m.param_index[sym]])
+        k = m.mode_index.get(sym)
+        if k is not None:
+            return float(self.z[k])
+        k = m.param_index.get(sym)
+        if k is not None:
+            return float(self.run.p[k])
         if self._values is None:
             if self._now is None:
                 self._now = InstantReader(m, self.run.p, self.z).instant(self.t, self.y)

@@ -14,6 +14,7 @@ at the given values, or it is a ParameterError naming it and the values.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -228,7 +229,7 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
     sides_now = _sides_now(run, eqs, t, y, z)
     at, start = np.asarray(unknown, dtype=np.intp), sides_now()
     scale = [max(abs(float(start[2 * k])), abs(float(start[2 * k + 1])), 1e-300) for k in matched]
-    if not np.all(np.isfinite(scale)):
+    if not all(map(math.isfinite, scale)):
         scale = [1.0] * len(matched)
     rows = [(2 * k, 2 * k + 1, s) for k, s in zip(matched, scale, strict=True)]
 
@@ -245,9 +246,11 @@ def _newton_initial(run, eqs, t, y, z, unknown, matched):
         return y  # every equation holds exactly at the start: hybr's first step would be 0, it stops there
     x0 = y[unknown].copy()
     sol = scipy.optimize.root(fun, x0, method="hybr", options={"xtol": NEWTON_XTOL})
+    residual = sol.fun  # (hybr's residual at its answer)
     if not sol.success and np.all(np.isfinite(sol.x)):
         sol.success = _polished(fun, lambda x: scipy.optimize.approx_fprime(x, fun), sol, x0)
-    if not sol.success or not np.all(np.isfinite(sol.x)) or np.max(np.abs(fun(sol.x)), initial=0.0) > 1e-8:
+        residual = fun(sol.x)
+    if not sol.success or not np.all(np.isfinite(sol.x)) or np.max(np.abs(residual), initial=0.0) > 1e-8:
         raise SimulationError(
             f"t = {t:.6g} s: the initial equations {[eqs.label(k) for k in matched]} have no solution "
             f"near the start values ({sol.message})",

@@ -10,6 +10,7 @@ with the chosen backend, applies the events between segments
 from __future__ import annotations
 
 import warnings
+import weakref
 from collections.abc import Mapping
 from typing import Any
 
@@ -30,6 +31,14 @@ from .initial import (
 )
 from .options import RunOptions, mapping, parse
 from .segment import BoundFunctions, Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
+
+
+#: distinct consistent starts remembered per model (0: none): a study that changes only the
+#: solver's options (tolerances, solver, output times, end time) or repeats a run starts from
+#: the one it computed before
+MAX_STARTS = 16
+#: model -> {Run.start_key: (states, modes) at the start} (forgotten with the model)
+_starts: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def integrate_segment(task: SegmentTask, solver: str) -> Segment:
@@ -82,28 +91,59 @@ class Run:
         return res
 
     def start(self) -> tuple[float, np.ndarray, np.ndarray]:
-        """Consistent start: modes, start rules, initial equations, equilibrium."""
+        """Consistent start: modes, start rules, initial equations, equilibrium.  The given values
+        are checked on every run; the consistent start they lead to is remembered per model
+        (MAX_STARTS), as a function of everything it is computed from (see ``start_key``)."""
         model, t = self.model, self.options.t_start
         initial = dict(self.initial_given)
-        mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_names}
+        mode_overrides = {k: initial.pop(k) for k in list(initial) if k in model.mode_position}
         y, given = start_vector(model, {**self.start_values, **initial})
         given = {name: v for name, v in given.items() if name not in self.start_values or name in initial}
         check_initial_ranges(model, given)
         check_given_conflicts(self, t, y, set(given))
+        key = self.start_key(t, y, set(given), mode_overrides)
+        known = _starts.get(model) if key is not None else None
+        if known is not None and key in known:
+            y, z = known[key]
+            return t, y.copy(), z.copy()
+        y, z = self.consistent_start(t, y, set(given), mode_overrides)
+        if key is not None:
+            known = _starts.setdefault(model, {})
+            if len(known) >= MAX_STARTS:
+                known.clear()
+            known[key] = (y.copy(), z.copy())
+        return t, y, z
+
+    def start_key(self, t: float, y: np.ndarray, given: set[str], mode_overrides: dict) -> tuple | None:
+        """What the consistent start is a function of: the start time, the parameter vector, the
+        start vector, which states were given and the modes set; None where it depends on more
+        (Input signals of the run, a static equilibrium integrated with the run's solver options)
+        or the memo is off (MAX_STARTS = 0)."""
+        if MAX_STARTS <= 0 or self.input_table or self.options.equilibrium:
+            return None
+        modes = tuple(sorted((name, float(value)) for name, value in mode_overrides.items()))
+        return t, self.p.tobytes(), y.tobytes(), frozenset(given), modes
+
+    def consistent_start(
+        self, t: float, y: np.ndarray, given: set[str], mode_overrides: dict
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(states, modes) at the start from the start vector ``y``: relation modes, the components'
+        start rules, the initial equations (``given``: the states they must not change), equilibrium."""
+        model = self.model
         z, y = initial_modes(self, t, y, mode_overrides)
         if model.reduced.start_rules:  # components' initial-mode rules (e.g. slipping if moving)
             y, chosen = apply_start_rules(self, t, y, z)
             z, y = initial_modes(self, t, y, {**chosen, **mode_overrides})  # what the user asked for wins
         component_modes = {n: z[k] for k, n in model.component_modes}
         if model.flat.initial_equations:
-            y = solve_initial_equations(self, t, y, z, set(given))
+            y = solve_initial_equations(self, t, y, z, given)
             z, y = initial_modes(self, t, y, component_modes)
         if self.options.equilibrium:
             y, z = equilibrium(self, t, y, z, self.options.equilibrium, component_modes)
         if not np.isfinite(y).all():
             bad = [s.name for s, v in zip(model.layout.y, y, strict=True) if not np.isfinite(v)]
             raise SimulationError(f"t = {t:.9g} s: non-finite initial values of {bad}", t, bad)
-        return t, y, z
+        return y, z
 
     def integrate(
         self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray, opt: RunOptions | None = None

@@ -96,3 +96,102 @@ def test_energy_totals_equal_the_table_and_the_closed_form(damped):
     assert res.energy_totals()["damper"]["dissipated"] == pytest.approx(lost, rel=1e-5)
     with pytest.raises(bs.ParameterError, match="before the first output time"):
         res.energy_totals(until=-1.0)
+
+
+R_N2 = 8.314462618 / 0.0280134  # J/(kg K): the ideal-gas nitrogen of the shipped struts
+
+
+@pytest.fixture(scope="module")
+def strut_drop():
+    """The naval strut's drop model (ideal gas) and its touchdown velocities."""
+    from bondsim.models import drop_test, load_strut
+
+    res = drop_test(load_strut("naval_two_stage", eos="ideal"), duration=2e-3, output=5)
+    touchdown = {name: float(res[name][0]) for name in res.model.states if name.endswith(".v")}
+    return res.model, touchdown
+
+
+def _same_run(a: bs.Result, b: bs.Result) -> bool:
+    same = a.t.tobytes() == b.t.tobytes() and a.names == b.names
+    same = same and all(a[n].tobytes() == b[n].tobytes() for n in a.names)
+    return same and [(e.time, e.name) for e in a.events] == [(e.time, e.name) for e in b.events]
+
+
+def _gas_mass(res: bs.Result, chamber: str, p0: float, T0: float) -> float:
+    """The ideal gas law by hand at the start: m = p0 V / (R T0)."""
+    return p0 * float(res[f"strut.{chamber}.V"][0]) / (R_N2 * T0)
+
+
+def test_a_remembered_start_gives_the_run_a_solved_start_gives(strut_drop, monkeypatch):
+    """The consistent start remembered per model: a repeated run starts from it and equals, bit for
+    bit, the run that solves its start again (memo off); the start holds the initial equations
+    p = p0, T = T0 of both gas chambers by the ideal gas law."""
+    from bondsim.solve import run as solve_run
+
+    model, touchdown = strut_drop
+    kwargs = {"initial": touchdown, "output": 5, "rtol": 1e-6, "atol": 1e-9}
+    first = model.simulate(2e-3, **kwargs)
+    with monkeypatch.context() as patch:  # (the repeated run must not solve its start)
+        patch.setattr(solve_run.Run, "consistent_start", lambda *args: pytest.fail("start solved again"))
+        again = model.simulate(2e-3, **kwargs)
+    monkeypatch.setattr(solve_run, "MAX_STARTS", 0)
+    solved = model.simulate(2e-3, **kwargs)
+    assert _same_run(first, again) and _same_run(first, solved)
+    par = first.info["params"]
+    for chamber in ("primary", "secondary"):
+        p0, T0 = par[f"strut.{chamber}.p0"], par[f"strut.{chamber}.T0"]
+        assert first[f"strut.{chamber}.m"][0] == pytest.approx(_gas_mass(first, chamber, p0, T0), rel=1e-12)
+        assert first[f"strut.{chamber}.p"][0] == pytest.approx(p0, rel=1e-12)
+
+
+def test_the_start_memo_tells_its_inputs_apart(strut_drop):
+    """A changed parameter or initial value starts from its own consistent start (the gas mass of
+    the new pre-charge pressure, the given velocity), and a bad value is refused on every run."""
+    model, touchdown = strut_drop
+    base = model.simulate(2e-3, initial=touchdown, output=5)
+    p0 = 1.1 * base.info["params"]["strut.primary.p0"]
+    T0 = base.info["params"]["strut.primary.T0"]
+    for _ in range(2):
+        charged = model.simulate(2e-3, initial=touchdown, output=5, params={"strut.primary.p0": p0})
+        assert charged["strut.primary.m"][0] == pytest.approx(_gas_mass(charged, "primary", p0, T0), rel=1e-12)
+        assert charged["strut.primary.m"][0] > base["strut.primary.m"][0]
+    slower = {**touchdown, "body.v": 0.5 * touchdown["body.v"]}
+    assert model.simulate(2e-3, initial=slower, output=5)["body.v"][0] == slower["body.v"]
+    for _ in range(2):
+        with pytest.raises(bs.ParameterError, match="strut.primary.T"):
+            model.simulate(2e-3, initial={**touchdown, "strut.primary.T": -5.0}, output=5)
+
+
+def test_options_are_parsed_once_yet_checked_by_value_and_type(damped):
+    """The options memo: a flag given as 1 is refused after True was accepted; output times changed
+    in place after a run are the next run's times; a remembered record is shared and frozen."""
+    from dataclasses import FrozenInstanceError
+
+    from bondsim.solve.options import parse
+
+    times = np.linspace(0.0, 0.01, 5)
+    first = damped.simulate(0.01, initial={"body.s": X0}, output=times, quadrature_error_control=True)
+    with pytest.raises(bs.ParameterError, match="quadrature_error_control"):
+        damped.simulate(0.01, initial={"body.s": X0}, output=times, quadrature_error_control=1)
+    times[1:-1] = [0.001, 0.002, 0.003]
+    later = damped.simulate(0.01, initial={"body.s": X0}, output=times, quadrature_error_control=True)
+    assert first.t.tolist() == [0.0, 0.0025, 0.005, 0.0075, 0.01]
+    assert later.t.tolist() == [0.0, 0.001, 0.002, 0.003, 0.01]
+    record = parse(damped, 0.01, {"output": times})
+    assert parse(damped, 0.01, {"output": times.copy()}) is record and not record.times.flags.writeable
+    with pytest.raises(FrozenInstanceError):
+        record.max_events = 3  # type: ignore[misc]
+
+
+def test_a_result_made_from_the_table_reads_its_rows_by_name(damped):
+    """The Result keeps its run's table: each series is its row (Hooke's law in every row: the
+    spring force is k times the stretch), channels add to it, and it lists names in table order."""
+    res = damped.simulate(0.02, initial={"body.s": X0}, output=9)
+    table = bs.result.SeriesTable(list(res.names), np.array([res[n] for n in res.names]))
+    copy = bs.Result(res.t, table)
+    assert copy.names == res.names and all(np.array_equal(copy[n], res[n]) for n in res.names)
+    assert copy["spring.f"] == pytest.approx(K * copy["body.s"], rel=1e-12)
+    copy.add_channel("stretch", copy["body.s"], "m")
+    assert "stretch" in copy and copy.names[-1] == "stretch" and len(copy) == len(res) + 1
+    with pytest.raises(ValueError, match="names for"):
+        bs.result.SeriesTable(["a"], np.zeros((2, 3)))
