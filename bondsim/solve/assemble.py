@@ -160,7 +160,7 @@ def _native_table(run: Any, track: Track, native: Any) -> tuple[np.ndarray, list
     names, modes = list(native.output_names), run.model.mode_names
     t_all = np.concatenate([ts for ts, _, _ in track.pieces])
     y_all = np.concatenate([ys for _, ys, _ in track.pieces])
-    z_all = np.concatenate([np.broadcast_to(z, (len(ts), len(z))) for ts, _, z in track.pieces])
+    z_all = np.repeat([z for _, _, z in track.pieces], [len(ts) for ts, _, _ in track.pieces], axis=0)
     rows = np.empty((len(t_all), len(names) + len(modes)))
     if not native_cvode.values_rows(native, t_all, y_all, run.p, z_all, rows):
         _values_one_by_one(native, t_all, y_all, run.p, z_all, rows)
