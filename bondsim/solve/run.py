@@ -32,7 +32,6 @@ from .initial import (
 from .options import RunOptions, mapping, parse
 from .segment import BoundFunctions, Segment, SegmentFailed, SegmentTask, add_stats, empty_segment
 
-
 #: distinct consistent starts remembered per model (0: none): a study that changes only the
 #: solver's options (tolerances, solver, output times, end time) or repeats a run starts from
 #: the one it computed before
@@ -116,10 +115,11 @@ class Run:
 
     def start_key(self, t: float, y: np.ndarray, given: set[str], mode_overrides: dict) -> tuple | None:
         """What the consistent start is a function of: the start time, the parameter vector, the
-        start vector, which states were given and the modes set; None where it depends on more
-        (Input signals of the run, a static equilibrium integrated with the run's solver options)
-        or the memo is off (MAX_STARTS = 0)."""
-        if MAX_STARTS <= 0 or self.input_table or self.options.equilibrium:
+        start vector, which states were given and the modes set; None where it may depend on more
+        (Python functions the model calls: Input signals, user callables, whose results may change
+        between runs; a static equilibrium, integrated with the run's solver options) or the memo
+        is off (MAX_STARTS = 0)."""
+        if MAX_STARTS <= 0 or self.model.code.functions or self.input_table or self.options.equilibrium:
             return None
         modes = tuple(sorted((name, float(value)) for name, value in mode_overrides.items()))
         return t, self.p.tobytes(), y.tobytes(), frozenset(given), modes

@@ -195,3 +195,20 @@ def test_a_result_made_from_the_table_reads_its_rows_by_name(damped):
     assert "stretch" in copy and copy.names[-1] == "stretch" and len(copy) == len(res) + 1
     with pytest.raises(ValueError, match="names for"):
         bs.result.SeriesTable(["a"], np.zeros((2, 3)))
+
+
+def test_a_model_that_calls_python_solves_its_start_in_every_run():
+    """An Input signal (or any Python function the model calls) may answer differently from one run
+    to the next, so such a model's start is never remembered; the load still takes effect (s = F t²/2m)."""
+    from bondsim.components import Force, Mass
+
+    from bondsim.solve import run as solve_run
+
+    system = bs.System("pushed")
+    mass, force = system.add(Mass("m", m=2.0)), system.add(Force("f", F=bs.Input("load", "N")))
+    system.connect(mass.flange, force.flange)
+    model = system.compile()
+    for load in (None, 4.0):
+        res = model.simulate(1.0, inputs={} if load is None else {"load": load}, rtol=1e-10, atol=1e-12)
+        assert res["m.s"][-1] == pytest.approx(0.0 if load is None else load / (2 * 2.0), abs=1e-12, rel=1e-8)
+    assert model not in solve_run._starts
