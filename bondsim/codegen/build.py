@@ -37,9 +37,11 @@ const int *bondsim_jacobian_rowind(void);
 """
 _ffi: Any = None
 
-#: Above this many lines of C the optimiser is switched off: gcc -O1 needs 19 s for the 41000
-#: lines of a 1000-mass chain, -O0 1.6 s, and a model that large spends its time in linear algebra.
-OPTIMISE_LINES = 10000
+#: Above this many lines in a translation unit the optimiser is switched off: gcc -O1 grows
+#: faster than linearly with the size of one straight-line function (register allocation,
+#: combiner): 0.4 s for the 720-line rhs of a 100-mass chain, 1.6 s for 2100 lines, 10 s for
+#: the 7000 of a 1000-mass chain (-O0: 0.6 s), and a model that large spends its time in linear algebra.
+OPTIMISE_LINES = 6000
 
 
 def ffi() -> Any:

@@ -95,6 +95,18 @@ def static_function(cname: str, body: object, static: dict, callbacks: list) -> 
     return text
 
 
+def indexed_names(plan: Plan) -> dict:
+    """The plan's names with every solver-vector entry read in place (``y[3]``, ``p[0]``,
+    ``yp[1]``): no local copy of each entry at the top of every function, which made a
+    third of a large model's C and of its compile time."""
+    names = dict(plan.names)
+    lay = plan.layout
+    for vec, group in (("y", lay.y), ("p", lay.params), ("z", lay.modes)):
+        names.update({s: f"{vec}[{k}]" for k, s in enumerate(group)})
+    names.update({sympy.Symbol(f"yp{k}"): f"yp[{k}]" for k in range(plan.n_states)})
+    return names
+
+
 def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
@@ -102,7 +114,6 @@ def _c_string(text: str) -> str:
 def _function(spec: FunctionSpec, printer: CPrinter) -> list[str]:
     args = ", ".join(f"const double *{vec}" for vec, _, _ in spec.inputs)
     lines = [f"void {spec.name}(double t, {args}, double *out)", "{"]
-    lines += [f"    const double {prefix}{k} = {vec}[{k}];" for vec, prefix, n in spec.inputs for k in range(n)]
     lines += [f"    const double {target.name} = {printer.text(expr)};" for target, expr in spec.body]
     lines += [f"    out[{k}] = {printer.text(value)};" for k, value in enumerate(spec.results)]
     return lines + ["}", ""]
@@ -137,7 +148,7 @@ def c_source(plan: Plan) -> list[Unit]:
     per event, is not hot)."""
     static: dict = {}
     callbacks: list = []
-    printer = CPrinter(plan.names, static, callbacks)
+    printer = CPrinter(indexed_names(plan), static, callbacks)
     functions = ["\n".join(_function(spec, printer)) for spec in plan.functions()]
     pattern = plan.pattern()
     data = [

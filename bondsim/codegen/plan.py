@@ -268,6 +268,12 @@ class Plan:
         keep = None if targets is None else self.needed(targets)
         return [st for a in self.assigns if keep is None or a.var in keep for st in self.statements[a.var]]
 
+    def _gradient_body(self, jac: list) -> list[Statement]:
+        """Statements of the sequence that the gradient steps and the Jacobian values ``jac`` read."""
+        defined = {target for target, _ in self.grad_steps}
+        reads = {s for _, e in self.grad_steps for s in e.free_symbols} | {s for e in jac for s in e.free_symbols}
+        return self.body(reads - defined)
+
     def pattern(self) -> Pattern:
         """The Jacobian's pattern in compressed-column form, every diagonal entry
         included (the solver's iteration matrix is I − γJ)."""
@@ -305,7 +311,8 @@ class Plan:
         else:
             first = FunctionSpec("rhs", self._inputs(), body, f)
         jac = [sympy.sympify(self.rows[i].get(k, 0)) for i, k in self.pattern().entries]
-        jacobian = FunctionSpec("jacobian", self._inputs(), body + self.grad_steps, jac)
+        # only the part of the sequence the gradients read (none for a model linear in y)
+        jacobian = FunctionSpec("jacobian", self._inputs(), self._gradient_body(jac) + self.grad_steps, jac)
         guarded = [g if a is None else sympy.Piecewise((g, sympy.Ne(a, 0)), (1.0, True)) for g, a in self.indicators]
         indicators = FunctionSpec("indicators", self._inputs(), self.body(guarded), guarded)
         temps, values = cse([sympy.sympify(e) for e in self.outputs.values()], "o")
