@@ -337,15 +337,41 @@ def _require_dimensionless(d: Dimension | _Wild, expr: object) -> None:
         raise DimensionMismatch(d, ONE, f"argument of {expr}")
 
 
-def symbol_dimensions(flat: Any) -> dict:
-    """Dimensions of a flat model's variables (and their derivatives), parameters, modes and t."""
-    from .symbols import der, t
+class SymbolDimensions(dict):
+    """{symbol: Dimension} of a model; der(x) of a variable x is entered on its first lookup
+    (x's dimension per second): building der(x) for every variable up front cost more than
+    checking the equations of a large model."""
 
-    per_second = parse_unit("1/s")
-    dims: dict = {t: parse_unit("s")}
+    def __init__(self, variables: Iterable[sympy.Symbol]) -> None:
+        super().__init__()
+        self.variables = set(variables)
+
+    def _derivative(self, key: object) -> Dimension | None:
+        from .symbols import der
+
+        if isinstance(key, der) and key.args[0] in self.variables:
+            return dict.__getitem__(self, key.args[0]) * parse_unit("1/s")
+        return None
+
+    def __contains__(self, key: object) -> bool:
+        return dict.__contains__(self, key) or self._derivative(key) is not None
+
+    def __missing__(self, key: object) -> Dimension:
+        d = self._derivative(key)
+        if d is None:
+            raise KeyError(key)
+        self[key] = d
+        return d
+
+
+def symbol_dimensions(flat: Any) -> SymbolDimensions:
+    """Dimensions of a flat model's variables (and their derivatives), parameters, modes and t."""
+    from .symbols import t
+
+    dims = SymbolDimensions(v.symbol for v in flat.variables.values())
+    dims[t] = parse_unit("s")
     for v in flat.variables.values():
         dims[v.symbol] = parse_unit(v.unit)
-        dims[der(v.symbol)] = dims[v.symbol] * per_second
     for p in flat.parameters.values():
         dims[p.symbol] = parse_unit(p.unit)
     for m in flat.modes.values():
@@ -386,12 +412,11 @@ def _check_per_mode(eq: Any, dims: Mapping, modes: Mapping) -> bool:
     combinations = list(itertools.product(*(modes[m] for m in used)))
     if not used or len(combinations) > MAX_MODE_COMBINATIONS:
         return False
-    base = dict(dims)
     for values in combinations:
         case = {m: sympy.Integer(int(v)) if v == int(v) else sympy.Float(v) for m, v in zip(used, values, strict=True)}
         overlay = {w: WILD if w.xreplace(case) == 0 else ONE for w in weights}
         try:
-            _sides_agree(eq, collections.ChainMap(overlay, base))
+            _sides_agree(eq, collections.ChainMap(overlay, dims))  # type: ignore[arg-type]  # (only read)
         except DimensionMismatch as exc:
             modes_text = ", ".join(f"{m} = {v}" for m, v in case.items())
             raise DimensionMismatch(exc.left, exc.right, f"{exc.where}, with {modes_text}") from None
