@@ -18,7 +18,7 @@ import networkx as nx
 import sympy
 
 from .component import Component, Equation, Event, Mode, Port, as_equation
-from .symbols import ParamInfo, VarInfo
+from .symbols import ParamInfo, VarInfo, renamed
 
 
 @dataclass
@@ -92,17 +92,17 @@ class _Flattener:
     def collect(self, comp: Component, mapping: dict[sympy.Symbol, sympy.Symbol]) -> None:
         """comp's equations, initial equations, events and connections in flat symbols."""
         origin = comp.path or self.root.name
+        memo: dict = {}
         if self.with_equations:
             for item in comp.equations():
-                self.equations.append(_renamed(as_equation(item, origin), mapping))
+                self.equations.append(_renamed(as_equation(item, origin), mapping, memo))
             for item in comp.initial_equations():
-                self.initial.append(_renamed(as_equation(item, origin), mapping))
+                self.initial.append(_renamed(as_equation(item, origin), mapping, memo))
         for ev in comp.events():
-            active = None if ev.active is None else ev.active.xreplace(mapping)
+            active = None if ev.active is None else renamed(ev.active, mapping.get, memo)
             affect = _bind_affect(ev.affect, mapping)
-            self.events.append(
-                Event(ev.name, ev.indicator.xreplace(mapping), ev.direction, affect, active, origin, ev.at_start)
-            )
+            indicator = renamed(ev.indicator, mapping.get, memo)
+            self.events.append(Event(ev.name, indicator, ev.direction, affect, active, origin, ev.at_start))
         for conn in comp.connections:
             nodes = [(p.path, "inside" if p.owner is comp else "outside") for p in conn]
             self.graph.add_edges_from(zip(nodes, nodes[1:], strict=False))
@@ -156,10 +156,10 @@ def declarations(root: Component) -> FlatModel:
     return FlatModel(root.name, f.variables, f.parameters, f.modes, [], [], f.events, f.components)
 
 
-def _renamed(eq: Equation, mapping: dict[sympy.Symbol, sympy.Symbol]) -> Equation:
+def _renamed(eq: Equation, mapping: dict[sympy.Symbol, sympy.Symbol], memo: dict) -> Equation:
     """``eq`` in flat symbols (a copy; the sides were checked when ``eq`` was made)."""
     out = copy.copy(eq)
-    out.lhs, out.rhs = eq.lhs.xreplace(mapping), eq.rhs.xreplace(mapping)
+    out.lhs, out.rhs = renamed(eq.lhs, mapping.get, memo), renamed(eq.rhs, mapping.get, memo)
     return out
 
 

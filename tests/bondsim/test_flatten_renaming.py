@@ -1,0 +1,60 @@
+"""The flattener's renaming of local symbols (bondsim.symbols.renamed) against sympy's
+own ``xreplace``: the same expressions, argument for argument, on the shipped struts
+(stick-slip friction, end-stops, orifices, real-gas and reference equations of state)."""
+
+from __future__ import annotations
+
+import pytest
+import sympy
+from bondsim.models import load_strut
+
+import bondsim as bs
+from bondsim.component import as_equation
+from bondsim.flatten import flatten
+from bondsim.symbols import der, renamed, t
+
+
+def _local_to_flat(flat) -> dict:
+    """Every component's local symbol → its flat symbol."""
+    out = {}
+    for path, comp in flat.components.items():
+        for table, flat_table in ((comp.variables, flat.variables), (comp.parameters, flat.parameters)):
+            for local, info in table.items():
+                out[info.symbol] = flat_table[f"{path}.{local}" if path else local].symbol
+        for local, mode in comp.modes.items():
+            out[mode.symbol] = flat.modes[f"{path}.{local}" if path else local].symbol
+    return out
+
+
+@pytest.mark.parametrize(("name", "eos"), [("naval_two_stage", "pr"), ("seed_two_stage", "span")])
+def test_flat_equations_are_the_components_equations_xreplaced(name, eos):
+    system = bs.System("rig")
+    system.add(load_strut(name, eos=eos))
+    flat = flatten(system)
+    mapping = _local_to_flat(flat)
+    checked = 0
+    for path, comp in flat.components.items():
+        mine = [eq for eq in flat.equations if eq.origin == (path or "rig")]
+        reference = [as_equation(item) for item in comp.equations()]
+        assert len(mine) == len(reference)
+        for got, ref in zip(mine, reference, strict=True):
+            for side, ref_side in ((got.lhs, ref.lhs), (got.rhs, ref.rhs)):
+                assert sympy.srepr(side) == sympy.srepr(ref_side.xreplace(mapping))
+                checked += 1
+    assert checked > 100
+
+
+def test_renaming_reorders_sums_and_products_as_sympy_does():
+    a, b = sympy.Dummy("z", real=True), sympy.Dummy("y", real=True)
+    x, y = sympy.Symbol("a.x", real=True), sympy.Symbol("b.y", real=True)  # the order of the names flips
+    expr = 3 * a * b**2 - 2 * der(a) + sympy.exp(b) / a + t
+    flat = {a: x, b: y}
+    dx = sympy.Symbol("der(a.x)", real=True)
+
+    def replace(e):
+        return dx if isinstance(e, der) else flat.get(e)
+
+    got = renamed(expr, replace)
+    want = expr.xreplace({der(a): dx}).xreplace(flat)
+    assert sympy.srepr(got) == sympy.srepr(want)
+    assert got.args == want.args
