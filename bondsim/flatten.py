@@ -18,7 +18,8 @@ import networkx as nx
 import sympy
 
 from .component import Component, Equation, Event, Mode, Port, as_equation
-from .symbols import ParamInfo, VarInfo, renamed
+from .expressions import renamed
+from .symbols import ParamInfo, VarInfo
 
 
 @dataclass

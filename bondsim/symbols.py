@@ -3,9 +3,7 @@ that variables and parameters carry (unit, default, bounds, description)."""
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import sympy
@@ -88,45 +86,3 @@ class ParamInfo:
         if self.max is not None and value > self.max:
             raise ParameterError(f"parameter {where} = {value} [{self.unit}] must be <= {self.max}")
         return value
-
-
-#: The order sympy's Add and Mul sort their arguments in.
-CANONICAL_ORDER = functools.cmp_to_key(sympy.Basic.compare)
-
-Replacement = Callable[[sympy.Basic], "sympy.Basic | None"]
-
-
-def renamed(expr: sympy.Basic, replacement: Replacement, memo: dict | None = None) -> sympy.Basic:
-    """``expr`` with every subtree for which ``replacement`` gives a value replaced by it.
-
-    For a *renaming*: distinct subtrees (symbols, ``der(x)``) become distinct symbols, so
-    no term can merge with another and no factor cancel.  A sum or product then needs
-    only its arguments put back in sympy's canonical order (number first, then sorted as
-    ``Add``/``Mul`` sort them); it is built without sympy's flattening, about half the
-    cost of ``xreplace``.  Any other node is rebuilt by its constructor.  ``memo``
-    (subtree → result) may be shared between the expressions of one renaming.
-    """
-    memo = {} if memo is None else memo
-
-    def walk(e: sympy.Basic) -> sympy.Basic:
-        out = memo.get(e)
-        if out is not None:
-            return out
-        out = replacement(e)
-        if out is None:
-            out = _rebuilt(e, [walk(a) for a in e.args]) if e.args else e
-        memo[e] = out
-        return out
-
-    return walk(expr)
-
-
-def _rebuilt(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:
-    if all(a is b for a, b in zip(args, e.args, strict=True)):
-        return e
-    kind = type(e)
-    if kind is sympy.Add or kind is sympy.Mul:
-        first = 1 if args[0].is_Number else 0
-        args[first:] = sorted(args[first:], key=CANONICAL_ORDER)
-        return kind._from_args(args)
-    return e.func(*args)

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import sympy
 
 from ..errors import StructureError
+from ..expressions import renamed
 from ..symbols import der
 from .state import der_symbol
 
@@ -34,10 +35,13 @@ def _replacer(
             seen.setdefault(x, dx)
         return dx
 
+    def replacement(e: sympy.Basic) -> sympy.Basic | None:
+        return symbol_for(e) if isinstance(e, der) else None
+
+    memo: dict = {}  # (shared by every expression: one subtree is rewritten once)
+
     def rewrite(expr: sympy.Expr) -> sympy.Expr:
-        if not expr.has(der):
-            return expr
-        return expr.replace(lambda e: isinstance(e, der), symbol_for)
+        return renamed(expr, replacement, memo)  # (each der(x) becomes its own symbol: a renaming)
 
     return rewrite
 

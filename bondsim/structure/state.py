@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, overload
 
 import sympy
 
+from ..expressions import difference
 from .relations import Relation
 
 if TYPE_CHECKING:
@@ -153,7 +154,7 @@ class SystemStructure:
         """The starting record: the flat equations as residuals, the flat variables as unknowns."""
         return cls(
             flat,
-            [_residual(eq.lhs, eq.rhs) for eq in flat.equations],
+            [difference(eq.lhs, eq.rhs) for eq in flat.equations],
             [eq.origin for eq in flat.equations],
             Descriptions.of_flat(flat),
             [v.symbol for v in flat.variables.values()],
@@ -190,15 +191,6 @@ class SystemStructure:
     def differentiated(self) -> list[int]:
         """Original equations that index reduction differentiated."""
         return [i for i in range(self.n_original) if self.eq_der[i] is not None]
-
-
-def _residual(lhs: sympy.Expr, rhs: sympy.Expr) -> sympy.Expr:
-    """``lhs - rhs``, without sympy's flattening where a side is zero (the result is the same)."""
-    if rhs is sympy.S.Zero:
-        return lhs
-    if lhs is sympy.S.Zero:
-        return -rhs
-    return lhs - rhs
 
 
 @dataclass

@@ -1,6 +1,7 @@
-"""The flattener's renaming of local symbols (bondsim.symbols.renamed) against sympy's
-own ``xreplace``: the same expressions, argument for argument, on the shipped struts
-(stick-slip friction, end-stops, orifices, real-gas and reference equations of state)."""
+"""bondsim.expressions against sympy's own construction: the flattener's renaming of local
+symbols against ``xreplace``, the residuals against ``lhs - rhs`` — the same expressions,
+argument for argument, on the shipped struts (stick-slip friction, end-stops, orifices,
+real-gas and reference equations of state) and on sums whose terms merge."""
 
 from __future__ import annotations
 
@@ -10,8 +11,9 @@ from bondsim.models import load_strut
 
 import bondsim as bs
 from bondsim.component import as_equation
+from bondsim.expressions import difference, renamed
 from bondsim.flatten import flatten
-from bondsim.symbols import der, renamed, t
+from bondsim.symbols import der, t
 
 
 def _local_to_flat(flat) -> dict:
@@ -58,3 +60,28 @@ def test_renaming_reorders_sums_and_products_as_sympy_does():
     want = expr.xreplace({der(a): dx}).xreplace(flat)
     assert sympy.srepr(got) == sympy.srepr(want)
     assert got.args == want.args
+
+
+@pytest.mark.parametrize(("name", "eos"), [("naval_two_stage", "pr"), ("seed_two_stage", "span")])
+def test_residuals_are_sympys_differences(name, eos):
+    system = bs.System("rig")
+    system.add(load_strut(name, eos=eos))
+    for eq in flatten(system).equations:
+        assert sympy.srepr(difference(eq.lhs, eq.rhs)) == sympy.srepr(eq.lhs - eq.rhs)
+
+
+def test_difference_of_sides_whose_terms_merge_or_cancel():
+    x, y, k = sympy.symbols("x y k", real=True)
+    cases = [
+        (x, x),
+        (2 * x + y, x),
+        (x + 3, y + 1),
+        (k * x * y, -k * x * y + 1),
+        (sympy.Rational(1, 2) * x, 0.5 * x),
+        (x - y, -y),
+        (sympy.Integer(0), x + y),
+        (x * y + sympy.exp(x), 2.5 - sympy.exp(x)),
+        (-x, sympy.oo),
+    ]
+    for lhs, rhs in cases:
+        assert sympy.srepr(difference(lhs, rhs)) == sympy.srepr(lhs - rhs), (lhs, rhs)

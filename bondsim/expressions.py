@@ -1,0 +1,101 @@
+"""Canonical sympy expressions built without sympy's flattening, where it provably changes nothing.
+
+sympy builds every sum and product through ``flatten``: it collects like terms and
+factors, then sorts the arguments.  The passes of a large model build tens of thousands
+of expressions whose terms cannot merge — a renamed equation, the residual of an
+equation whose sides share no term — and there flattening only costs time.  These
+functions give exactly the expression sympy would build (the same arguments in the same
+order), and take sympy's own path whenever terms could merge.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+
+import sympy
+
+#: The order sympy's Add and Mul sort their arguments in.
+CANONICAL_ORDER = functools.cmp_to_key(sympy.Basic.compare)
+
+Replacement = Callable[[sympy.Basic], "sympy.Basic | None"]
+
+
+def renamed(expr: sympy.Basic, replacement: Replacement, memo: dict | None = None) -> sympy.Basic:
+    """``expr`` with every subtree for which ``replacement`` gives a value replaced by it.
+
+    For a *renaming*: distinct subtrees (symbols, ``der(x)``) become distinct symbols, so
+    no term can merge with another and no factor cancel.  A sum or product then needs
+    only its arguments put back in sympy's canonical order (number first, then sorted as
+    ``Add``/``Mul`` sort them); it is built without sympy's flattening, about half the
+    cost of ``xreplace``.  Any other node is rebuilt by its constructor.  ``memo``
+    (subtree → result) may be shared between the expressions of one renaming.
+    """
+    memo = {} if memo is None else memo
+
+    def walk(e: sympy.Basic) -> sympy.Basic:
+        out = memo.get(e)
+        if out is not None:
+            return out
+        out = replacement(e)
+        if out is None:
+            out = _rebuilt(e, [walk(a) for a in e.args]) if e.args else e
+        memo[e] = out
+        return out
+
+    return walk(expr)
+
+
+def _rebuilt(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:
+    if all(a is b for a, b in zip(args, e.args, strict=True)):
+        return e
+    kind = type(e)
+    if kind is sympy.Add or kind is sympy.Mul:
+        first = 1 if args[0].is_Number else 0
+        args[first:] = sorted(args[first:], key=CANONICAL_ORDER)
+        return kind._from_args(args)
+    return e.func(*args)
+
+
+def negated(term: sympy.Expr) -> sympy.Expr:
+    """``-term`` for a term that is not a sum (a number, symbol, product, power, function)."""
+    if term.is_Number:
+        return -term
+    if type(term) is sympy.Mul and term.args[0].is_Number:
+        coeff, rest = -term.args[0], term.args[1:]
+        if coeff == 1:
+            return rest[0] if len(rest) == 1 else sympy.Mul._from_args(rest)
+        return sympy.Mul._from_args((coeff, *rest))
+    if not term.is_commutative or term.is_Add:
+        return -term
+    factors = term.args if type(term) is sympy.Mul else (term,)
+    return sympy.Mul._from_args((sympy.S.NegativeOne, *factors))
+
+
+def _terms(expr: sympy.Expr) -> tuple:
+    return expr.args if type(expr) is sympy.Add else (expr,)
+
+
+def _rest(term: sympy.Expr) -> tuple:
+    """What a term is a multiple of (its factors without the number), as sympy's Add collects terms."""
+    if type(term) is sympy.Mul:
+        return term.args[1:] if term.args[0].is_Number else term.args
+    return () if term.is_Number else (term,)
+
+
+def difference(lhs: sympy.Expr, rhs: sympy.Expr) -> sympy.Expr:
+    """``lhs - rhs`` as sympy gives it; built directly from the terms when no term of one
+    side is a multiple of a term of the other (and at most one side has a number)."""
+    if rhs is sympy.S.Zero:
+        return lhs
+    if lhs is sympy.S.Zero:
+        return -rhs
+    terms = [*_terms(lhs), *(negated(t) for t in _terms(rhs))]
+    numbers = [t for t in terms if t.is_Number]
+    keys = {_rest(t) for t in terms if not t.is_Number}
+    plain = all(t.is_commutative and type(t) is not sympy.Order for t in terms)
+    exact = all(n.is_finite and n != 0 for n in numbers)
+    if len(keys) + len(numbers) != len(terms) or len(numbers) > 1 or not (plain and exact):
+        return lhs - rhs
+    ordered = numbers + sorted((t for t in terms if not t.is_Number), key=CANONICAL_ORDER)
+    return ordered[0] if len(ordered) == 1 else sympy.Add._from_args(ordered)
