@@ -51,10 +51,16 @@ def _rebuilt(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:
         return e
     kind = type(e)
     if kind is sympy.Add or kind is sympy.Mul:
-        first = 1 if args[0].is_Number else 0
-        args[first:] = sorted(args[first:], key=CANONICAL_ORDER)
-        return kind._from_args(args)
+        return reordered(kind, args)
     return e.func(*args)
+
+
+def reordered(kind: type[sympy.Add] | type[sympy.Mul], args: list[sympy.Basic]) -> sympy.Basic:
+    """The sum or product of ``args`` — the renamed arguments of one, none of which can
+    merge with another — with its arguments in sympy's canonical order."""
+    first = 1 if args[0].is_Number else 0
+    args[first:] = sorted(args[first:], key=CANONICAL_ORDER)
+    return kind._from_args(args)
 
 
 def negated(term: sympy.Expr) -> sympy.Expr:
@@ -83,6 +89,28 @@ def _rest(term: sympy.Expr) -> tuple:
     return () if term.is_Number else (term,)
 
 
+def _direct_sum(terms: list[sympy.Expr]) -> sympy.Expr | None:
+    """The sum of ``terms`` (none a sum) when no two can merge, else None."""
+    numbers = [t for t in terms if t.is_Number]
+    keys = {_rest(t) for t in terms if not t.is_Number}
+    plain = all(t.is_commutative and type(t) is not sympy.Order for t in terms)
+    exact = all(n.is_finite and n != 0 for n in numbers)
+    if len(keys) + len(numbers) != len(terms) or len(numbers) > 1 or not (plain and exact):
+        return None
+    ordered = numbers + sorted((t for t in terms if not t.is_Number), key=CANONICAL_ORDER)
+    return ordered[0] if len(ordered) == 1 else sympy.Add._from_args(ordered)
+
+
+def total(*terms: sympy.Expr) -> sympy.Expr:
+    """The sum of ``terms`` as sympy gives it; built directly when no term is a multiple
+    of another (and at most one is a number)."""
+    parts = [a for t in terms for a in _terms(t) if a is not sympy.S.Zero]
+    if not parts:
+        return sympy.S.Zero
+    direct = _direct_sum(parts)
+    return sympy.Add(*terms) if direct is None else direct
+
+
 def difference(lhs: sympy.Expr, rhs: sympy.Expr) -> sympy.Expr:
     """``lhs - rhs`` as sympy gives it; built directly from the terms when no term of one
     side is a multiple of a term of the other (and at most one side has a number)."""
@@ -90,12 +118,33 @@ def difference(lhs: sympy.Expr, rhs: sympy.Expr) -> sympy.Expr:
         return lhs
     if lhs is sympy.S.Zero:
         return -rhs
-    terms = [*_terms(lhs), *(negated(t) for t in _terms(rhs))]
-    numbers = [t for t in terms if t.is_Number]
-    keys = {_rest(t) for t in terms if not t.is_Number}
-    plain = all(t.is_commutative and type(t) is not sympy.Order for t in terms)
-    exact = all(n.is_finite and n != 0 for n in numbers)
-    if len(keys) + len(numbers) != len(terms) or len(numbers) > 1 or not (plain and exact):
-        return lhs - rhs
-    ordered = numbers + sorted((t for t in terms if not t.is_Number), key=CANONICAL_ORDER)
-    return ordered[0] if len(ordered) == 1 else sympy.Add._from_args(ordered)
+    direct = _direct_sum([*_terms(lhs), *(negated(t) for t in _terms(rhs))])
+    return lhs - rhs if direct is None else direct
+
+
+def _base(factor: sympy.Expr) -> sympy.Expr | None:
+    """What sympy's Mul collects the factor under (None: a factor it may combine otherwise)."""
+    if factor.is_Pow or isinstance(factor, sympy.exp):
+        base = factor.as_base_exp()[0]
+        return None if base.is_Number or base is sympy.E else base
+    return factor if factor.is_Symbol or factor.is_Add or isinstance(factor, sympy.Function) else None
+
+
+def product(*factors: sympy.Expr) -> sympy.Expr:
+    """The product of ``factors`` as sympy gives it; built directly from the factors when
+    no two share a base, at most one is a (finite, nonzero) number and no number would
+    distribute over a sum."""
+    parts = [a for f in factors for a in (f.args if type(f) is sympy.Mul else (f,))]
+    numbers = [a for a in parts if a.is_Number]
+    rest = [a for a in parts if not a.is_Number]
+    bases = [_base(a) for a in rest]
+    simple = len(numbers) <= 1 and all(n.is_finite and n != 0 and n != 1 for n in numbers)
+    if not simple or None in bases or len(set(bases)) != len(bases) or not all(a.is_commutative for a in rest):
+        return sympy.Mul(*factors)
+    if not rest:
+        return numbers[0] if numbers else sympy.S.One
+    if len(rest) == 1 and not numbers:
+        return rest[0]
+    if numbers and len(rest) == 1 and rest[0].is_Add:
+        return sympy.Mul(*factors)  # (a number times a sum distributes)
+    return reordered(sympy.Mul, numbers + rest)

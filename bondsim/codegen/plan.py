@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from ..expressions import product, reordered, total
 from ..structure import Assign, ReducedModel, TornBlock
 from ..symbols import t
 
@@ -121,11 +122,7 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
             return done
         if not e.args:
             return e
-        args = [rebuild(a) for a in e.args]
-        if any(a is not b for a, b in zip(args, e.args, strict=True)):
-            new = e.func(*args, evaluate=False) if isinstance(e, sympy.Piecewise) else e.func(*args)
-        else:
-            new = e
+        new = _with_args(e, [rebuild(a) for a in e.args])
         if counts.get(e, 0) > 1 and _extractable(e):
             sym = sympy.Symbol(f"{prefix}{len(statements)}")
             statements.append((sym, new))
@@ -135,6 +132,16 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
 
     reduced = [rebuild(e) for e in exprs]
     return statements, reduced
+
+
+def _with_args(e: sympy.Basic, args: list) -> sympy.Basic:
+    """``e`` with some subtrees replaced by temporaries (distinct subtrees by distinct
+    symbols: no terms or factors merge, a sum or product is only put in order again)."""
+    if all(a is b for a, b in zip(args, e.args, strict=True)):
+        return e
+    if type(e) is sympy.Add or type(e) is sympy.Mul:
+        return reordered(type(e), args)
+    return e.func(*args, evaluate=False) if isinstance(e, sympy.Piecewise) else e.func(*args)
 
 
 def derivative(expr: sympy.Basic, s: sympy.Symbol) -> sympy.Basic:
@@ -169,15 +176,13 @@ def _rule(e: sympy.Basic, s: sympy.Symbol, d: Callable[[sympy.Basic], sympy.Basi
     if all(x == 0 for x in ds):
         return _ZERO
     if e.is_Add:
-        return sympy.Add(*[x for x in ds if x != 0])
+        return total(*[x for x in ds if x != 0])
     if e.is_Mul:
         args, terms = e.args, []
         for i, x in enumerate(ds):
             if x != 0:
-                terms.append(
-                    sympy.Mul(*args[:i], *args[i + 1 :]) if x == 1 else sympy.Mul(*args[:i], x, *args[i + 1 :])
-                )
-        return sympy.Add(*terms)
+                terms.append(product(*args[:i], *args[i + 1 :]) if x == 1 else product(*args[:i], x, *args[i + 1 :]))
+        return total(*terms)
     base, n = e.args
     if ds[1] == 0:
         return sympy.Mul(n, sympy.Pow(base, n - 1), ds[0])
@@ -195,8 +200,8 @@ def _gradient(expr: sympy.Basic, grad: dict) -> dict:
             if ds == 0:
                 continue
             for k, gk in grad[s].items():
-                terms.setdefault(k, []).append(ds if gk == 1 else sympy.Mul(ds, gk))
-    out = {k: sympy.Add(*ts) for k, ts in terms.items()}
+                terms.setdefault(k, []).append(ds if gk == 1 else product(ds, gk))
+    out = {k: total(*ts) for k, ts in terms.items()}
     return {k: e for k, e in out.items() if e != 0}
 
 

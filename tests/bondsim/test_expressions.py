@@ -5,13 +5,15 @@ real-gas and reference equations of state) and on sums whose terms merge."""
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 import sympy
 from bondsim.models import load_strut
 
 import bondsim as bs
 from bondsim.component import as_equation
-from bondsim.expressions import difference, renamed
+from bondsim.expressions import difference, product, renamed, total
 from bondsim.flatten import flatten
 from bondsim.symbols import der, t
 
@@ -85,3 +87,16 @@ def test_difference_of_sides_whose_terms_merge_or_cancel():
     ]
     for lhs, rhs in cases:
         assert sympy.srepr(difference(lhs, rhs)) == sympy.srepr(lhs - rhs), (lhs, rhs)
+
+
+def test_products_and_sums_as_sympy_builds_them():
+    x, y, z, k = sympy.symbols("x y z k", real=True)
+    pieces = [x, y, 2 * x, -y, x * y, x**2, 1 / x, sympy.exp(x), sympy.exp(y), x + y, 2 * (x + y)]
+    pieces += [sympy.Integer(3), sympy.Rational(1, 2), sympy.Float(2.5), sympy.sqrt(2), sympy.sin(x)]
+    pieces += [k * sympy.sin(x), -x * y * z, sympy.Integer(-1), sympy.Integer(1), sympy.Integer(0), sympy.Abs(x)]
+    for a, b in itertools.product(pieces, repeat=2):
+        assert sympy.srepr(product(a, b)) == sympy.srepr(a * b), (a, b)
+        assert sympy.srepr(total(a, b)) == sympy.srepr(a + b), (a, b)
+    for a, b, c in itertools.product(pieces[:11], repeat=3):
+        assert sympy.srepr(product(a, b, c)) == sympy.srepr(sympy.Mul(a, b, c)), (a, b, c)
+        assert sympy.srepr(total(a, b, c)) == sympy.srepr(sympy.Add(a, b, c)), (a, b, c)
