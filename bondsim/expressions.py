@@ -78,6 +78,14 @@ def negated(term: sympy.Expr) -> sympy.Expr:
     return sympy.Mul._from_args((sympy.S.NegativeOne, *factors))
 
 
+def negative(expr: sympy.Expr) -> sympy.Expr:
+    """``-expr`` as sympy gives it (a sum: each term negated, which merges none)."""
+    if type(expr) is not sympy.Add:
+        return negated(expr)
+    direct = _direct_sum([negated(t) for t in expr.args])
+    return -expr if direct is None else direct
+
+
 def _terms(expr: sympy.Expr) -> tuple:
     return expr.args if type(expr) is sympy.Add else (expr,)
 

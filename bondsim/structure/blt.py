@@ -22,6 +22,7 @@ import numpy as np
 import sympy
 
 from ..errors import StructureError
+from ..expressions import negative, product, total
 from .state import Assign, ModeValues, SequenceItem, TornBlock
 
 if TYPE_CHECKING:
@@ -42,7 +43,7 @@ def _factor_of(term: sympy.Expr, var: sympy.Symbol) -> sympy.Expr | None:
     if isinstance(term, sympy.Mul):
         depend = [a for a in term.args if var in a.free_symbols]
         if depend == [var]:
-            return sympy.Mul(*[a for a in term.args if a is not var])
+            return product(*[a for a in term.args if a is not var])
     return None
 
 
@@ -60,7 +61,7 @@ def _linear_split(expr: sympy.Expr, var: sympy.Symbol) -> tuple[sympy.Expr, symp
                 break
             coeffs.append(c)
         else:
-            return sympy.Add(*coeffs), sympy.Add(*rest)
+            return total(*coeffs), total(*rest)
     return sympy.diff(expr, var), expr.subs(var, 0)
 
 
@@ -70,7 +71,9 @@ def _linear_solution(var: sympy.Symbol, coeff: sympy.Expr, rest: sympy.Expr) -> 
         return None
     if rest.has(sympy.zoo, sympy.nan):
         return None
-    return -rest if coeff is sympy.S.One else -rest / coeff  # (x/1 is x itself)
+    if coeff is sympy.S.One:  # (x/1 is x itself)
+        return negative(rest)
+    return product(negative(rest), sympy.Pow(coeff, -1))
 
 
 def _numerically_singular(jac: sympy.Matrix) -> bool | None:

@@ -13,7 +13,7 @@ from bondsim.models import load_strut
 
 import bondsim as bs
 from bondsim.component import as_equation
-from bondsim.expressions import difference, product, renamed, total
+from bondsim.expressions import difference, negative, product, renamed, total
 from bondsim.flatten import flatten
 from bondsim.symbols import der, t
 
@@ -97,6 +97,7 @@ def test_products_and_sums_as_sympy_builds_them():
     for a, b in itertools.product(pieces, repeat=2):
         assert sympy.srepr(product(a, b)) == sympy.srepr(a * b), (a, b)
         assert sympy.srepr(total(a, b)) == sympy.srepr(a + b), (a, b)
+        assert sympy.srepr(negative(a + b)) == sympy.srepr(-(a + b)), (a, b)
     for a, b, c in itertools.product(pieces[:11], repeat=3):
         assert sympy.srepr(product(a, b, c)) == sympy.srepr(sympy.Mul(a, b, c)), (a, b, c)
         assert sympy.srepr(total(a, b, c)) == sympy.srepr(sympy.Add(a, b, c)), (a, b, c)
