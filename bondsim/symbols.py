@@ -12,6 +12,9 @@ import sympy
 t = sympy.Symbol("t", real=True)
 
 
+_ONE_ARGUMENT = sympy.FiniteSet(1)
+
+
 class der(sympy.Function):
     """Time derivative of a model variable: ``der(x)`` is dx/dt."""
 
@@ -20,6 +23,18 @@ class der(sympy.Function):
     # rewrite Abs(der(x)), sign(der(x)), Max/Min of derivatives as Piecewise, and the
     # event-generating relation on a velocity sign (e.g. v*|v| orifice laws) was lost
     is_real = True
+
+    def __new__(cls, x: object, **options: object) -> der:
+        """der(x) holds x and nothing else: it never evaluates, so sympy's function
+        construction (which builds a FiniteSet of the admissible argument counts for
+        every instance, and whose cache is smaller than a large model's derivatives)
+        is bypassed; ``evaluate`` is accepted and has nothing to do."""
+        options.pop("evaluate", None)
+        if options:
+            raise TypeError(f"der() got unexpected options {sorted(options)}")
+        obj = sympy.Expr.__new__(cls, sympy.sympify(x))
+        obj.nargs = _ONE_ARGUMENT
+        return obj
 
     def _latex(self, printer):
         return r"\dot{" + printer._print(self.args[0]) + "}"
