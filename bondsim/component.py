@@ -9,6 +9,7 @@ connections; a ``System`` is simply the top-level component.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import html
 import keyword
@@ -88,7 +89,11 @@ def _side(value: object, which: str, label: str) -> sympy.Expr:
 def as_equation(item: object, origin: str = "") -> Equation:
     """``item`` (an Equation, a sympy.Eq, or an expression meaning ``expr = 0``) as an Equation with its origin."""
     if isinstance(item, Equation):
-        return item if item.origin else dataclasses.replace(item, origin=origin)
+        if item.origin:
+            return item
+        out = copy.copy(item)  # (not dataclasses.replace: the sides were checked when item was made)
+        out.origin = origin
+        return out
     if isinstance(item, sympy.Equality):
         return Equation(item.lhs, item.rhs, origin=origin)
     if isinstance(item, sympy.Expr):

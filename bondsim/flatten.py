@@ -18,7 +18,7 @@ import networkx as nx
 import sympy
 
 from .component import Component, Equation, Event, Mode, Port, as_equation
-from .expressions import renamed
+from .expressions import renamed, total
 from .symbols import ParamInfo, VarInfo
 
 
@@ -130,9 +130,8 @@ class _Flattener:
         for cset in nx.connected_components(self.graph):
             members = sorted(cset)
             across = [self.port_symbol(pp, "across") for pp, _ in members]
-            through = sum(
-                (self.port_symbol(pp, "through") * (1 if side == "outside" else -1) for pp, side in members),
-                sympy.Integer(0),
+            through = total(
+                *(self.port_symbol(pp, "through") * (1 if side == "outside" else -1) for pp, side in members)
             )
             label = "{" + ", ".join(pp if side == "outside" else f"{pp} (inside)" for pp, side in members) + "}"
             for a in across[1:]:
