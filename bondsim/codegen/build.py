@@ -137,6 +137,9 @@ def compile_library(
             _run([cc, levels[0], "-fPIC", "-shared", "-o", str(so_file), str(files[0]), *extra, "-lm"])
         else:
             jobs = [[cc, lv, "-fPIC", "-c", "-o", f"{c}.o", str(c)] for lv, c in zip(levels, files, strict=True)]
+            # the costliest units first (-O1 costs several times -O0 per line): the last to start is a short one
+            cost = [text.count("\n") * (3 if lv == "-O1" else 1) for lv, text in zip(levels, units, strict=True)]
+            jobs = [jobs[k] for k in sorted(range(len(units)), key=lambda k: -cost[k])]
             with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
                 list(pool.map(_run, jobs))
             _run([cc, "-shared", "-o", str(so_file), *(f"{c}.o" for c in files), *extra, "-lm"])
