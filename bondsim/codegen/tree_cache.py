@@ -119,6 +119,7 @@ class _Fingerprint:
         self.seen: dict[int, int] = {}  # id → visit number, for shared objects and cycles
         self.keep: list[object] = []  # keeps visited objects alive, so ids stay unique
         self.dummies: dict[sympy.Dummy, int] = {}
+        self.dummy_texts: dict[sympy.Dummy, str] = {}
         self.files: set[str] = set()
 
     def digest(self) -> str:
@@ -173,11 +174,19 @@ class _Fingerprint:
         self.keep.append(obj)
         self.compound(obj, depth + 1)
 
+    def value(self, obj: Any, depth: int) -> None:
+        """``add``, with a scalar's text appended here (most attributes are scalars: no call)."""
+        kind = type(obj)
+        if kind in _SCALARS:
+            self.texts.append(f"{kind.__name__}:{obj!r}")
+        else:
+            self.add(obj, depth)
+
     def container(self, obj: list | tuple | dict | set | frozenset, depth: int) -> None:
         self.texts.append(f"{type(obj).__name__} {len(obj)}")
         if isinstance(obj, (list, tuple)):
             for item in obj:
-                self.add(item, depth)
+                self.value(item, depth)
         elif isinstance(obj, dict):
             for k, v in obj.items():
                 self.add(k, depth)
@@ -236,7 +245,7 @@ class _Fingerprint:
         for name, value in sorted((state or {}).items()):
             if name != "timings":  # a System's record of its last compile
                 self.texts.append(name)
-                self.add(value, depth)
+                self.value(value, depth)
         for name in slots:
             if name != "__dict__" and hasattr(obj, name):
                 self.texts.append(name)
@@ -253,8 +262,11 @@ class _Fingerprint:
     def expression(self, expr: sympy.Basic) -> str:
         """An expression's exact text, sympy Dummies by the order they are met."""
         if isinstance(expr, sympy.Dummy):  # (most attributes: a component's own symbols)
-            number = self.dummies.setdefault(expr, len(self.dummies))
-            return f"D{number}{expr.name!r}{expr._assumptions0!r}"
+            text = self.dummy_texts.get(expr)
+            if text is None:
+                number = self.dummies.setdefault(expr, len(self.dummies))
+                text = self.dummy_texts[expr] = f"D{number}{expr.name!r}{expr._assumptions0!r}"
+            return text
         if type(expr) is sympy.Symbol:
             return f"S{expr.name!r}{expr._assumptions0!r}"
         out, stack = [], [expr]
