@@ -337,8 +337,7 @@ def sort_and_tear(s: SystemStructure) -> SystemStructure:
     unknowns = [s.variables[j] for j in s.unknowns]
     local = {j: k for k, j in enumerate(s.unknowns)}
     e2v = {e: local[v] for e, v in s.matching.items()}
-    position = {u: k for k, u in enumerate(unknowns)}
-    inc = [{position[v] for v in e.free_symbols if v in position} for e in s.equations]
+    inc = [{local[j] for j in vs if j in local} for vs in s.incidence]  # (the integer graph: no walk of the equations)
     solver = _BlockSolver(
         s.equations, s.origins, s.descriptions, unknowns, e2v, inc, s.mode_values, {r.mode: r for r in s.relations}
     )

@@ -68,6 +68,8 @@ class _RelationTable:
         return sympy.StrictGreaterThan(self._index[key], sympy.Rational(1, 2))
 
     def replace(self, expr: sympy.Expr, origin: str) -> sympy.Expr:
+        if not expr.has(sympy.Piecewise, *_REWRITE):  # (most equations: one walk)
+            return expr
         expr = _rewrite(expr)
         if not expr.has(sympy.Piecewise):
             return expr
