@@ -58,14 +58,17 @@ class System(Component):
     def _compile(self, check_units: bool, tree_key: str | None, energy: bool):
         from .codegen import reduced_cache, tree_cache
         from .compiled import CompiledModel
-        from .energy import add_energy_audit
         from .flatten import check_units as _check_units
         from .flatten import flatten
         from .structure import reduce
 
         t0 = time.perf_counter()
         flat = flatten(self)
-        audit = add_energy_audit(flat) if energy else None
+        audit = None
+        if energy:  # (bondsim.energy imports the bond-graph package: only for a model that asks for the audit)
+            from .energy import add_energy_audit
+
+            audit = add_energy_audit(flat)
         t1 = time.perf_counter()
         if check_units:
             _check_units(flat)
