@@ -9,11 +9,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy
-from bondsim.components import EndStop, Fixed, Force, GasChamber, KarnoppFriction, Mass, Position
+from bondsim.components import EndStop, Fixed, Force, GasChamber, KarnoppFriction, Mass, Position, Spring
 from bondsim.components.media import SpanNitrogen
 
 import bondsim as bs
 import bondsim.codegen.build as native
+from bondsim.codegen.c import c_source
+from bondsim.codegen.plan import Plan
 from bondsim.solve.native_cvode import cvode_driver
 
 pytestmark = pytest.mark.skipif(native.compiler() is None, reason="no C compiler (or cffi) on this machine")
@@ -82,6 +84,30 @@ def test_native_code_equals_python_code(build):
     states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0)) for _ in range(8)]
     worst = _compare(model, states)
     assert worst <= 1e-11, worst  # rounding only (measured about 1e-14 .. 3e-12)
+
+
+def test_shared_sequence_of_a_large_model_equals_python_code(monkeypatch):
+    """The C of a model above the optimiser's size limit whose rhs needs every assignment
+    computes its sequence once, in a function that rhs and values call (forced here on a
+    small model by a zero limit)."""
+    monkeypatch.setenv("BONDSIM_CACHE", "off")  # (a cached library would not be the shared form)
+    monkeypatch.setattr(native, "OPTIMISE_LINES", 0)
+    sys = bs.System("pushed_chain")
+    prev = sys.add(Fixed("ground")).flange
+    for i in range(3):
+        spring, mass = sys.add(Spring(f"k{i}", k=1e4 * (i + 1))), sys.add(Mass(f"m{i}", m=1.0 + i, g=9.81))
+        sys.connect(prev, spring.flange_a)
+        sys.connect(spring.flange_b, mass.flange)
+        prev = mass.flange
+    sys.connect(prev, sys.add(Force("push", F=800.0 * sympy.sin(3 * bs.t))).flange)
+    model = sys.compile()
+    assert model.code.native is not None
+    units = c_source(Plan(model.reduced, model.layout))
+    assert "bondsim_sequence(t, y, p, z, w);" in units[0].text
+    rng = np.random.default_rng(11)
+    y0 = model.initial_vector({})
+    states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0)) for _ in range(8)]
+    assert _compare(model, states) <= 1e-11
 
 
 def test_native_and_python_simulations_agree():
