@@ -146,10 +146,20 @@ def _c_string(text: str) -> str:
 
 
 def _function(spec: FunctionSpec, printer: CPrinter) -> list[str]:
+    """``spec`` as a C function; a statement whose target is also a result is written
+    straight into its ``out`` slot (later statements read it there): one line, not two."""
     args = ", ".join(f"const double *{vec}" for vec, _, _ in spec.inputs)
     lines = [f"void {spec.name}(double t, {args}, double *out)", "{"]
-    lines += [f"    const double {target.name} = {printer.text(expr)};" for target, expr in spec.body]
-    lines += [f"    out[{k}] = {printer.text(value)};" for k, value in enumerate(spec.results)]
+    targets = {target for target, _ in spec.body}
+    slots: dict = {}
+    for k, value in enumerate(spec.results):
+        if value in targets and value not in slots:
+            slots[value] = k
+    printer.names.update({target: f"out[{k}]" for target, k in slots.items()})
+    for target, expr in spec.body:
+        name = f"out[{slots[target]}]" if target in slots else f"const double {target.name}"
+        lines.append(f"    {name} = {printer.text(expr)};")
+    lines += [f"    out[{k}] = {printer.text(v)};" for k, v in enumerate(spec.results) if slots.get(v) != k]
     return lines + ["}", ""]
 
 
