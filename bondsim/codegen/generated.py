@@ -217,6 +217,7 @@ def _start(
 
     def finish() -> NativeResult:
         try:
+            build.ffi()  # (cffi's declarations parsed while the compiler runs, not after it)
             job.result()
             times.lap("cc")
             digest = None if tmp is not None else cache.sha256(path.read_bytes())
