@@ -235,6 +235,7 @@ class Plan:
         ]
         self.outputs = _outputs(reduced, self.names)
         self._functions: list[FunctionSpec] | None = None
+        self._pattern: Pattern | None = None
 
     def _forward_gradients(self, keep: set) -> tuple[dict, list[Statement]]:
         """Gradients {symbol: {column: symbol}} of the assigned variables in ``keep``
@@ -281,7 +282,12 @@ class Plan:
 
     def pattern(self) -> Pattern:
         """The Jacobian's pattern in compressed-column form, every diagonal entry
-        included (the solver's iteration matrix is I − γJ)."""
+        included (the solver's iteration matrix is I − γJ); computed once."""
+        if self._pattern is None:
+            self._pattern = self._compressed_columns()
+        return self._pattern
+
+    def _compressed_columns(self) -> Pattern:
         n = len(self.layout.y)
         entries = {(i, k) for i, row in enumerate(self.rows) for k in row} | {(i, i) for i in range(n)}
         order = sorted(entries, key=lambda ik: (ik[1], ik[0]))

@@ -12,26 +12,82 @@ that reads back as the same double.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import sympy
-from sympy.printing.precedence import PRECEDENCE
+from sympy.core.function import AppliedUndef, UndefinedFunction
+from sympy.printing.precedence import PRECEDENCE, PRECEDENCE_FUNCTIONS, PRECEDENCE_VALUES
+
+_DEFER = object()  # (a class whose printing is left to sympy's own dispatch)
+_methods: dict[tuple[type, type], Any] = {}
+_precedences: dict[type, Any] = {}
+
+
+def _method_name(printer: type, cls: type) -> Any:
+    """The ``_print_<Class>`` method sympy's ``Printer._print`` picks for instances of ``cls``
+    (the same walk of the class's MRO), or _DEFER where an instance may print itself."""
+    method = getattr(printer, "printmethod", None)
+    if (method and hasattr(cls, method)) or issubclass(cls, type):
+        return _DEFER
+    classes = cls.__mro__
+    for marker in (AppliedUndef, UndefinedFunction):
+        if marker in classes:
+            classes = classes[classes.index(marker) :]
+    if sympy.Function in classes:
+        i = classes.index(sympy.Function)
+        head = classes[0].__name__
+        classes = tuple(c for c in classes[:i] if c.__name__ == head or c.__name__.endswith("Base")) + classes[i:]
+    return next((f"_print_{c.__name__}" for c in classes if hasattr(printer, f"_print_{c.__name__}")), _DEFER)
+
+
+def precedence(item: object) -> int:
+    """sympy's ``precedence(item)``, with what it finds along the class's MRO kept per class."""
+    kind = type(item)
+    rule: Any = _precedences.get(kind)
+    if rule is None:
+        rule = PRECEDENCE["Atom"]
+        if hasattr(kind, "precedence"):
+            rule = _DEFER
+        else:
+            for c in kind.__mro__:
+                if c.__name__ in PRECEDENCE_FUNCTIONS:
+                    rule = PRECEDENCE_FUNCTIONS[c.__name__]
+                    break
+                if c.__name__ in PRECEDENCE_VALUES:
+                    rule = PRECEDENCE_VALUES[c.__name__]
+                    break
+        _precedences[kind] = rule
+    if rule is _DEFER:
+        return item.precedence  # type: ignore[attr-defined]
+    return rule if isinstance(rule, int) else rule(item)
 
 
 class NamedPrinting:
     """Mixin for a sympy code printer (put it first among the bases).
 
     ``names``: printed name of each symbol; a symbol not in it (cse temporaries,
-    gradient symbols) prints as its own name.
+    gradient symbols) prints as its own name.  The dispatch to ``_print_<Class>`` and the
+    precedence of each class are looked up once per class (sympy walks the class's MRO
+    for every node, which was most of the printing time of a large model).
     """
 
     names: dict = {}
 
-    if TYPE_CHECKING:  # provided by the sympy printer this is mixed into
+    def _print(self, expr: sympy.Basic, **kwargs: Any) -> str:
+        key = (type(self), type(expr))
+        name = _methods.get(key)
+        if name is None:
+            name = _methods[key] = _method_name(type(self), type(expr))
+        if name is _DEFER or kwargs:
+            return super()._print(expr, **kwargs)  # type: ignore[misc]
+        return getattr(self, name)(expr)
 
-        def parenthesize(self, item: sympy.Basic, level: int, strict: bool = False) -> str: ...
-
-        def _print(self, expr: sympy.Basic) -> str: ...
+    def parenthesize(self, item: sympy.Basic, level: int, strict: bool = False) -> str:
+        """As sympy's StrPrinter.parenthesize (its precedence, looked up per class)."""
+        prec = precedence(item)
+        if prec < level or (not strict and prec <= level):
+            return f"({self._print(item)})"
+        return self._print(item)
 
     def text(self, expr: sympy.Basic) -> str:
         """The printed expression, printed once per printer (the sequence's
