@@ -173,8 +173,10 @@ static double _cb(int k, int n, const double *a) { return bondsim_cb_python ? bo
 void bondsim_sequence(double t, const double *y, const double *p, const double *z, double *w);
 """
 
-#: Above this many lines the functions are compiled as separate translation units, in parallel.
-SPLIT_LINES = 4000
+#: Above this many lines the functions are compiled as separate translation units, in parallel,
+#: and values (called once per event) without the optimiser: in one unit gcc -O1 spends most of
+#: its time on it (a 100-mass chain: 3400 lines, 2.6 s at -O1 in one unit on a loaded machine).
+SPLIT_LINES = 1500
 
 
 class Unit(NamedTuple):
