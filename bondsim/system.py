@@ -2,9 +2,27 @@
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import time
+from collections.abc import Iterator
 
 from .component import Component
+
+
+@contextlib.contextmanager
+def _without_cycle_collection() -> Iterator[None]:
+    """Python's cyclic garbage collector paused (and restored as it was): a compile builds
+    millions of short-lived expression objects, almost none in reference cycles, and the
+    collector's full passes over them were a quarter of a large model's compile time
+    (N = 1000 chain: 5.2 -> 4.1 s CPU, peak RSS 190 -> 220 MiB)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 class System(Component):
@@ -32,10 +50,11 @@ class System(Component):
         energy = self.energy if energy is None else bool(energy)
         t0 = time.perf_counter()
         options = {"check_units": bool(check_units), "energy": energy}
-        tree_key = tree_cache.tree_key(self, options)
-        hit = tree_cache.load(tree_key, self) if tree_key is not None else None
-        lookup = time.perf_counter() - t0
-        model = self._from_cache(*hit, energy) if hit is not None else self._compile(check_units, tree_key, energy)
+        with _without_cycle_collection():
+            tree_key = tree_cache.tree_key(self, options)
+            hit = tree_cache.load(tree_key, self) if tree_key is not None else None
+            lookup = time.perf_counter() - t0
+            model = self._from_cache(*hit, energy) if hit is not None else self._compile(check_units, tree_key, energy)
         self.timings = {"tree cache": lookup, **self.timings}
         model.timings = dict(self.timings)
         return model
