@@ -18,6 +18,7 @@ import networkx as nx
 import sympy
 
 from .component import Component, Equation, Event, Mode, Port, as_equation
+from .expressions import renamed, total
 from .symbols import ParamInfo, VarInfo
 
 
@@ -92,17 +93,17 @@ class _Flattener:
     def collect(self, comp: Component, mapping: dict[sympy.Symbol, sympy.Symbol]) -> None:
         """comp's equations, initial equations, events and connections in flat symbols."""
         origin = comp.path or self.root.name
+        memo: dict = {}
         if self.with_equations:
             for item in comp.equations():
-                self.equations.append(_renamed(as_equation(item, origin), mapping))
+                self.equations.append(_renamed(as_equation(item, origin), mapping, memo))
             for item in comp.initial_equations():
-                self.initial.append(_renamed(as_equation(item, origin), mapping))
+                self.initial.append(_renamed(as_equation(item, origin), mapping, memo))
         for ev in comp.events():
-            active = None if ev.active is None else ev.active.xreplace(mapping)
+            active = None if ev.active is None else renamed(ev.active, mapping.get, memo)
             affect = _bind_affect(ev.affect, mapping)
-            self.events.append(
-                Event(ev.name, ev.indicator.xreplace(mapping), ev.direction, affect, active, origin, ev.at_start)
-            )
+            indicator = renamed(ev.indicator, mapping.get, memo)
+            self.events.append(Event(ev.name, indicator, ev.direction, affect, active, origin, ev.at_start))
         for conn in comp.connections:
             nodes = [(p.path, "inside" if p.owner is comp else "outside") for p in conn]
             self.graph.add_edges_from(zip(nodes, nodes[1:], strict=False))
@@ -129,9 +130,8 @@ class _Flattener:
         for cset in nx.connected_components(self.graph):
             members = sorted(cset)
             across = [self.port_symbol(pp, "across") for pp, _ in members]
-            through = sum(
-                (self.port_symbol(pp, "through") * (1 if side == "outside" else -1) for pp, side in members),
-                sympy.Integer(0),
+            through = total(
+                *(self.port_symbol(pp, "through") * (1 if side == "outside" else -1) for pp, side in members)
             )
             label = "{" + ", ".join(pp if side == "outside" else f"{pp} (inside)" for pp, side in members) + "}"
             for a in across[1:]:
@@ -156,10 +156,10 @@ def declarations(root: Component) -> FlatModel:
     return FlatModel(root.name, f.variables, f.parameters, f.modes, [], [], f.events, f.components)
 
 
-def _renamed(eq: Equation, mapping: dict[sympy.Symbol, sympy.Symbol]) -> Equation:
+def _renamed(eq: Equation, mapping: dict[sympy.Symbol, sympy.Symbol], memo: dict) -> Equation:
     """``eq`` in flat symbols (a copy; the sides were checked when ``eq`` was made)."""
     out = copy.copy(eq)
-    out.lhs, out.rhs = eq.lhs.xreplace(mapping), eq.rhs.xreplace(mapping)
+    out.lhs, out.rhs = renamed(eq.lhs, mapping.get, memo), renamed(eq.rhs, mapping.get, memo)
     return out
 
 

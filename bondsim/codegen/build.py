@@ -37,9 +37,11 @@ const int *bondsim_jacobian_rowind(void);
 """
 _ffi: Any = None
 
-#: Above this many lines of C the optimiser is switched off: gcc -O1 needs 19 s for the 41000
-#: lines of a 1000-mass chain, -O0 1.6 s, and a model that large spends its time in linear algebra.
-OPTIMISE_LINES = 10000
+#: Above this many lines in a translation unit the optimiser is switched off: gcc -O1 grows
+#: faster than linearly with the size of one straight-line function (register allocation,
+#: combiner): 0.4 s for the 720-line rhs of a 100-mass chain, 1.6 s for 2100 lines, 10 s for
+#: the 7000 of a 1000-mass chain (-O0: 0.6 s), and a model that large spends its time in linear algebra.
+OPTIMISE_LINES = 6000
 
 
 def ffi() -> Any:
@@ -135,6 +137,9 @@ def compile_library(
             _run([cc, levels[0], "-fPIC", "-shared", "-o", str(so_file), str(files[0]), *extra, "-lm"])
         else:
             jobs = [[cc, lv, "-fPIC", "-c", "-o", f"{c}.o", str(c)] for lv, c in zip(levels, files, strict=True)]
+            # the costliest units first (-O1 costs several times -O0 per line): the last to start is a short one
+            cost = [text.count("\n") * (3 if lv == "-O1" else 1) for lv, text in zip(levels, units, strict=True)]
+            jobs = [jobs[k] for k in sorted(range(len(units)), key=lambda k: -cost[k])]
             with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
                 list(pool.map(_run, jobs))
             _run([cc, "-shared", "-o", str(so_file), *(f"{c}.o" for c in files), *extra, "-lm"])

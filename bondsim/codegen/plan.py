@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from ..expressions import product, reordered, total
 from ..structure import Assign, ReducedModel, TornBlock
 from ..symbols import t
 
@@ -121,11 +122,7 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
             return done
         if not e.args:
             return e
-        args = [rebuild(a) for a in e.args]
-        if any(a is not b for a, b in zip(args, e.args, strict=True)):
-            new = e.func(*args, evaluate=False) if isinstance(e, sympy.Piecewise) else e.func(*args)
-        else:
-            new = e
+        new = _with_args(e, [rebuild(a) for a in e.args])
         if counts.get(e, 0) > 1 and _extractable(e):
             sym = sympy.Symbol(f"{prefix}{len(statements)}")
             statements.append((sym, new))
@@ -135,6 +132,16 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
 
     reduced = [rebuild(e) for e in exprs]
     return statements, reduced
+
+
+def _with_args(e: sympy.Basic, args: list) -> sympy.Basic:
+    """``e`` with some subtrees replaced by temporaries (distinct subtrees by distinct
+    symbols: no terms or factors merge, a sum or product is only put in order again)."""
+    if all(a is b for a, b in zip(args, e.args, strict=True)):
+        return e
+    if type(e) is sympy.Add or type(e) is sympy.Mul:
+        return reordered(type(e), args)
+    return e.func(*args, evaluate=False) if isinstance(e, sympy.Piecewise) else e.func(*args)
 
 
 def derivative(expr: sympy.Basic, s: sympy.Symbol) -> sympy.Basic:
@@ -169,15 +176,13 @@ def _rule(e: sympy.Basic, s: sympy.Symbol, d: Callable[[sympy.Basic], sympy.Basi
     if all(x == 0 for x in ds):
         return _ZERO
     if e.is_Add:
-        return sympy.Add(*[x for x in ds if x != 0])
+        return total(*[x for x in ds if x != 0])
     if e.is_Mul:
         args, terms = e.args, []
         for i, x in enumerate(ds):
             if x != 0:
-                terms.append(
-                    sympy.Mul(*args[:i], *args[i + 1 :]) if x == 1 else sympy.Mul(*args[:i], x, *args[i + 1 :])
-                )
-        return sympy.Add(*terms)
+                terms.append(product(*args[:i], *args[i + 1 :]) if x == 1 else product(*args[:i], x, *args[i + 1 :]))
+        return total(*terms)
     base, n = e.args
     if ds[1] == 0:
         return sympy.Mul(n, sympy.Pow(base, n - 1), ds[0])
@@ -195,8 +200,8 @@ def _gradient(expr: sympy.Basic, grad: dict) -> dict:
             if ds == 0:
                 continue
             for k, gk in grad[s].items():
-                terms.setdefault(k, []).append(ds if gk == 1 else sympy.Mul(ds, gk))
-    out = {k: sympy.Add(*ts) for k, ts in terms.items()}
+                terms.setdefault(k, []).append(ds if gk == 1 else product(ds, gk))
+    out = {k: total(*ts) for k, ts in terms.items()}
     return {k: e for k, e in out.items() if e != 0}
 
 
@@ -230,6 +235,7 @@ class Plan:
         ]
         self.outputs = _outputs(reduced, self.names)
         self._functions: list[FunctionSpec] | None = None
+        self._pattern: Pattern | None = None
 
     def _forward_gradients(self, keep: set) -> tuple[dict, list[Statement]]:
         """Gradients {symbol: {column: symbol}} of the assigned variables in ``keep``
@@ -268,9 +274,20 @@ class Plan:
         keep = None if targets is None else self.needed(targets)
         return [st for a in self.assigns if keep is None or a.var in keep for st in self.statements[a.var]]
 
+    def _gradient_body(self, jac: list) -> list[Statement]:
+        """Statements of the sequence that the gradient steps and the Jacobian values ``jac`` read."""
+        defined = {target for target, _ in self.grad_steps}
+        reads = {s for _, e in self.grad_steps for s in e.free_symbols} | {s for e in jac for s in e.free_symbols}
+        return self.body(reads - defined)
+
     def pattern(self) -> Pattern:
         """The Jacobian's pattern in compressed-column form, every diagonal entry
-        included (the solver's iteration matrix is I − γJ)."""
+        included (the solver's iteration matrix is I − γJ); computed once."""
+        if self._pattern is None:
+            self._pattern = self._compressed_columns()
+        return self._pattern
+
+    def _compressed_columns(self) -> Pattern:
         n = len(self.layout.y)
         entries = {(i, k) for i, row in enumerate(self.rows) for k in row} | {(i, i) for i in range(n)}
         order = sorted(entries, key=lambda ik: (ik[1], ik[0]))
@@ -305,7 +322,8 @@ class Plan:
         else:
             first = FunctionSpec("rhs", self._inputs(), body, f)
         jac = [sympy.sympify(self.rows[i].get(k, 0)) for i, k in self.pattern().entries]
-        jacobian = FunctionSpec("jacobian", self._inputs(), body + self.grad_steps, jac)
+        # only the part of the sequence the gradients read (none for a model linear in y)
+        jacobian = FunctionSpec("jacobian", self._inputs(), self._gradient_body(jac) + self.grad_steps, jac)
         guarded = [g if a is None else sympy.Piecewise((g, sympy.Ne(a, 0)), (1.0, True)) for g, a in self.indicators]
         indicators = FunctionSpec("indicators", self._inputs(), self.body(guarded), guarded)
         temps, values = cse([sympy.sympify(e) for e in self.outputs.values()], "o")
