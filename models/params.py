@@ -15,7 +15,8 @@ from bondsim.errors import ParameterError
 
 DATA = Path(__file__).parent / "data"
 
-# dotted key -> (unit, constraint, description); constraint: ">0", ">=0", "0..1", "str"
+# dotted key -> (unit, constraint, description); constraint: ">0", ">=0", "0..1" (0 < v <= 1),
+# "[0,1)" (0 <= v < 1), "str"
 SCHEMA = {
     "name": ("", "str", "parameter-set name"),
     "kind": ("", "str", "two_stage (floating piston), seed_two_stage (orifice support) or single_stage"),
@@ -53,6 +54,7 @@ SCHEMA = {
     "oil.bulk_modulus": ("Pa", ">0", "isothermal bulk modulus"),
     "oil.expansion": ("1/K", ">0", "volumetric expansion coefficient"),
     "oil.specific_heat": ("J/(kg*K)", ">0", "oil c_p"),
+    "oil.air_fraction": ("1", "[0,1)", "free-air volume fraction at 1 atm and 20 C (0 = pure oil)"),
     "friction.seals.stiction": ("N", ">=0", "main seal stiction F_S"),
     "friction.seals.coulomb": ("N", ">=0", "main seal Coulomb F_C"),
     "friction.seals.viscous": ("N*s/m", ">=0", "main seal viscous coefficient"),
@@ -86,6 +88,9 @@ OPTIONAL_DEFAULTS: dict[str, float | None] = {
     "primary.gas_oil_conductance": 2.0,
     # oil wets the housing: h ~ 200 W/(m^2 K) on ~0.1 m^2 of wall per oil volume
     "thermal.oil_conductance": 20.0,
+    # 0.1 % free air by volume at 1 atm: a well-bled system holds 0.1-1 % (Merritt sec. 2.6);
+    # the smallest of these keeps the high-pressure forces within 0.01 % of pure oil (docs/struts.md)
+    "oil.air_fraction": 1.0e-3,
 }
 
 
@@ -148,7 +153,8 @@ def _check_value(params: dict, key: str, value, unit: str, rule: str, source: st
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{source}: {key} must be a number [{unit}], got {value!r}")
     value = float(value)
-    ok = math.isfinite(value) and {">0": value > 0, ">=0": value >= 0, "0..1": 0 < value <= 1}[rule]
+    rules = {">0": value > 0, ">=0": value >= 0, "0..1": 0 < value <= 1, "[0,1)": 0 <= value < 1}
+    ok = math.isfinite(value) and rules[rule]
     if not ok:
         raise ParameterError(f"{source}: {key} = {value} [{unit}] is unphysical (must be {rule})")
     _set(params, key, value)
@@ -203,6 +209,20 @@ def load_parameters(name_or_path, overrides=None) -> dict:
             raise ParameterError(f"override: unknown key {key!r}")
         _set(params, key, value)
     return validate(params, str(path.name))
+
+
+def oil_medium(params: dict):
+    """The HydraulicOil of a validated parameter set (its ``oil.*`` keys; air at 1 atm, 293.15 K)."""
+    from bondsim.components.media import HydraulicOil
+
+    oil = params["oil"]
+    return HydraulicOil(
+        rho0=oil["density"],
+        bulk_modulus=oil["bulk_modulus"],
+        expansion=oil["expansion"],
+        cp=oil["specific_heat"],
+        air_fraction=setting(params, "oil.air_fraction"),
+    )
 
 
 def load_strut(name_or_path, eos="pr", overrides=None, name="strut"):

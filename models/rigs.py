@@ -55,6 +55,25 @@ def _report_bottoming(res, strut):
         )
 
 
+class CavitationWarning(UserWarning):
+    """An oil volume of the strut fell below the oil's vapour pressure."""
+
+
+def _report_cavitation(res, strut):
+    """res.info["min_oil_pressure"] [Pa] over the strut's oil volumes (and a CavitationWarning
+    below the oil's vapour pressure: the oil would boil, a pure oil's pressure may go negative)."""
+    p_min = min(float(np.min(res[name])) for name in strut.oil_pressures(strut.name))
+    p_vapour = strut.oil.vapour_pressure
+    res.info.update(min_oil_pressure=p_min, oil_vapour_pressure=p_vapour)
+    if p_min < p_vapour:
+        warnings.warn(
+            f"{strut.name}: an oil volume's pressure fell to {p_min:.4g} Pa, below the oil's vapour pressure "
+            f"{p_vapour:g} Pa (the oil cavitates; a liquid cannot pull: give the oil free air, oil.air_fraction > 0)",
+            CavitationWarning,
+            stacklevel=3,
+        )
+
+
 def _channels(res, strut):
     for channel, name in strut.channels(strut.name).items():
         if isinstance(name, tuple):  # a sum of variables (strokes of stages in series)
@@ -66,6 +85,7 @@ def _channels(res, strut):
         res.add_channel("p_secondary", np.full_like(res.t, np.nan), "Pa")
         res.add_channel("T_secondary", np.full_like(res.t, np.nan), "K")
     _report_bottoming(res, strut)
+    _report_cavitation(res, strut)
     return res
 
 

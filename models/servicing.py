@@ -27,7 +27,7 @@ import numpy as np
 
 from bondsim.errors import ParameterError
 
-from .params import load_parameters
+from .params import load_parameters, oil_medium
 
 EOS_LABELS = {"ideal": "Ideal gas", "span": "Span et al. (reference)", "pr": "Peng-Robinson"}
 
@@ -66,16 +66,11 @@ class ChargedStrut:
 
 def charge(params: dict, eos: Any, charge_pressure: float | None = None) -> ChargedStrut:
     """The strut of a parameter set charged at T_ref (``charge_pressure`` [Pa] replaces the primary's)."""
-    from bondsim.components.media import HydraulicOil, make_eos
+    from bondsim.components.media import make_eos
 
-    g, prim, oil_p = params["geometry"], params["primary"], params["oil"]
+    g, prim = params["geometry"], params["primary"]
     gas = make_eos(eos)
-    oil = HydraulicOil(
-        rho0=oil_p["density"],
-        bulk_modulus=oil_p["bulk_modulus"],
-        expansion=oil_p["expansion"],
-        cp=oil_p["specific_heat"],
-    )
+    oil = oil_medium(params)
     T_ref = prim["temperature"]
     p_1 = float(prim["pressure"] if charge_pressure is None else charge_pressure)
     two_stage = params.get("kind", "two_stage") == "two_stage"

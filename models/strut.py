@@ -26,13 +26,12 @@ from bondsim.components.friction import KarnoppFriction
 from bondsim.components.gas import GasChamber
 from bondsim.components.hydraulic import MeteringPin, OilChamber, Orifice
 from bondsim.components.mechanical import Mass
-from bondsim.components.media import HydraulicOil
 from bondsim.components.thermal import FixedTemperature, HeatTransfer
 from bondsim.components.volumes import WallSpec
 
 from bondsim import Component, Translational
 
-from .params import setting
+from .params import oil_medium, setting
 
 
 class _Strut(Component):
@@ -44,13 +43,7 @@ class _Strut(Component):
         super().__init__(name)
         self.flange_a = self.port("flange_a", Translational, "cylinder (aircraft side)")
         self.flange_b = self.port("flange_b", Translational, "piston (axle side)")
-        oil_p = p["oil"]
-        self.oil = HydraulicOil(
-            rho0=oil_p["density"],
-            bulk_modulus=oil_p["bulk_modulus"],
-            expansion=oil_p["expansion"],
-            cp=oil_p["specific_heat"],
-        )
+        self.oil = oil_medium(p)
         self.wall_temperature = self.add(FixedTemperature("wall", p["thermal"]["wall_temperature"]))
         # the stops first: their initial contact modes must be set before the friction's
         # initial-mode rules read the force the seals would have to hold
@@ -271,6 +264,16 @@ class _Strut(Component):
         self.connect(self.secondary.heat, self.secondary_heat.port_a)
         self.connect(self.secondary_heat.port_b, self.wall_temperature.port)
         return mass, stops, friction
+
+    def oil_pressures(self, prefix: str) -> list[str]:
+        """Flat names of the pressures [Pa] of the strut's oil volumes: each oil chamber's and
+        each gas chamber's with an oil fill (its oil is at the gas pressure)."""
+        base = f"{prefix}." if prefix else ""
+        return [
+            f"{base}{child.name}.p"
+            for child in self.children.values()
+            if isinstance(child, OilChamber) or getattr(child, "has_liquid", False)
+        ]
 
     def channels(self, prefix: str) -> dict:
         """Flat variable names behind the standard result channels."""
