@@ -88,9 +88,8 @@ OPTIONAL_DEFAULTS: dict[str, float | None] = {
     "primary.gas_oil_conductance": 2.0,
     # oil wets the housing: h ~ 200 W/(m^2 K) on ~0.1 m^2 of wall per oil volume
     "thermal.oil_conductance": 20.0,
-    # 0.1 % free air by volume at 1 atm: a well-bled system holds 0.1-1 % (Merritt sec. 2.6);
-    # the smallest of these keeps the high-pressure forces within 0.01 % of pure oil (docs/struts.md)
-    "oil.air_fraction": 1.0e-3,
+    # pure oil, as the shipped files (why 0.1 % free air is not yet the default: their comment)
+    "oil.air_fraction": 0.0,
 }
 
 

@@ -66,9 +66,10 @@ def _report_cavitation(res, strut):
     p_vapour = strut.oil.vapour_pressure
     res.info.update(min_oil_pressure=p_min, oil_vapour_pressure=p_vapour)
     if p_min < p_vapour:
+        cause = "its free air fills the space the oil left" if strut.oil.air_fraction > 0 else "pure oil pulls"
         warnings.warn(
             f"{strut.name}: an oil volume's pressure fell to {p_min:.4g} Pa, below the oil's vapour pressure "
-            f"{p_vapour:g} Pa (the oil cavitates; a liquid cannot pull: give the oil free air, oil.air_fraction > 0)",
+            f"{p_vapour:g} Pa: the oil cavitates ({cause}; the strut's damping is lost there)",
             CavitationWarning,
             stacklevel=3,
         )
