@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -16,7 +17,7 @@ from .fluid import AIR, _require_positive
 P_SYM, T_SYM = sp.symbols("p T", real=True)
 
 #: Isobaric specific heat of the entrained air [J/(kg K)]: ideal gas, c_p = c_v0 + r.
-AIR_CP = AIR.cv0 + AIR.r
+AIR_CP = float(AIR.cv0 or 0.0) + AIR.r  # (cv0 is set by Fluid: 5/2 r for air)
 
 
 class HydraulicOil:
@@ -180,9 +181,9 @@ class HydraulicOil:
         )
 
 
-def _require_in(owner: str, field: str, value, upper: float) -> float:
+def _require_in(owner: str, field: str, value: Any, upper: float) -> float:
     """``value`` as a float in [0, upper) (finite), else a ParameterError naming ``owner`` and ``field``."""
-    number = float(value) if np.isscalar(value) and not isinstance(value, (str, bool)) else np.nan
+    number = float(value) if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) else np.nan
     if not (np.isfinite(number) and 0.0 <= number < upper):
         bound = "finite" if upper == np.inf else f"below {upper:g}"
         raise ParameterError(f"{owner}: {field} must be >= 0 and {bound}, got {value!r}")
