@@ -60,16 +60,23 @@ class CavitationWarning(UserWarning):
 
 
 def _report_cavitation(res, strut):
-    """res.info["min_oil_pressure"] [Pa] over the strut's oil volumes (and a CavitationWarning
-    below the oil's vapour pressure: the oil would boil, a pure oil's pressure may go negative)."""
-    p_min = min(float(np.min(res[name])) for name in strut.oil_pressures(strut.name))
-    p_vapour = strut.oil.vapour_pressure
+    """res.info["min_oil_pressure"] [Pa] over the strut's oil volumes (and a CavitationWarning naming the
+    volume and the time when it is below the oil's vapour pressure: the oil would boil)."""
+    lowest = {name: float(np.min(res[name])) for name in strut.oil_pressures(strut.name)}
+    volume = min(lowest, key=lowest.get)
+    p_min, p_vapour = lowest[volume], strut.oil.vapour_pressure
     res.info.update(min_oil_pressure=p_min, oil_vapour_pressure=p_vapour)
     if p_min < p_vapour:
-        cause = "its free air fills the space the oil left" if strut.oil.air_fraction > 0 else "pure oil pulls"
+        when = float(res.t[int(np.argmin(res[volume]))])
+        consequence = (
+            "its free air fills the space the oil left, and the damping is lost there"
+            if strut.oil.air_fraction > 0
+            else "the model lets pure oil pull, which real oil cannot: what follows that instant (the rebound) is "
+            "not physical; oil.air_fraction > 0 models the air the oil releases"
+        )
         warnings.warn(
-            f"{strut.name}: an oil volume's pressure fell to {p_min:.4g} Pa, below the oil's vapour pressure "
-            f"{p_vapour:g} Pa: the oil cavitates ({cause}; the strut's damping is lost there)",
+            f"{strut.name}: the oil pressure {volume} fell to {p_min:.4g} Pa at t = {when:.4g} s, below the oil's "
+            f"vapour pressure {p_vapour:g} Pa: the oil cavitates ({consequence})",
             CavitationWarning,
             stacklevel=3,
         )

@@ -12,6 +12,7 @@ import csv
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ import numpy as np
 from bondsim.errors import BondsimError, SimulationError
 
 from .params import load_parameters, load_strut
-from .rigs import drop_test, dynamic_test, loading_curve, quasi_static_test
+from .rigs import BottomingWarning, CavitationWarning, drop_test, dynamic_test, loading_curve, quasi_static_test
 
 #: the strut the study runs by default: the seed paper's layout (its quasi-static run makes 11–14
 #: events in 6–30 s per EOS; the support seal slides steadily in the second stage)
@@ -87,16 +88,21 @@ def _run_case(strut, eos, rig, quasi_duration):
     """One rig with one EOS, in a worker process; returns plain arrays (picklable)."""
     t0 = time.perf_counter()
     component = load_strut(strut, eos=eos, overrides=STUDY_OVERRIDES)
-    if rig == "quasi-static":
-        res = quasi_static_test(component, stroke=RAMP_END, duration=quasi_duration)
-    elif rig == "dynamic":
-        res = dynamic_test(component)
-    else:
-        res = drop_test(component)
+    # the rigs' warnings (bottoming, cavitation) go into the study's log, not a worker's stderr
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", BottomingWarning)
+        warnings.simplefilter("always", CavitationWarning)
+        if rig == "quasi-static":
+            res = quasi_static_test(component, stroke=RAMP_END, duration=quasi_duration)
+        elif rig == "dynamic":
+            res = dynamic_test(component)
+        else:
+            res = drop_test(component)
+    notes = [f"{w.category.__name__}: {w.message}" for w in caught]
     data = {name: np.asarray(res[name]) for name in CHANNELS}
     data["t"] = res.t
     info = {k: v for k, v in res.info.items() if isinstance(v, float)}
-    return eos, rig, data, info, len(res.events), time.perf_counter() - t0
+    return eos, rig, data, info, len(res.events), time.perf_counter() - t0, notes
 
 
 def run_study(
@@ -123,13 +129,15 @@ def run_study(
             case = cases[futures.index(fut)]
             stamp = f"[{time.perf_counter() - t_start:5.1f} s] {done:2d}/{len(cases)} {labels[case[0]]}, {case[1]}"
             try:
-                key, rig, data, info, n_events, seconds = fut.result()
+                key, rig, data, info, n_events, seconds, notes = fut.result()
             except BondsimError as exc:  # one failing case is reported; the others still make the study
                 failed[case] = str(exc).splitlines()[0]
                 progress(f"{stamp}: FAILED ({failed[case]})")
                 continue
             results[key, rig] = (data, info)
             progress(f"{stamp}: {seconds:.1f} s, {n_events} events")
+            for note in notes:
+                progress(f"    {note}")
     # an EOS whose quasi-static run failed keeps its dynamic and drop results ("failed" in its F_qs cells)
     complete = [(k, label) for k, label in eos_list if (k, "dynamic") in results and (k, "drop") in results]
     if not complete:

@@ -338,9 +338,11 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
     from bondsim.models.study import run_study
 
     eos_list = (("ideal", "Ideal gas"), ("pr", "Peng-Robinson"))
-    rows = run_study(
-        tmp_path, strut="naval_two_stage", eos_list=eos_list, progress=lambda msg: None, quasi_duration=10.0
-    )
+    log: list[str] = []
+    rows = run_study(tmp_path, strut="naval_two_stage", eos_list=eos_list, progress=log.append, quasi_duration=10.0)
+    # the pure oil's rebound suction (-4 MPa in the naval drop) is in the study's log, named, not lost in a worker
+    notes = [m.strip() for m in log if m.startswith("    ")]
+    assert any(m.startswith("CavitationWarning: strut: the oil pressure strut.lower.p fell to -") for m in notes), log
     ideal, pr = rows
     first, second, end = (k for k in ideal if k.startswith("F_qs"))  # the strut's checkpoints (study.checkpoints)
     for name in (
