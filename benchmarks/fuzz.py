@@ -1,21 +1,35 @@
 """Fuzz bondsim with random networks from every domain and print the outcome counts.
 
-    python benchmarks/fuzz.py [N=10000] [--timeout 60]
+    python benchmarks/fuzz.py [N=10000] [--first 0] [--workers 2] [--timeout 60] [--log fuzz.jsonl]
 
-Each example (tests/fuzz_networks.py) is built, compiled and simulated in its own worker process,
-killed when over the time limit; outcomes: ok, typed (a BondsimError), untyped (any other exception), nan (a
-result holding NaN/Inf) and hang (over the time limit). Goal: 0 untyped, 0 nan, 0 hang.
+Seeds ``first .. first + N - 1`` (tests/fuzz_networks.py) run in long-lived worker processes, each
+taking many seeds in turn, so sympy's caches stay warm.  A worker over the time limit on a seed
+is killed and replaced and the seed counts as a hang; a worker that dies (a signal, an exit) is
+replaced and the seed counts as untyped.  Outcomes: ok, typed (a BondsimError), untyped (any
+other exception), nan (a result holding NaN/Inf) and hang.  Goal: 0 untyped, 0 nan, 0 hang.
+
+With ``--log FILE`` every outcome is appended to FILE as one JSON line (seed, outcome, error type,
+first line of the message, seconds) the moment it is known; a rerun with the same log skips the
+seeds already there, so an interrupted run resumes.  The summary is printed from the log.  The
+workers' own stdout/stderr (solver warnings) go to FILE.out.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import importlib.util
+import json
 import multiprocessing
+import os
 import sys
 import time
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
 from pathlib import Path
+
+RECYCLE_AFTER = 500  # seeds per worker before a fresh one replaces it (bounds memory growth)
 
 
 def _load_generator():
@@ -23,7 +37,7 @@ def _load_generator():
     path = Path(__file__).resolve().parents[1] / "tests" / "fuzz_networks.py"
     spec = importlib.util.spec_from_file_location("fuzz_networks", path)
     module = importlib.util.module_from_spec(spec)
-    sys.modules["fuzz_networks"] = module  # worker processes unpickle its functions by name
+    sys.modules["fuzz_networks"] = module  # dataclasses look their module up by name
     spec.loader.exec_module(module)
     return module
 
@@ -31,87 +45,186 @@ def _load_generator():
 fuzz_networks = _load_generator()
 
 
-def _work(seed: int, conn) -> None:
-    """Worker process body: run one example and send its outcome back."""
-    try:
-        conn.send(fuzz_networks.example(seed))
-    except BaseException as exc:  # noqa: BLE001 - reported as a defect, never lost
-        conn.send(("untyped", f"{type(exc).__name__}: {exc}"))
-    finally:
-        conn.close()
-
-
-def _start(context, seed: int) -> tuple:
-    receive, send = context.Pipe(duplex=False)
-    process = context.Process(target=_work, args=(seed, send), daemon=True)
-    process.start()
-    send.close()
-    return process, receive, time.perf_counter()
-
-
-def _collect(process, receive, began: float, timeout: float) -> tuple[str, str] | None:
-    """The outcome of a finished example, ("hang", ...) if over the time limit, else None."""
-    if receive.poll():
+def _serve(conn: Connection, output: str | None) -> None:
+    """Worker process body: run every seed received, send back its record, until told to stop."""
+    if output is not None:
+        sink = os.open(output, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        os.dup2(sink, 1)
+        os.dup2(sink, 2)
+    while (seed := conn.recv()) is not None:
+        began = time.perf_counter()
         try:
-            outcome = receive.recv()
-        except EOFError:
-            outcome = ("untyped", f"worker died with exit code {process.exitcode}")
-        process.join()
-        return outcome
-    if not process.is_alive():
-        process.join()
-        return "untyped", f"worker died with exit code {process.exitcode}"
-    if time.perf_counter() - began > timeout:
-        process.kill()  # only this example's own process
-        process.join()
-        return "hang", f"over {timeout:.0f} s"
-    return None
+            record = fuzz_networks.outcome(seed)
+        except BaseException as exc:  # noqa: BLE001 - reported as a defect, never lost
+            record = {"outcome": "untyped", "error": type(exc).__name__, "message": str(exc).partition("\n")[0]}
+        record.update(seed=seed, seconds=round(time.perf_counter() - began, 3))
+        conn.send(record)
 
 
-def run_examples(seeds: list[int], workers: int, timeout: float) -> dict[int, tuple[str, str]]:
-    """Outcome of every seed, each in its own (forked) process, killed when over the time limit."""
-    context = multiprocessing.get_context("fork")
-    pending, running, outcomes = list(reversed(seeds)), {}, {}
-    while pending or running:
-        while pending and len(running) < workers:
-            seed = pending.pop()
-            running[seed] = _start(context, seed)
-        for seed, (process, receive, began) in list(running.items()):
-            outcome = _collect(process, receive, began, timeout)
-            if outcome is not None:
-                outcomes[seed] = outcome
-                del running[seed]
-        time.sleep(0.01)
-    return outcomes
+@dataclass
+class Worker:
+    """One long-lived worker process and the seed it is busy with (None when idle)."""
+
+    process: multiprocessing.process.BaseProcess
+    conn: Connection
+    seed: int | None = None
+    began: float = 0.0
+    done: int = 0
+
+    @classmethod
+    def start(cls, context, output: str | None) -> Worker:
+        parent, child = context.Pipe(duplex=True)
+        process = context.Process(target=_serve, args=(child, output), daemon=True)
+        process.start()
+        child.close()
+        return cls(process, parent)
+
+    def give(self, seed: int) -> None:
+        self.seed, self.began = seed, time.perf_counter()
+        with contextlib.suppress(OSError):  # died while idle: its pipe's end-of-file reports it
+            self.conn.send(seed)
+
+    def stop(self) -> None:
+        with contextlib.suppress(OSError):
+            self.conn.send(None)
+        self.process.join(5)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+
+
+class Pool:
+    """``workers`` worker processes fed one seed at a time; a killed or dead one is replaced."""
+
+    def __init__(self, workers: int, timeout: float, output: str | None) -> None:
+        self.context = multiprocessing.get_context("fork")
+        self.timeout, self.output = timeout, output
+        self.workers = [Worker.start(self.context, output) for _ in range(workers)]
+
+    def _replace(self, worker: Worker) -> None:
+        if worker.process.is_alive():
+            worker.process.kill()  # only this worker's own process
+        worker.process.join()
+        self.workers[self.workers.index(worker)] = Worker.start(self.context, self.output)
+
+    def _finished(self, worker: Worker) -> dict:
+        """The record of the worker's seed once its answer (or its death) arrived."""
+        seed = worker.seed
+        try:
+            record = worker.conn.recv()
+        except (EOFError, OSError):
+            worker.process.join()
+            code = worker.process.exitcode
+            record = {"seed": seed, "outcome": "untyped", "error": "WorkerDied", "message": f"exit code {code}"}
+            self._replace(worker)
+            return record
+        worker.seed, worker.done = None, worker.done + 1
+        if worker.done >= RECYCLE_AFTER:
+            worker.stop()
+            self.workers[self.workers.index(worker)] = Worker.start(self.context, self.output)
+        return record
+
+    def _overdue(self, now: float) -> list[dict]:
+        records = []
+        for worker in list(self.workers):
+            if worker.seed is not None and now - worker.began > self.timeout:
+                records.append(
+                    {"seed": worker.seed, "outcome": "hang", "error": "", "message": f"over {self.timeout:.0f} s"}
+                )
+                records[-1]["seconds"] = round(now - worker.began, 3)
+                self._replace(worker)
+        return records
+
+    def run(self, seeds: list[int]):
+        """Yield the record of every seed as it finishes (in completion order)."""
+        pending = list(reversed(seeds))
+        while True:
+            for worker in self.workers:
+                if worker.seed is None and pending:
+                    worker.give(pending.pop())
+            busy = [w for w in self.workers if w.seed is not None]
+            if not busy:
+                return
+            ready = wait([w.conn for w in busy], timeout=1.0)
+            for worker in [w for w in busy if w.conn in ready]:
+                yield self._finished(worker)
+            yield from self._overdue(time.perf_counter())
+
+    def close(self) -> None:
+        for worker in self.workers:
+            worker.stop()
+
+
+def read_log(path: Path | None) -> dict[int, dict]:
+    """The records already in the log, by seed (a torn last line from a killed run is skipped)."""
+    records: dict[int, dict] = {}
+    if path is None or not path.exists():
+        return records
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        records[int(record["seed"])] = record
+    return records
+
+
+def _open_log(path: Path | None):
+    """The log opened for appending, a torn last line (from a killed run) closed off first."""
+    if path is None:
+        return None
+    torn = path.exists() and path.stat().st_size > 0 and not path.read_bytes().endswith(b"\n")
+    log = path.open("a", encoding="utf-8")
+    if torn:
+        log.write("\n")
+    return log
+
+
+def summarise(records: dict[int, dict], seeds: list[int], elapsed: float) -> bool:
+    """Print the outcome counts of ``seeds`` (those in ``records``); True when the goal is met."""
+    done = [records[s] for s in seeds if s in records]
+    counts = collections.Counter(r["outcome"] for r in done)
+    print(
+        f"{len(done)} of {len(seeds)} examples done (this run {elapsed:.0f} s): "
+        + ", ".join(f"{k} {counts[k]}" for k in ("ok", "typed", "untyped", "nan", "hang"))
+    )
+    typed = collections.Counter(r["error"] for r in done if r["outcome"] == "typed")
+    print("  typed: " + ", ".join(f"{name} {n}" for name, n in typed.most_common()))
+    defects = [r for r in done if r["outcome"] in ("untyped", "nan", "hang")]
+    for r in defects[:40]:
+        print(f"  seed {r['seed']}: {r['outcome']} {r['error']}: {r['message']}")
+    goal = len(done) == len(seeds) and not defects
+    print(f"goal (0 untyped, 0 nan, 0 hang): {'met' if goal else 'NOT met'}")
+    return goal
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("n", nargs="?", type=int, default=10000)
+    parser.add_argument("--first", type=int, default=0, help="first seed")
     parser.add_argument("--timeout", type=float, default=60.0, help="seconds per example before it counts as a hang")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--first", type=int, default=0, help="first seed")
+    parser.add_argument("--log", type=Path, help="JSON-lines record of every outcome; seeds already in it are skipped")
     args = parser.parse_args()
-    start = time.perf_counter()
     seeds = list(range(args.first, args.first + args.n))
-    outcomes = run_examples(seeds, args.workers, args.timeout)
-    elapsed = time.perf_counter() - start
-    counts = collections.Counter(outcome for outcome, _ in outcomes.values())
-    print(
-        f"{args.n} examples in {elapsed:.0f} s: "
-        + ", ".join(f"{k} {counts[k]}" for k in ("ok", "typed", "untyped", "nan", "hang"))
-    )
-    typed = collections.Counter(detail for outcome, detail in outcomes.values() if outcome == "typed")
-    print("  typed: " + ", ".join(f"{name} {n}" for name, n in typed.most_common()))
-    defects = [
-        f"seed {seed}: {outcome} {detail.splitlines()[0] if detail else ''}"
-        for seed, (outcome, detail) in sorted(outcomes.items())
-        if outcome in ("untyped", "nan", "hang")
-    ]
-    for line in defects[:40]:
-        print("  " + line)
-    goal = counts["untyped"] == counts["nan"] == counts["hang"] == 0
-    print(f"goal (0 untyped, 0 nan, 0 hang): {'met' if goal else 'NOT met'}")
+    records = read_log(args.log)
+    todo = [s for s in seeds if s not in records]
+    output = str(args.log) + ".out" if args.log is not None else None
+    start = time.perf_counter()
+    pool = Pool(args.workers, args.timeout, output)
+    log = _open_log(args.log)
+    try:
+        for record in pool.run(todo):
+            records[record["seed"]] = record
+            if log is not None:
+                log.write(json.dumps(record) + "\n")
+                log.flush()
+    finally:
+        pool.close()
+        if log is not None:
+            log.close()
+    goal = summarise(records, seeds, time.perf_counter() - start)
+    sys.exit(0 if goal else 1)
 
 
 if __name__ == "__main__":

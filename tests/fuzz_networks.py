@@ -237,24 +237,47 @@ def _finite(res) -> bool:
     return all(np.all(np.isfinite(np.asarray(res[name], dtype=float))) for name in res.names)
 
 
-def run(case: Case, rng: random.Random, t_end: float = 0.01) -> tuple[str, str]:
-    """Compile and simulate one case: (outcome, detail)."""
+def _first_line(exc: BaseException, limit: int = 300) -> str:
+    line = str(exc).partition("\n")[0]
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def classify(case: Case, rng: random.Random, t_end: float = 0.01) -> dict:
+    """Compile and simulate one case: its record — ``outcome``, ``error`` (the exception's type
+    name), ``message`` (the first line of its message) and ``detail`` (what a defect report needs)."""
     if case.build_error is not None:
-        return "typed", type(case.build_error).__name__
+        exc = case.build_error
+        return {"outcome": "typed", "error": type(exc).__name__, "message": _first_line(exc), "detail": ""}
     try:
         model = case.system.compile()
         res = model.simulate(t_end, **_perturb(rng, model, case.options))
     except bs.BondsimError as exc:
-        return "typed", type(exc).__name__
+        return {"outcome": "typed", "error": type(exc).__name__, "message": _first_line(exc), "detail": ""}
     except Exception as exc:  # noqa: BLE001 - the point of fuzzing: anything else is a defect
-        return "untyped", f"{type(exc).__name__}: {exc} | {case.description}\n{traceback.format_exc(limit=3)}"
+        detail = f"{type(exc).__name__}: {exc} | {case.description}\n{traceback.format_exc(limit=3)}"
+        return {"outcome": "untyped", "error": type(exc).__name__, "message": _first_line(exc), "detail": detail}
     if not _finite(res):
-        return "nan", f"{case.description} {case.options}"
-    return "ok", ""
+        bad = [name for name in res.names if not np.all(np.isfinite(np.asarray(res[name], dtype=float)))]
+        message = f"non-finite {', '.join(bad[:5])}"
+        return {"outcome": "nan", "error": "", "message": message, "detail": f"{case.description} {case.options}"}
+    return {"outcome": "ok", "error": "", "message": "", "detail": ""}
+
+
+def run(case: Case, rng: random.Random, t_end: float = 0.01) -> tuple[str, str]:
+    """Compile and simulate one case: (outcome, detail), the error's type name as the detail of a
+    typed outcome."""
+    record = classify(case, rng, t_end)
+    return record["outcome"], record["error"] if record["outcome"] == "typed" else record["detail"]
+
+
+def outcome(seed: int) -> dict:
+    """The record (see :func:`classify`) of the fuzz example with this seed (reproducible)."""
+    rng = random.Random(seed)
+    return classify(random_case(rng), rng)
 
 
 def example(seed: int) -> tuple[str, str]:
-    """Outcome of the fuzz example with this seed (reproducible)."""
+    """Outcome of the fuzz example with this seed (reproducible): (outcome, detail)."""
     rng = random.Random(seed)
     return run(random_case(rng), rng)
 
@@ -262,4 +285,4 @@ def example(seed: int) -> tuple[str, str]:
 if __name__ == "__main__":
     import sys
 
-    print(example(int(sys.argv[1])))
+    print(outcome(int(sys.argv[1])))
