@@ -134,10 +134,11 @@ class KarnoppFriction(PartialCompliant):
         ]
 
     def friction_free(self) -> dict[str, float]:
-        """This friction at rest and carrying no force: stiction and Coulomb force zeroed [N] (the
-        viscous part vanishes at rest) and its relative velocity zero [m/s].  Static equilibrium
-        (bondsim.solve.equilibrium) finds the rest position with these, then lets it stick there."""
-        return {"F_S": 0.0, "F_C": 0.0, "v": 0.0}
+        """This friction at rest and carrying no force: slipping (mode stuck = 0) with stiction and
+        Coulomb force zeroed [N], so its law is f = F_V·v, zero at rest, and its relative velocity
+        zero [m/s].  Static equilibrium (bondsim.solve.equilibrium) finds the rest position with
+        these, then lets it stick there."""
+        return {"F_S": 0.0, "F_C": 0.0, "v": 0.0, "stuck": 0.0}
 
     # -- events --------------------------------------------------------------------------
     def _break_away(self, ctx) -> None:

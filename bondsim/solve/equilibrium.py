@@ -8,63 +8,95 @@ dynamics with growing implicit-Euler steps — pseudo-transient continuation
 (Kelley & Keyes 1998, switched-evolution-relaxation step rule) — then polishes
 with Newton.
 
+Conserved masses.  Rest does not say where a closed oil network's oil sits (with
+no flow every chamber of it has the same pressure whatever the stroke), so rest
+alone leaves a family of equilibria.  The sums of masses that the dynamics
+conserve (found numerically, ConservedMasses) keep their start values: with any,
+the rates and those sums are solved together by Levenberg–Marquardt, and the
+equilibrium is the one the model reaches from its start, whatever path the
+solve takes there.
+
 It runs in fixed modes; when the solution leaves a contact (a relation changes
 sign) or a component mode no longer holds (a stuck friction beyond its
-stiction), the modes are updated and the solve repeated.  Where that fails (a
-strut released at full extension under a load that compresses it by 0.2 m) the
-model settles by itself: it is simulated from the start, events and all, over
-doubling spans, and the solve is tried again from where it got to, in its modes
-there.  A state whose derivative is zero and depends on none of the unknowns in
-the current modes (the velocity across a stuck friction, then a position that
-moves only with it) stays where it is: a stuck strut does not move.
+stiction), the modes are updated and the solve repeated — also when the solve
+failed at a point where its modes no longer hold (it pulled a contact open).
+Where that fails (a strut released at full extension under a load that
+compresses it by 0.2 m) the model settles by itself: it is simulated from the
+start, events and all, over doubling spans, and the solve is tried again from
+where it got to, in its modes there.  A state whose derivative is zero and
+depends on none of the unknowns in the current modes (the velocity across a
+stuck friction, then a position that moves only with it) stays where it is: a
+stuck strut does not move.
 
 Friction at rest.  A stuck seal holds any force inside its stiction band, so with
 friction the rest position is not determined by the equations: every position
 whose unbalanced force lies inside the band is an equilibrium.  The one chosen is
 the friction-free equilibrium with the seals stuck there, holding zero force: it
 lies inside any band, and it is the static position a landing-gear engineer
-expects (the gas carries the whole load).  It is found with the frictions' force
-laws zeroed (each friction component names them with ``friction_free()``), then
-the frictions stick in their declared modes and the point is checked to be still.
-If that fails, the general solve below runs with the frictions as they are.
+expects (the gas carries the whole load).  It is solved with every friction
+slipping under a zeroed force law (each friction component names its parameters,
+velocity and modes with ``friction_free()``), so a floating piston moves to where
+its gases balance; then the frictions stick in their declared modes (the start
+rules decide: a piston off its stops engages its seal) and the point is checked
+to be still.  If that fails, the general solve runs with the frictions as they are.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+import contextlib
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+import scipy.optimize
 
 from ..errors import ParameterError, SimulationError
 from .assemble import Track
 from .events import apply_start_rules
-from .initial import initial_modes, newton
+from .initial import consistent_tears, initial_modes, newton
 
 MAX_MODE_ROUNDS = 10
 MAX_STEPS = 2000
 FIRST_STEP = 1e-4  # [s] first pseudo-time step
 LONGEST_STEP = 1e12  # [s] a step this long is a Newton step
 SETTLE_FIRST, SETTLE_ROUNDS = 0.05, 12  # [s] first span of settling; spans (each twice the last)
+MASS_UNIT = "kg"  # the unit of the variables whose conserved sums the equilibrium keeps
+MASS_STEP = 1e-7  # relative step of the mass gradient's central differences
+MASS_SCATTER, MASS_SAMPLES = 1e-2, 3  # relative scatter of the sample points; samples beyond one per mass
+CONSERVED_TOL = 1e-6  # a singular value this far below the largest marks a conserved sum
+SNAP = 1e-4  # a coefficient of a conserved sum this close to a whole number is that number
+VELOCITY_UNITS, REST_SPEED = ("m/s", "rad/s"), 1e-9  # [m/s or rad/s] a velocity this small is round-off at rest
+REST_TOL = 1e-10  # scaled residual of a solution (rates relative to their Jacobian's size)
 
 
 def equilibrium(run: Any, t: float, y: np.ndarray, z: np.ndarray, which: Any, component_modes: dict):
     """(y, z) at static equilibrium of the states ``which`` (True: every state except
     temperatures, unit K; or a list of state names), the modes consistent with it."""
     chosen = _chosen_states(run, which)
+    masses = ConservedMasses(run, t, y)
     free = _friction_free(run)
     if free is not None:
-        at_rest = _at_rest(run, t, y, chosen, free)
+        at_rest = _at_rest(run, t, y, chosen, free, masses)
         if at_rest is not None:
             return at_rest
-    return _solved_or_settled(run, t, y, z, chosen, component_modes)
+    return _solved_or_settled(run, t, y, z, chosen, component_modes, masses)
 
 
-def _friction_free(run: Any) -> tuple[np.ndarray, dict[str, float]] | None:
-    """The frictions at rest without force, each as its component's ``friction_free()`` names it:
-    the parameter vector with their force laws zeroed and {state name: value} (their relative
-    velocities, zero); None if there is no friction, or none that carries a force."""
-    model, p, states = run.model, run.p.copy(), {}
+@dataclass
+class FrictionFree:
+    """The model with every friction at rest and carrying no force, as the components'
+    ``friction_free()`` name it: the parameter vector with their force laws zeroed, their
+    relative velocities {state name: 0} and their modes {mode name: value} (slipping)."""
+
+    p: np.ndarray
+    states: dict[str, float]
+    modes: dict[str, float]
+
+
+def _friction_free(run: Any) -> FrictionFree | None:
+    """The frictions at rest without force (see FrictionFree); None if there is no friction, or
+    none that carries a force."""
+    model, p, states, modes = run.model, run.p.copy(), {}, {}
     for path, component in model.flat.components.items():
         rule = getattr(component, "friction_free", None)
         for name, value in (rule() if callable(rule) else {}).items():
@@ -72,31 +104,35 @@ def _friction_free(run: Any) -> tuple[np.ndarray, dict[str, float]] | None:
             info = model.flat.parameters.get(full)
             if info is not None and info.symbol in model.param_index:
                 p[model.param_index[info.symbol]] = value
-                continue
-            try:  # a state, or an alias of one (a velocity that index reduction renamed)
-                states.update(model.initial_assignment({full: value})[1])
-            except ParameterError:
-                continue  # not a state here (e.g. made algebraic): nothing to set
-    return None if np.array_equal(p, run.p) else (p, states)
+            elif full in model.mode_names:
+                modes[full] = value
+            else:
+                with contextlib.suppress(ParameterError):  # not a state here (e.g. made algebraic)
+                    states.update(model.initial_assignment({full: value})[1])  # a state or an alias
+    return None if np.array_equal(p, run.p) else FrictionFree(p, states, modes)
 
 
-def _at_rest(run: Any, t: float, y: np.ndarray, chosen: list[int], free: tuple[np.ndarray, dict[str, float]]):
+def _at_rest(run: Any, t: float, y: np.ndarray, chosen: list[int], free: FrictionFree, masses: ConservedMasses):
     """Equilibrium with the frictions at rest.  A stuck seal holds any force inside its stiction
-    band, so the rest position is not determined; the one chosen is the friction-free equilibrium
-    (solved with the friction laws zeroed), where the seals stick in their declared initial modes
-    (the components' start rules decide) holding zero force, which lies inside any band: every
-    force balances without them.  None if that has no solution or the frictions do not stay there."""
-    model, p, (run.p, rest) = run.model, run.p, free
+    band, so the rest position is not determined; the one chosen is the friction-free equilibrium,
+    a root of the rates of the model with every friction slipping under a zeroed force law (so
+    every part, a floating piston too, moves to where the forces balance without friction; the
+    contacts' modes follow the solution).  There the seals stick in their declared modes (the
+    components' start rules decide: a part off its stops engages its seal) holding zero force,
+    which lies inside any band.  None if that has no solution or the frictions do not stay there."""
+    model, p = run.model, run.p
+    run.p = free.p
     try:
-        z_start, y, modes = _start_modes(run, t, y)
-        y_free, z_free = _solved_or_settled(run, t, y, z_start, chosen, modes)
+        z, y, modes = _start_modes(run, t, y, free.modes)
+        y_free, z_free = _solved_or_settled(run, t, y, z, chosen, modes, masses, free.modes)
         f_free = _Rates(run, t, z_free, len(y_free)).value(y_free)  # the rates it converged to
     except SimulationError:
         return None
     finally:
         run.p = p
-    for name, value in rest.items():
+    for name, value in free.states.items():
         y_free[model.states.index(name)] = value  # exactly at rest (Newton leaves round-off)
+    y_free[_creeping(run, y_free, chosen)] = 0.0  # (a friction's start rule asks v != 0 exactly)
     z, y_rest, modes = _start_modes(run, t, y_free)
     if apply_start_rules(run, t, y_rest, z)[1] != modes:  # not a fixed point of the start rules
         return None
@@ -105,19 +141,39 @@ def _at_rest(run: Any, t: float, y: np.ndarray, chosen: list[int], free: tuple[n
     return (y_rest, z) if np.all(still) else None
 
 
-def _start_modes(run: Any, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
+def _creeping(run: Any, y: np.ndarray, chosen: list[int]) -> list[int]:
+    """The chosen states that are velocities (m/s, rad/s) at rest to round-off (|v| <= REST_SPEED)."""
+    variables = run.model.flat.variables
+    units = [getattr(variables.get(name), "unit", "") for name in run.model.states]
+    return [k for k in chosen if units[k] in VELOCITY_UNITS and abs(y[k]) <= REST_SPEED]
+
+
+def _start_modes(run: Any, t: float, y: np.ndarray, imposed: dict | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
     """(modes, y, component modes) as at the start of a run: the declared modes, then the
-    components' start rules (a friction stuck beyond its stiction slips, a contact closes)."""
-    z, y = initial_modes(run, t, y)
+    components' start rules (a friction stuck beyond its stiction slips, a contact closes);
+    the ``imposed`` component modes {name: value} win over both."""
+    imposed = imposed or {}
+    z, y = initial_modes(run, t, y, imposed)
     y, modes = apply_start_rules(run, t, y, z)
+    modes = {**modes, **imposed}
     z, y = initial_modes(run, t, y, modes)
     return z, y, modes
 
 
-def _solved_or_settled(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int], component_modes: dict):
-    """Solved in fixed modes, or else after letting the model settle by itself (module text)."""
+def _solved_or_settled(
+    run: Any,
+    t: float,
+    y: np.ndarray,
+    z: np.ndarray,
+    chosen: list[int],
+    component_modes: dict,
+    masses: ConservedMasses,
+    imposed: dict | None = None,
+):
+    """Solved in fixed modes, or else after letting the model settle by itself (module text);
+    the ``imposed`` component modes {name: value} hold in the solves after settling too."""
     try:
-        return _solve(run, t, y, z, chosen, component_modes)
+        return _solve(run, t, y, z, chosen, component_modes, masses)
     except SimulationError as failed:
         first = failed
     held = [k for k in range(run.n_states) if k not in chosen]
@@ -134,32 +190,47 @@ def _solved_or_settled(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen:
         guess = y.copy()
         guess[held] = start[held]  # the states not solved for (temperatures) keep their start values
         settled = {n: z[k] for k, n in enumerate(run.model.mode_names) if n in component_modes}
+        settled.update(imposed or {})
         try:
-            return _solve(run, t, guess, z, chosen, settled)
+            return _solve(run, t, guess, z, chosen, settled, masses)
         except SimulationError:
             continue
     raise first
 
 
-def _solve(run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int], component_modes: dict):
-    """Newton (after continuation) in fixed modes, repeated until the modes hold at the solution."""
-    names = run.model.states
+def _solve(
+    run: Any, t: float, y: np.ndarray, z: np.ndarray, chosen: list[int], component_modes: dict, masses: ConservedMasses
+):
+    """Newton (after continuation) in fixed modes, repeated until the modes hold at the solution;
+    with conserved masses, Levenberg–Marquardt on the rates and the masses' start values.  A solve
+    that fails where its modes no longer hold (a contact it pulled open) goes on in the modes there."""
     for _ in range(MAX_MODE_ROUNDS):
         active = _movable(run, t, y, z, chosen)
         unknown = active + list(range(run.n_states, run.n_states + run.n_tears))
-        y, sol = newton(run, t, _continuation(run, t, y, z, unknown), z, unknown, _rows(run), 1e-12)
-        if not sol.success or not np.all(np.isfinite(sol.x)):
-            chosen_names = [names[k] for k in chosen]
-            raise SimulationError(
-                f"t = {t:.6g} s: no static equilibrium found for {chosen_names}: {sol.message}", t, chosen_names
-            )
+        guess = _continuation(run, t, y, z, unknown)
+        kept = masses.constraints(guess, z, unknown)
+        if kept is None:
+            _, sol = newton(run, t, guess, z, unknown, _rows(run), 1e-12)
+        else:
+            sol = _least_squares(run, t, guess, z, unknown, masses, kept)
+        if not np.all(np.isfinite(sol.x)):
+            _no_equilibrium(run, t, chosen, sol.message)
+        y = guess.copy()
+        y[unknown] = sol.x
         if run.model.reduced.start_rules:  # a friction stuck beyond its stiction slips
             component_modes = {**component_modes, **apply_start_rules(run, t, y, z)[1]}
         new, y = initial_modes(run, t, y, component_modes)
         if np.array_equal(new, z):
-            return y, z
+            if sol.success:
+                return y, z
+            _no_equilibrium(run, t, chosen, sol.message)
         z = new
     raise SimulationError(f"t = {t:.6g} s: no static equilibrium found: the modes keep changing", t, [])
+
+
+def _no_equilibrium(run: Any, t: float, chosen: list[int], why: str) -> None:
+    names = [run.model.states[k] for k in chosen]
+    raise SimulationError(f"t = {t:.6g} s: no static equilibrium found for {names}: {why}", t, names)
 
 
 def _rows(run: Any) -> str:
@@ -255,3 +326,164 @@ def _implicit_euler(rates, y, unknown, f, tau, is_state):
     trial[unknown] += step
     f_new = rates.value(trial)[unknown]
     return trial, (f_new if np.all(np.isfinite(f_new)) else None)
+
+
+# -- conserved masses ----------------------------------------------------------------------
+
+
+class ConservedMasses:
+    """Sums of the model's masses (its variables in kg: the oil of a chamber, a gas) that its
+    dynamics keep constant, with their start values.
+
+    At rest the rates do not say where a closed oil network's oil sits: with no flow the lower
+    chamber's pressure equals the primary's whatever the stroke, so rest alone leaves a family
+    of equilibria, one for every amount of oil pushed across.  The network's total oil mass
+    picks the one the model reaches from its start.  The sums are found numerically: at points
+    scattered around the start, in every mode set met, the mass rates dm/dt = (∂m/∂y)·ẏ (torn
+    unknowns following the states) are sampled; the combinations c with c·dm/dt = 0 at every
+    point (the null space of the samples) are the conserved sums c·m."""
+
+    def __init__(self, run: Any, t: float, y: np.ndarray) -> None:
+        model = run.model
+        self.run, self.t, self.y0 = run, t, np.array(y, dtype=float)
+        self.names = [n for n, v in model.flat.variables.items() if getattr(v, "unit", "") == MASS_UNIT]
+        self.samples: list[np.ndarray] = []
+        self.modes_seen: list[np.ndarray] = []
+        self.start: np.ndarray | None = None
+
+    def masses(self, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Every mass variable [kg] at y in modes z."""
+        values = self.run.values(self.t, y, z)
+        return np.array([values[n] for n in self.names], dtype=float)
+
+    def gradient(self, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """∂m/∂y by central differences (masses × len(y))."""
+        grad = np.zeros((len(self.names), len(y)))
+        for k in range(len(y)):
+            h = MASS_STEP * (abs(y[k]) + MASS_STEP)
+            up, down = y.copy(), y.copy()
+            up[k] += h
+            down[k] -= h
+            grad[:, k] = (self.masses(up, z) - self.masses(down, z)) / (2.0 * h)
+        return grad
+
+    def _sample(self, z: np.ndarray) -> None:
+        """Mass rates at points scattered around the start, in modes z."""
+        run, ns = self.run, self.run.n_states
+        rng = np.random.default_rng(len(self.modes_seen))
+        rates = _Rates(run, self.t, z, len(self.y0))
+        for _ in range(len(self.names) + MASS_SAMPLES):
+            y = self.y0.copy()
+            y[:ns] += MASS_SCATTER * (np.abs(y[:ns]) + MASS_SCATTER) * rng.standard_normal(ns)
+            try:
+                y = consistent_tears(run, self.t, y, z)
+            except SimulationError:
+                continue
+            f, jac, grad = rates.value(y), rates.jacobian(y), self.gradient(y, z)
+            dm_dx = grad[:, :ns]
+            if run.n_tears:  # the torn unknowns w follow the states: dw/dx = −g_w⁻¹·g_x
+                dw_dx = -np.linalg.lstsq(jac[ns:, ns:], jac[ns:, :ns], rcond=None)[0]
+                dm_dx = dm_dx + grad[:, ns:] @ dw_dx
+            rate = dm_dx @ f[:ns]
+            if np.all(np.isfinite(rate)):
+                self.samples.append(rate)
+
+    def _sums(self, z: np.ndarray) -> np.ndarray:
+        """The conserved combinations (rows c) in every mode set met so far, z included."""
+        if not any(np.array_equal(z, seen) for seen in self.modes_seen):
+            self._sample(z)
+            self.modes_seen.append(np.array(z, dtype=float))
+        if not self.samples:
+            return np.zeros((0, len(self.names)))
+        rates = np.array(self.samples)
+        scale = np.max(np.abs(rates), axis=0)
+        scale[scale == 0.0] = 1.0
+        _, sv, vt = np.linalg.svd(rates / scale)
+        rank = int(np.sum(sv > CONSERVED_TOL * sv[0])) if sv.size and sv[0] > 0 else 0
+        return _whole_sums(vt[rank:] / scale, rates)
+
+    def constraints(self, y: np.ndarray, z: np.ndarray, unknown: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
+        """(c, c·m at the start) for the conserved sums that the unknowns can change, independent
+        of each other; None if there are none (then rest alone fixes the equilibrium)."""
+        if not self.names:
+            return None
+        sums = self._sums(z)
+        if not len(sums):
+            return None
+        moved = sums @ self.gradient(y, z)[:, unknown]
+        kept: list[int] = []
+        for k in range(len(sums)):  # each sum the unknowns change, independent of those kept before
+            if np.linalg.matrix_rank(moved[kept + [k]], tol=CONSERVED_TOL * np.abs(moved).max()) > len(kept):
+                kept.append(k)
+        if not kept:
+            return None
+        sums = sums[kept]
+        if self.start is None:
+            self.start = self.masses(self.y0, z)
+        return sums, sums @ self.start
+
+
+def _least_squares(
+    run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: list[int], masses: ConservedMasses, kept: tuple
+):
+    """The unknowns that zero the rates and keep the conserved sums c·m at their start values:
+    an overdetermined, consistent system (rest leaves a family; the sums pick one member),
+    solved by Levenberg–Marquardt, each row scaled by its Jacobian's size.  Returns scipy's
+    result, ``success`` only for a solution to round-off."""
+    sums, start = kept
+    rates, y = _Rates(run, t, z, len(y)), np.array(y, dtype=float)
+    x_scale = np.abs(y[unknown]) + 1e-6
+
+    def parts(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y[unknown] = x
+        return rates.value(y)[unknown], sums @ masses.masses(y, z) - start
+
+    def jac_parts(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y[unknown] = x
+        return rates.jacobian(y)[np.ix_(unknown, unknown)], sums @ masses.gradient(y, z)[:, unknown]
+
+    row_scale = np.concatenate([np.linalg.norm(j * x_scale, axis=1) for j in jac_parts(y[unknown].copy())])
+    row_scale[~(row_scale > 0.0)] = 1.0
+    sol = scipy.optimize.least_squares(
+        lambda x: np.concatenate(parts(x)) / row_scale,
+        y[unknown].copy(),
+        jac=lambda x: np.vstack(jac_parts(x)) / row_scale[:, None],
+        method="lm",
+        x_scale=x_scale,
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+    )
+    sol.success = bool(np.all(np.isfinite(sol.fun)) and np.max(np.abs(sol.fun), initial=0.0) <= REST_TOL)
+    return sol
+
+
+def _whole_sums(basis: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    """The conserved combinations as plain sums where they are: the null-space basis in reduced
+    row-echelon form (a separate network's total on each row), each coefficient within SNAP of a
+    whole number rounded to it if the row stays conserved — a network's total mass is the plain
+    sum of its chambers' masses, and the sampled rates' round-off must not tilt it."""
+    a = np.array(basis, dtype=float)
+    row = 0
+    for col in range(a.shape[1]):
+        if row == len(a):
+            break
+        pivot = row + int(np.argmax(np.abs(a[row:, col])))
+        if abs(a[pivot, col]) <= CONSERVED_TOL * np.abs(a).max():
+            continue
+        a[[row, pivot]] = a[[pivot, row]]
+        a[row] /= a[row, col]
+        others = [k for k in range(len(a)) if k != row]
+        a[others] -= np.outer(a[others, col], a[row])
+        row += 1
+    for k in range(len(a)):
+        whole = np.round(a[k])
+        if np.all(np.abs(a[k] - whole) <= SNAP) and _conserved(rates, whole):
+            a[k] = whole
+    return a
+
+
+def _conserved(rates: np.ndarray, c: np.ndarray) -> bool:
+    """Whether the sampled mass rates cancel in the combination c (to the samples' round-off)."""
+    size = np.abs(rates) @ np.abs(c)
+    return bool(np.all(np.abs(rates @ c) <= CONSERVED_TOL * np.max(size, initial=0.0) + 1e-300))

@@ -108,3 +108,91 @@ def test_two_stage_strut_with_seal_friction_rests_at_the_friction_free_equilibri
     off = {f"friction.{part}.{law}": 0.0 for part in ("seals", "floating_piston") for law in ("stiction", "coulomb")}
     free = _static_strut(load, off)[0].simulate(1e-3, equilibrium=True)
     assert res["rod.s"][0] == pytest.approx(free["rod.s"][0], abs=1e-9)  # the friction-free position
+
+
+def _two_oil_chambers(push):
+    """A piston (10 cm²) on an oil chamber (1 L) joined by an orifice to a closed one (2 L)."""
+    from bondsim.components import OilChamber, Orifice
+    from bondsim.components.media import HydraulicOil
+
+    oil = HydraulicOil(bulk_modulus=1.5e9)
+    system = bs.System("two_chambers")
+    ground, piston = system.add(Fixed("ground")), system.add(Mass("piston", m=1.0, g=0.0))
+    a = system.add(OilChamber("a", oil, V0=1e-3, area=1e-3, p_start=1e6))
+    b = system.add(OilChamber("b", oil, V0=2e-3, p_start=1e6))
+    orifice, force = system.add(Orifice("orifice", Cd=0.7)), system.add(Force("push", F=push))
+    system.connect(ground.flange, a.housing)
+    system.connect(a.wall, piston.flange, force.flange)
+    system.connect(a.port_a, orifice.port_a)
+    system.connect(orifice.port_b, b.port_a)
+    return system.compile(), oil
+
+
+def test_equilibrium_keeps_the_oil_mass_of_a_closed_network():
+    """At rest no oil flows, so the two pressures are equal whatever the piston's position: rest
+    alone leaves a family of equilibria.  The oil mass of the network picks the one the model
+    reaches: isothermal compression at constant bulk modulus, rho = rho0·exp(Δp/β), so the oil
+    volume shrinks by the factor exp(−Δp/β) and the piston moves by V_total·(1 − e^(−Δp/β))/A."""
+    model, oil = _two_oil_chambers(push=2e3)
+    res = model.simulate(0.01, equilibrium=True)
+    start = model.simulate(1e-6, output=2)
+    assert res["a.p"][0] == pytest.approx(2e6, rel=1e-12)  # p·A = F
+    assert res["b.p"][0] == pytest.approx(2e6, rel=1e-12)  # no flow: equal pressures
+    stroke = 3e-3 * -np.expm1(-(2e6 - 1e6) / oil.beta_T) / 1e-3
+    assert res["piston.s"][0] == pytest.approx(stroke, rel=1e-9)
+    mass = res["a.m"] + res["b.m"]
+    assert mass[0] == pytest.approx(start["a.m"][0] + start["b.m"][0], rel=1e-12)
+    assert np.ptp(res["piston.s"]) < 1e-12
+
+
+def _friction_off():
+    return {f"friction.{part}.{law}": 0.0 for part in ("seals", "floating_piston") for law in ("stiction", "coulomb")}
+
+
+def _tyred_strut(load, overrides=None):
+    """The static strut rig with the load on a wheel above a tyre whose force solves an implicit
+    law (SoftSpring): a torn DAE."""
+    from bondsim.models import load_strut
+
+    strut = load_strut("naval_two_stage", overrides=overrides or {})
+    system = bs.System("static_strut_dae")
+    system.add(strut)
+    ground, rod = system.add(Fixed("ground")), system.add(Mass("rod", 50.0, s_start=strut.static_extension))
+    wheel = system.add(Mass("wheel", 20.0, s_start=strut.static_extension))
+    tyre, push = system.add(SoftSpring("tyre", k=1e6, F0=1e5)), system.add(Force("load", F=load))
+    system.connect(ground.flange, strut.flange_a)
+    system.connect(rod.flange, strut.flange_b, tyre.flange_a)
+    system.connect(tyre.flange_b, wheel.flange, push.flange)
+    return system.compile(), strut
+
+
+@pytest.mark.parametrize("rig", ["ode", "dae"])
+def test_two_stage_strut_with_friction_at_200kN_rests_off_its_piston_seat_at_the_friction_free_equilibrium(rig):
+    """200 kN: the primary pressure (20 MPa) exceeds the secondary precharge (15 MPa), so the
+    floating piston lifts off its seat.  The friction-free equilibrium (rest, with the oil mass of
+    the start) places rod and piston; there both seals stick holding no force, the piston's seal
+    engaged (the piston is off its stops).  ``dae``: the load through a tyre with a torn force."""
+    load, area, travel = 200e3, 0.0100, 0.20  # [N], pneumatic area and piston travel [m^2, m]
+    build = _static_strut if rig == "ode" else _tyred_strut
+    model, strut = build(load)
+    assert bool(model.layout.tears) == (rig == "dae")
+    res = model.simulate(0.5, equilibrium=True)
+    p1, p2 = res["strut.primary.p"][0], res["strut.secondary.p"][0]
+    assert p1 * area == pytest.approx(load, rel=1e-9)  # p·A = load
+    assert p2 == pytest.approx(p1, rel=1e-9)  # the piston balanced between the gases...
+    assert 0.0 < res["strut.piston_stops.x"][0] < travel  # ...off its stops
+    for seal in ("seals", "piston_friction"):
+        assert res[f"strut.{seal}.stuck"][0] == 1.0  # stuck...
+        assert abs(res[f"strut.{seal}.f"][0]) <= 1e-9 * load  # ...holding no force
+    assert res["strut.piston_friction.engaged"][0] == 1.0
+    assert not res.events  # nothing moves
+    for position in ("rod.s", "strut.floating_piston.s"):
+        assert np.ptp(res[position]) < 1e-9
+    free = build(load, _friction_off())[0].simulate(1e-3, equilibrium=True)
+    for position in ("rod.s", "strut.floating_piston.s"):
+        assert res[position][0] == pytest.approx(free[position][0], abs=1e-9)  # the friction-off equilibrium
+    start = model.simulate(1e-6, output=2)
+    oil = res["strut.lower.m"] + res["strut.primary.m_liquid"]
+    assert oil[0] == pytest.approx(start["strut.lower.m"][0] + start["strut.primary.m_liquid"][0], rel=1e-9)
+    if rig == "dae":
+        assert res["tyre.f"][0] == pytest.approx(load, rel=1e-9)
