@@ -380,6 +380,8 @@ class ConservedMasses:
             except SimulationError:
                 continue
             f, jac, grad = rates.value(y), rates.jacobian(y), self.gradient(y, z)
+            if not (np.all(np.isfinite(f)) and np.all(np.isfinite(jac)) and np.all(np.isfinite(grad))):
+                continue  # outside the model's domain
             dm_dx = grad[:, :ns]
             if run.n_tears:  # the torn unknowns w follow the states: dw/dx = −g_w⁻¹·g_x
                 dw_dx = -np.linalg.lstsq(jac[ns:, ns:], jac[ns:, :ns], rcond=None)[0]
@@ -405,12 +407,16 @@ class ConservedMasses:
     def constraints(self, y: np.ndarray, z: np.ndarray, unknown: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
         """(c, c·m at the start) for the conserved sums that the unknowns can change, independent
         of each other; None if there are none (then rest alone fixes the equilibrium)."""
-        if not self.names:
+        if not self.names or not unknown:
             return None
         sums = self._sums(z)
         if not len(sums):
             return None
         moved = sums @ self.gradient(y, z)[:, unknown]
+        if self.start is None:
+            self.start = self.masses(self.y0, z)
+        if not (np.all(np.isfinite(moved)) and np.all(np.isfinite(self.start))):
+            return None  # (outside the model's domain: the plain solve reports it)
         kept: list[int] = []
         for k in range(len(sums)):  # each sum the unknowns change, independent of those kept before
             if np.linalg.matrix_rank(moved[kept + [k]], tol=CONSERVED_TOL * np.abs(moved).max()) > len(kept):
@@ -418,8 +424,6 @@ class ConservedMasses:
         if not kept:
             return None
         sums = sums[kept]
-        if self.start is None:
-            self.start = self.masses(self.y0, z)
         return sums, sums @ self.start
 
 
@@ -442,11 +446,14 @@ def _least_squares(
         y[unknown] = x
         return rates.jacobian(y)[np.ix_(unknown, unknown)], sums @ masses.gradient(y, z)[:, unknown]
 
-    row_scale = np.concatenate([np.linalg.norm(j * x_scale, axis=1) for j in jac_parts(y[unknown].copy())])
+    x0 = y[unknown].copy()
+    row_scale = np.concatenate([np.linalg.norm(j * x_scale, axis=1) for j in jac_parts(x0)])
     row_scale[~(row_scale > 0.0)] = 1.0
+    if not (np.all(np.isfinite(row_scale)) and np.all(np.isfinite(np.concatenate(parts(x0))))):
+        return scipy.optimize.OptimizeResult(x=x0, success=False, message="rates not finite at the start point")
     sol = scipy.optimize.least_squares(
         lambda x: np.concatenate(parts(x)) / row_scale,
-        y[unknown].copy(),
+        x0,
         jac=lambda x: np.vstack(jac_parts(x)) / row_scale[:, None],
         method="lm",
         x_scale=x_scale,
