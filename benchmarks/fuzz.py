@@ -198,6 +198,21 @@ def summarise(records: dict[int, dict], seeds: list[int], elapsed: float) -> boo
     return goal
 
 
+def _run_logged(pool: Pool, todo: list[int], records: dict[int, dict], path: Path | None) -> None:
+    """Run the seeds ``todo``, each record into ``records`` and appended to the log at once."""
+    log = _open_log(path)
+    try:
+        for record in pool.run(todo):
+            records[record["seed"]] = record
+            if log is not None:
+                log.write(json.dumps(record) + "\n")
+                log.flush()
+    finally:
+        pool.close()
+        if log is not None:
+            log.close()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("n", nargs="?", type=int, default=10000)
@@ -211,18 +226,8 @@ def main() -> None:
     todo = [s for s in seeds if s not in records]
     output = str(args.log) + ".out" if args.log is not None else None
     start = time.perf_counter()
-    pool = Pool(args.workers, args.timeout, output)
-    log = _open_log(args.log)
-    try:
-        for record in pool.run(todo):
-            records[record["seed"]] = record
-            if log is not None:
-                log.write(json.dumps(record) + "\n")
-                log.flush()
-    finally:
-        pool.close()
-        if log is not None:
-            log.close()
+    if todo:
+        _run_logged(Pool(min(args.workers, len(todo)), args.timeout, output), todo, records, args.log)
     goal = summarise(records, seeds, time.perf_counter() - start)
     sys.exit(0 if goal else 1)
 
