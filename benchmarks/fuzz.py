@@ -1,6 +1,7 @@
 """Fuzz bondsim with random networks from every domain and print the outcome counts.
 
     python benchmarks/fuzz.py [N=10000] [--first 0] [--workers 2] [--timeout 60] [--log fuzz.jsonl]
+                              [--equilibrium]
 
 Seeds ``first .. first + N - 1`` (tests/fuzz_networks.py) run in long-lived worker processes, each
 taking many seeds in turn, so sympy's caches stay warm.  A worker over the time limit on a seed
@@ -11,7 +12,8 @@ other exception), nan (a result holding NaN/Inf) and hang.  Goal: 0 untyped, 0 n
 With ``--log FILE`` every outcome is appended to FILE as one JSON line (seed, outcome, error type,
 first line of the message, seconds) the moment it is known; a rerun with the same log skips the
 seeds already there, so an interrupted run resumes.  The summary is printed from the log.  The
-workers' own stdout/stderr (solver warnings) go to FILE.out.
+workers' own stdout/stderr (solver warnings) go to FILE.out.  ``--equilibrium``: every example
+starts from static equilibrium (``simulate(..., equilibrium=True)``; give it its own log).
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ def _load_generator():
 fuzz_networks = _load_generator()
 
 
-def _serve(conn: Connection, output: str | None) -> None:
+def _serve(conn: Connection, output: str | None, equilibrium: bool) -> None:
     """Worker process body: run every seed received, send back its record, until told to stop."""
     if output is not None:
         sink = os.open(output, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
@@ -54,7 +56,7 @@ def _serve(conn: Connection, output: str | None) -> None:
     while (seed := conn.recv()) is not None:
         began = time.perf_counter()
         try:
-            record = fuzz_networks.outcome(seed)
+            record = fuzz_networks.outcome(seed, equilibrium)
         except BaseException as exc:  # noqa: BLE001 - reported as a defect, never lost
             record = {"outcome": "untyped", "error": type(exc).__name__, "message": str(exc).partition("\n")[0]}
         record.update(seed=seed, seconds=round(time.perf_counter() - began, 3))
@@ -72,9 +74,9 @@ class Worker:
     done: int = 0
 
     @classmethod
-    def start(cls, context, output: str | None) -> Worker:
+    def start(cls, context, output: str | None, equilibrium: bool = False) -> Worker:
         parent, child = context.Pipe(duplex=True)
-        process = context.Process(target=_serve, args=(child, output), daemon=True)
+        process = context.Process(target=_serve, args=(child, output, equilibrium), daemon=True)
         process.start()
         child.close()
         return cls(process, parent)
@@ -96,16 +98,19 @@ class Worker:
 class Pool:
     """``workers`` worker processes fed one seed at a time; a killed or dead one is replaced."""
 
-    def __init__(self, workers: int, timeout: float, output: str | None) -> None:
+    def __init__(self, workers: int, timeout: float, output: str | None, equilibrium: bool = False) -> None:
         self.context = multiprocessing.get_context("fork")
-        self.timeout, self.output = timeout, output
-        self.workers = [Worker.start(self.context, output) for _ in range(workers)]
+        self.timeout, self.output, self.equilibrium = timeout, output, equilibrium
+        self.workers = [self._fresh() for _ in range(workers)]
+
+    def _fresh(self) -> Worker:
+        return Worker.start(self.context, self.output, self.equilibrium)
 
     def _replace(self, worker: Worker) -> None:
         if worker.process.is_alive():
             worker.process.kill()  # only this worker's own process
         worker.process.join()
-        self.workers[self.workers.index(worker)] = Worker.start(self.context, self.output)
+        self.workers[self.workers.index(worker)] = self._fresh()
 
     def _finished(self, worker: Worker) -> dict:
         """The record of the worker's seed once its answer (or its death) arrived."""
@@ -121,7 +126,7 @@ class Pool:
         worker.seed, worker.done = None, worker.done + 1
         if worker.done >= RECYCLE_AFTER:
             worker.stop()
-            self.workers[self.workers.index(worker)] = Worker.start(self.context, self.output)
+            self.workers[self.workers.index(worker)] = self._fresh()
         return record
 
     def _overdue(self, now: float) -> list[dict]:
@@ -219,6 +224,7 @@ def main() -> None:
     parser.add_argument("--first", type=int, default=0, help="first seed")
     parser.add_argument("--timeout", type=float, default=60.0, help="seconds per example before it counts as a hang")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--equilibrium", action="store_true", help="every example starts from static equilibrium")
     parser.add_argument("--log", type=Path, help="JSON-lines record of every outcome; seeds already in it are skipped")
     args = parser.parse_args()
     seeds = list(range(args.first, args.first + args.n))
@@ -227,7 +233,8 @@ def main() -> None:
     output = str(args.log) + ".out" if args.log is not None else None
     start = time.perf_counter()
     if todo:
-        _run_logged(Pool(min(args.workers, len(todo)), args.timeout, output), todo, records, args.log)
+        pool = Pool(min(args.workers, len(todo)), args.timeout, output, args.equilibrium)
+        _run_logged(pool, todo, records, args.log)
     goal = summarise(records, seeds, time.perf_counter() - start)
     sys.exit(0 if goal else 1)
 

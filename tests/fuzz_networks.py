@@ -242,15 +242,17 @@ def _first_line(exc: BaseException, limit: int = 300) -> str:
     return line if len(line) <= limit else line[: limit - 3] + "..."
 
 
-def classify(case: Case, rng: random.Random, t_end: float = 0.01) -> dict:
-    """Compile and simulate one case: its record — ``outcome``, ``error`` (the exception's type
-    name), ``message`` (the first line of its message) and ``detail`` (what a defect report needs)."""
+def classify(case: Case, rng: random.Random, t_end: float = 0.01, equilibrium: bool = False) -> dict:
+    """Compile and simulate one case (with ``equilibrium``: starting from static equilibrium): its
+    record — ``outcome``, ``error`` (the exception's type name), ``message`` (the first line of its
+    message) and ``detail`` (what a defect report needs)."""
     if case.build_error is not None:
         exc = case.build_error
         return {"outcome": "typed", "error": type(exc).__name__, "message": _first_line(exc), "detail": ""}
     try:
         model = case.system.compile()
-        res = model.simulate(t_end, **_perturb(rng, model, case.options))
+        options = _perturb(rng, model, case.options)
+        res = model.simulate(t_end, **options, **({"equilibrium": True} if equilibrium else {}))
     except bs.BondsimError as exc:
         return {"outcome": "typed", "error": type(exc).__name__, "message": _first_line(exc), "detail": ""}
     except Exception as exc:  # noqa: BLE001 - the point of fuzzing: anything else is a defect
@@ -263,17 +265,17 @@ def classify(case: Case, rng: random.Random, t_end: float = 0.01) -> dict:
     return {"outcome": "ok", "error": "", "message": "", "detail": ""}
 
 
-def run(case: Case, rng: random.Random, t_end: float = 0.01) -> tuple[str, str]:
+def run(case: Case, rng: random.Random, t_end: float = 0.01, equilibrium: bool = False) -> tuple[str, str]:
     """Compile and simulate one case: (outcome, detail), the error's type name as the detail of a
     typed outcome."""
-    record = classify(case, rng, t_end)
+    record = classify(case, rng, t_end, equilibrium)
     return record["outcome"], record["error"] if record["outcome"] == "typed" else record["detail"]
 
 
-def outcome(seed: int) -> dict:
+def outcome(seed: int, equilibrium: bool = False) -> dict:
     """The record (see :func:`classify`) of the fuzz example with this seed (reproducible)."""
     rng = random.Random(seed)
-    return classify(random_case(rng), rng)
+    return classify(random_case(rng), rng, equilibrium=equilibrium)
 
 
 def example(seed: int) -> tuple[str, str]:

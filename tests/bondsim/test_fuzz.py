@@ -25,6 +25,14 @@ def test_random_networks_fail_only_with_typed_errors(rng):
     assert outcome in ("ok", "typed"), detail
 
 
+@settings(max_examples=max(EXAMPLES // 3, 1), deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@given(st.randoms(use_true_random=False))
+def test_random_networks_started_at_equilibrium_fail_only_with_typed_errors(rng):
+    """The same networks with ``equilibrium=True``: a static equilibrium, or a typed error."""
+    outcome, detail = fuzz_networks.run(fuzz_networks.random_case(rng), rng, equilibrium=True)
+    assert outcome in ("ok", "typed"), detail
+
+
 def test_fuzz_seed_134_a_nonsense_gas_temperature_is_named_as_a_parameter_error():
     """Seed 134 gives a GasChamber an initial temperature of 0.0039 K against its T = T0: once an
     unclear 'cannot make the algebraic unknowns consistent' SimulationError."""

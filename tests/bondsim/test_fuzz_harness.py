@@ -24,7 +24,7 @@ def harness():
     return module
 
 
-def _scripted(seed: int) -> dict:
+def _scripted(seed: int, equilibrium: bool = False) -> dict:
     """Seed 3 hangs, seed 5 kills its worker, seed 7 raises; the others report their worker's pid."""
     if seed == 3:
         time.sleep(60)
@@ -60,7 +60,7 @@ def test_a_rerun_with_the_log_skips_the_seeds_done(harness, monkeypatch, tmp_pat
     log.write_text(json.dumps(done) + "\n" + '{"seed": 1, "outc', encoding="utf-8")  # torn last line
     asked = []
 
-    def outcome(seed: int) -> dict:
+    def outcome(seed: int, equilibrium: bool = False) -> dict:
         asked.append(seed)
         return {"outcome": "ok", "error": "", "message": "", "detail": ""}
 
