@@ -93,7 +93,23 @@ class CompiledModel:
             info = self.flat.parameters[name]
             # info.name is already the flat dotted name ("body.m"): no owner prefix
             p[self.param_index[info.symbol]] = info.check(value)
+        self._check_relations(p, params)
         return p
+
+    def _check_relations(self, p: np.ndarray, names: Any) -> None:
+        """Each component whose parameters ``names`` overrode checks the relations between them with
+        the run's values (its ``check_parameters``, e.g. a friction's F_C <= F_S)."""
+        for path in {str(name).rpartition(".")[0] for name in names}:
+            component = self.flat.components.get(path)
+            rule = getattr(component, "check_parameters", None)
+            if not callable(rule):
+                continue
+            values = {}
+            for local in component.parameters:
+                info = self.flat.parameters[f"{path}.{local}" if path else local]
+                index = self.param_index.get(info.symbol)
+                values[local] = info.value if index is None else float(p[index])
+            rule(values)
 
     @property
     def inputs(self) -> list[str]:

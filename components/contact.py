@@ -132,10 +132,7 @@ class EndStop(Component):
         super().__init__(name)
         self.x_min = self.parameter("x_min", x_min, "m", "lower limit")
         self.x_max = self.parameter("x_max", x_max, "m", "upper limit")
-        if not self.parameters["x_min"].value < self.parameters["x_max"].value:
-            raise ParameterError(
-                f"{name}: lower limit x_min = {x_min} m is not below the upper limit x_max = {x_max} m"
-            )
+        self.check_parameters({k: info.value for k, info in self.parameters.items()})
         self.Kb = self.parameter("Kb", Kb, "N/m", "contact stiffness", nonnegative=True)
         self.Db = self.parameter("Db", Db, "N*s/m", "contact damping", nonnegative=True)
         self.Pd = self.parameter("Pd", Pd, "m", "penetration for full damping", positive=True)
@@ -165,6 +162,14 @@ class EndStop(Component):
             self.mode("upper_inside", 0.0, "1 while x > x_max"),
             self.mode("upper_pressed", 0.0, "1 while the upper stop pushes"),
         )
+
+    def check_parameters(self, values: dict[str, float]) -> None:
+        """The limits in order, x_min < x_max [m] (also for a run's params=); ParameterError else."""
+        if not values["x_min"] < values["x_max"]:
+            raise ParameterError(
+                f"{self.name}: lower limit x_min = {values['x_min']} m is not below the upper limit "
+                f"x_max = {values['x_max']} m"
+            )
 
     def stored_energy(self):
         """Elastic energy ½·Kb·penetration² of each stop while it pushes [J] (energy audit; a

@@ -87,13 +87,25 @@ class KarnoppFriction(PartialCompliant):
         self.F_C = self.parameter("F_C", F_C, "N", "Coulomb force", nonnegative=True)
         self.F_V = self.parameter("F_V", F_V, "N*s/m", "viscous coefficient", nonnegative=True)
         self.V_S = self.parameter("V_S", V_S, "m/s", "Stribeck velocity", positive=True)
-        if self.parameters["F_C"].value > self.parameters["F_S"].value:
-            raise ParameterError(f"{name}: Coulomb force F_C = {F_C} N exceeds stiction F_S = {F_S} N")
         self.v = self.variable("v", "m/s", "relative velocity", start=0.0)
         self.stuck = self.mode("stuck", 1.0 if stuck else 0.0, "1 while the flanges stick")
         self.direction = self.mode("direction", 1.0 if direction >= 0 else -1.0, "slip direction", values=(-1.0, 1.0))
         self.engaged: sympy.Expr = sympy.Integer(1)  # the mode "engaged" with a free range
         self.free_range = None if free_range is None else self._declare_range(*free_range)
+        self.check_parameters({k: info.value for k, info in self.parameters.items()})
+
+    def check_parameters(self, values: dict[str, float]) -> None:
+        """The relations between the parameters (also for a run's params=): F_C <= F_S [N], and
+        x_lo < x_hi [m] with a free range; ParameterError else."""
+        if values["F_C"] > values["F_S"]:
+            raise ParameterError(
+                f"{self.name}: Coulomb force F_C = {values['F_C']} N exceeds stiction F_S = {values['F_S']} N"
+            )
+        if "x_lo" in values and not values["x_lo"] < values["x_hi"]:
+            raise ParameterError(
+                f"{self.name}: free_range lower bound x_lo = {values['x_lo']} m must be below the upper "
+                f"x_hi = {values['x_hi']} m"
+            )
 
     def _declare_range(self, lo: float, hi: float) -> tuple[sympy.Symbol, sympy.Symbol]:
         if not lo < hi:

@@ -76,3 +76,35 @@ def test_non_positive_tolerance_is_a_parameter_error(key, value):
     model = _oscillator().compile()
     with pytest.raises(bs.ParameterError, match=key):
         model.simulate(0.01, initial={"body.s": 0.01}, **{key: value})
+
+
+def _body_on_friction_and_stop() -> bs.CompiledModel:
+    from bondsim.components import EndStop, KarnoppFriction
+
+    system = bs.System("friction_stop")
+    ground, body = system.add(Fixed("ground")), system.add(Mass("body", m=1.0, g=9.81))
+    friction = system.add(KarnoppFriction("seal", F_S=10.0, F_C=3.0))
+    stop = system.add(EndStop("stop", x_min=-0.01, x_max=0.01, Kb=1e5, Db=10.0))
+    system.connect(ground.flange, friction.flange_a, stop.flange_a)
+    system.connect(friction.flange_b, stop.flange_b, body.flange)
+    return system.compile()
+
+
+@pytest.mark.parametrize(
+    ("params", "named"),
+    [
+        ({"seal.F_S": 0.0}, r"seal: Coulomb force F_C = 3.0 N exceeds stiction F_S = 0.0 N"),
+        ({"seal.F_C": 20.0}, r"seal: Coulomb force F_C = 20.0 N exceeds stiction F_S = 10.0 N"),
+        ({"stop.x_min": 0.02}, r"stop: lower limit x_min = 0.02 m is not below the upper limit x_max = 0.01 m"),
+    ],
+)
+def test_params_that_break_a_relation_between_parameters_are_refused_by_name(params, named):
+    """Found as a run of 52 s ending in 'more than 20000 events by t = 9.3e-06 s' (fuzz seed
+    8500: params={"e3.F_S": 0.0} under F_C = 3 N, a friction that breaks away at zero force and
+    sticks again at once).  The constructors refuse F_C > F_S and x_min >= x_max; params= must
+    too, before the run.  The same model runs with values that keep the relations."""
+    model = _body_on_friction_and_stop()
+    with pytest.raises(bs.ParameterError, match=named):
+        model.simulate(0.01, params=params)
+    res = model.simulate(0.01, params={"seal.F_S": 12.0, "stop.x_min": -0.02}, output=3)
+    assert res["body.s"][-1] == 0.0  # the weight (9.81 N) stays inside the stiction band (12 N)
