@@ -56,6 +56,8 @@ from .events import apply_start_rules
 from .initial import consistent_tears, initial_modes, newton
 
 MAX_MODE_ROUNDS = 10
+MAX_FAILED_ROUNDS = 1  # failed solves that may go on in the modes where they stopped
+MAX_LM_EVALUATIONS = 200  # Levenberg–Marquardt converges quadratically on a consistent system, or not at all
 MAX_STEPS = 2000
 FIRST_STEP = 1e-4  # [s] first pseudo-time step
 LONGEST_STEP = 1e12  # [s] a step this long is a Newton step
@@ -204,6 +206,7 @@ def _solve(
     """Newton (after continuation) in fixed modes, repeated until the modes hold at the solution;
     with conserved masses, Levenberg–Marquardt on the rates and the masses' start values.  A solve
     that fails where its modes no longer hold (a contact it pulled open) goes on in the modes there."""
+    failures = 0
     for _ in range(MAX_MODE_ROUNDS):
         active = _movable(run, t, y, z, chosen)
         unknown = active + list(range(run.n_states, run.n_states + run.n_tears))
@@ -220,8 +223,9 @@ def _solve(
         if run.model.reduced.start_rules:  # a friction stuck beyond its stiction slips
             component_modes = {**component_modes, **apply_start_rules(run, t, y, z)[1]}
         new, y = initial_modes(run, t, y, component_modes)
-        if np.array_equal(new, z):
-            if sol.success:
+        failures += not sol.success
+        if np.array_equal(new, z) or failures > MAX_FAILED_ROUNDS:
+            if sol.success and np.array_equal(new, z):
                 return y, z
             _no_equilibrium(run, t, chosen, sol.message)
         z = new
@@ -460,6 +464,7 @@ def _least_squares(
         xtol=1e-15,
         ftol=1e-15,
         gtol=1e-15,
+        max_nfev=MAX_LM_EVALUATIONS,
     )
     sol.success = bool(np.all(np.isfinite(sol.fun)) and np.max(np.abs(sol.fun), initial=0.0) <= REST_TOL)
     return sol
