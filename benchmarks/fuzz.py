@@ -5,7 +5,8 @@
 
 Seeds ``first .. first + N - 1`` (tests/fuzz_networks.py) run in long-lived worker processes, each
 taking many seeds in turn, so sympy's caches stay warm.  A worker over the time limit on a seed
-is killed and replaced and the seed counts as a hang; a worker that dies (a signal, an exit) is
+(CPU time, by psutil: a nice'd run on a busy machine must not count waiting as hanging; or ten
+limits of wall clock) is killed and replaced and the seed counts as a hang; a worker that dies (a signal, an exit) is
 replaced and the seed counts as untyped.  Outcomes: ok, typed (a BondsimError), untyped (any
 other exception), nan (a result holding NaN/Inf) and hang.  Goal: 0 untyped, 0 nan, 0 hang.
 
@@ -31,7 +32,13 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 
+try:  # CPU time of a worker: on a shared machine a nice'd worker's wall clock says little
+    import psutil
+except ImportError:  # pragma: no cover - then the wall clock
+    psutil = None
+
 RECYCLE_AFTER = 500  # seeds per worker before a fresh one replaces it (bounds memory growth)
+WALL_FACTOR = 10.0  # a seed also hangs after this many time limits of wall clock (a worker starved of CPU)
 
 
 def _load_generator():
@@ -71,6 +78,7 @@ class Worker:
     conn: Connection
     seed: int | None = None
     began: float = 0.0
+    cpu_began: float = 0.0
     done: int = 0
 
     @classmethod
@@ -81,8 +89,16 @@ class Worker:
         child.close()
         return cls(process, parent)
 
+    def cpu_seconds(self) -> float:
+        """CPU time [s] the worker process has used (its wall-clock age where psutil is missing)."""
+        try:
+            times = psutil.Process(self.process.pid).cpu_times()
+        except (AttributeError, psutil.Error):  # (AttributeError: psutil is None)
+            return time.perf_counter()
+        return times.user + times.system
+
     def give(self, seed: int) -> None:
-        self.seed, self.began = seed, time.perf_counter()
+        self.seed, self.began, self.cpu_began = seed, time.perf_counter(), self.cpu_seconds()
         with contextlib.suppress(OSError):  # died while idle: its pipe's end-of-file reports it
             self.conn.send(seed)
 
@@ -132,11 +148,13 @@ class Pool:
     def _overdue(self, now: float) -> list[dict]:
         records = []
         for worker in list(self.workers):
-            if worker.seed is not None and now - worker.began > self.timeout:
-                records.append(
-                    {"seed": worker.seed, "outcome": "hang", "error": "", "message": f"over {self.timeout:.0f} s"}
-                )
-                records[-1]["seconds"] = round(now - worker.began, 3)
+            if worker.seed is None:
+                continue
+            cpu, wall = worker.cpu_seconds() - worker.cpu_began, now - worker.began
+            if cpu > self.timeout or wall > WALL_FACTOR * self.timeout:
+                message = f"over {self.timeout:.0f} s of CPU time ({cpu:.0f} s CPU, {wall:.0f} s wall clock)"
+                records.append({"seed": worker.seed, "outcome": "hang", "error": "", "message": message})
+                records[-1]["seconds"] = round(wall, 3)
                 self._replace(worker)
         return records
 

@@ -7,7 +7,6 @@ import importlib.util
 import json
 import os
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -25,9 +24,10 @@ def harness():
 
 
 def _scripted(seed: int, equilibrium: bool = False) -> dict:
-    """Seed 3 hangs, seed 5 kills its worker, seed 7 raises; the others report their worker's pid."""
-    if seed == 3:
-        time.sleep(60)
+    """Seed 3 hangs (spinning: the limit is CPU time), seed 5 kills its worker, seed 7 raises; the
+    others report their worker's pid."""
+    while seed == 3:
+        pass
     if seed == 5:
         os._exit(9)
     if seed == 7:
