@@ -102,7 +102,7 @@ class CompiledModel:
         for path in {str(name).rpartition(".")[0] for name in names}:
             component = self.flat.components.get(path)
             rule = getattr(component, "check_parameters", None)
-            if not callable(rule):
+            if component is None or not callable(rule):
                 continue
             values = {}
             for local in component.parameters:
