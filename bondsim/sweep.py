@@ -212,11 +212,15 @@ def execute(run: Run) -> dict[str, Any]:
     """One row: the inputs, the metrics, ``status`` and ``error``; a failure is recorded, not raised."""
     t0 = time.perf_counter()
     row: dict[str, Any] = {"run_id": run.run_id, **{k: _cell(v) for k, v in run.values.items()}}
-    try:
-        row.update(metrics(simulate_run(run)))
-        row.update(status=STATUS_OK, error=None)
-    except Exception as exc:  # recorded with its error; the other runs go on
-        row.update(status=STATUS_FAILED, error=f"{type(exc).__name__}: {exc}")
+    from .models.rigs import recorded_warnings
+
+    with recorded_warnings() as notes:  # a bottomed or cavitating design says so in its row
+        try:
+            row.update(metrics(simulate_run(run)))
+            row.update(status=STATUS_OK, error=None)
+        except Exception as exc:  # recorded with its error; the other runs go on
+            row.update(status=STATUS_FAILED, error=f"{type(exc).__name__}: {exc}")
+    row["warnings"] = "; ".join(notes) or None
     row["seconds"] = time.perf_counter() - t0
     return row
 

@@ -8,7 +8,9 @@ and returns a Result with the standard channels: stroke [m], stroke_rate
 
 from __future__ import annotations
 
+import contextlib
 import warnings
+from collections.abc import Iterator
 
 import numpy as np
 import sympy
@@ -29,6 +31,28 @@ TYRE_DEFAULTS = {
 
 class BottomingWarning(UserWarning):
     """The stroke reached the strut's compression stop."""
+
+
+class CavitationWarning(UserWarning):
+    """An oil volume's pressure fell below the oil's vapour pressure."""
+
+
+@contextlib.contextmanager
+def recorded_warnings() -> Iterator[list[str]]:
+    """Collect the rigs' BottomingWarning and CavitationWarning as "Category: message" lines (for a study's log
+    or a sweep's row) instead of printing them; other warnings pass as usual."""
+    lines: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", BottomingWarning)
+        warnings.simplefilter("always", CavitationWarning)
+        try:
+            yield lines
+        finally:
+            ours = [w for w in caught if issubclass(w.category, (BottomingWarning, CavitationWarning))]
+            lines.extend(f"{w.category.__name__}: {w.message}" for w in ours)
+    for w in caught:
+        if not issubclass(w.category, (BottomingWarning, CavitationWarning)):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def mount(system: bs.System, strut: Component) -> Component:
@@ -53,10 +77,6 @@ def _report_bottoming(res, strut):
             BottomingWarning,
             stacklevel=3,
         )
-
-
-class CavitationWarning(UserWarning):
-    """An oil volume of the strut fell below the oil's vapour pressure."""
 
 
 def _report_cavitation(res, strut):

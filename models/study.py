@@ -12,7 +12,6 @@ import csv
 import os
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ import numpy as np
 from bondsim.errors import BondsimError, SimulationError
 
 from .params import load_parameters, load_strut
-from .rigs import BottomingWarning, CavitationWarning, drop_test, dynamic_test, loading_curve, quasi_static_test
+from .rigs import drop_test, dynamic_test, loading_curve, quasi_static_test, recorded_warnings
 
 #: the strut the study runs by default: the seed paper's layout (its quasi-static run makes 11–14
 #: events in 6–30 s per EOS; the support seal slides steadily in the second stage)
@@ -88,17 +87,13 @@ def _run_case(strut, eos, rig, quasi_duration):
     """One rig with one EOS, in a worker process; returns plain arrays (picklable)."""
     t0 = time.perf_counter()
     component = load_strut(strut, eos=eos, overrides=STUDY_OVERRIDES)
-    # the rigs' warnings (bottoming, cavitation) go into the study's log, not a worker's stderr
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", BottomingWarning)
-        warnings.simplefilter("always", CavitationWarning)
+    with recorded_warnings() as notes:  # the rigs' warnings go into the study's log, not a worker's stderr
         if rig == "quasi-static":
             res = quasi_static_test(component, stroke=RAMP_END, duration=quasi_duration)
         elif rig == "dynamic":
             res = dynamic_test(component)
         else:
             res = drop_test(component)
-    notes = [f"{w.category.__name__}: {w.message}" for w in caught]
     data = {name: np.asarray(res[name]) for name in CHANNELS}
     data["t"] = res.t
     info = {k: v for k, v in res.info.items() if isinstance(v, float)}

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from bondsim.models import drop_test, load_strut
+from bondsim.models.rigs import CavitationWarning
 
 from bondsim.errors import ParameterError
 from bondsim.sweep import design, latin_hypercube, sweep
@@ -153,3 +154,14 @@ def test_dask_local_cluster_gives_the_local_rows():
     for name in METRICS:
         np.testing.assert_allclose(on_dask[name], local[name], rtol=1e-12, atol=0.0)
     assert_rows_equal_direct_calls(by_address, ["rig.sink_speed", *fixed])
+
+
+def test_a_cavitating_design_says_so_in_its_row():
+    """The naval strut's pure oil pulls on the drop's rebound (about -4 MPa in the lower chamber): the row keeps
+    the rig's CavitationWarning (not printed by the worker) beside min_oil_pressure, which equals a direct call."""
+    table = sweep(STRUT, "drop", grid={"primary.pressure": [2.5e6]}, fixed={"eos": "ideal"}, workers=1, progress=False)
+    (row,) = [r for _, r in table.iterrows()]
+    with pytest.warns(CavitationWarning, match="strut.lower.p"):  # the direct call prints it
+        res = drop_test(load_strut(STRUT, eos="ideal", overrides={"primary.pressure": 2.5e6}))
+    assert row["status"] == "ok" and row["min_oil_pressure"] == res.info["min_oil_pressure"] < -1e6
+    assert row["warnings"].startswith("CavitationWarning: strut: the oil pressure strut.lower.p fell to -")
