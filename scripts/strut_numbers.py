@@ -47,7 +47,7 @@ def main(strut="naval_two_stage", quick=False) -> None:
         + "qs events | drop max stroke [m] | drop max force [kN] | n (drop) | drop peak T gas/oil [K] |"
         " dynamic peak T gas/oil [K] |"
     )
-    print("|---|" + "---|" * (len(points) + 7))
+    print("|---|" + "---|" * (len(points) + 6))
     for eos in EOS:
         t0 = time.perf_counter()
         qs = quasi_static_test(load_strut(strut, eos=eos), stroke=RAMP_END, duration=duration)
