@@ -298,11 +298,13 @@ def _continuation(run: Any, t: float, y: np.ndarray, z: np.ndarray, unknown: lis
         return y
     size = np.abs(y[unknown]) + 1e-12
     tau, norm = FIRST_STEP, float(np.linalg.norm(f / size))
+    if not np.isfinite(norm):  # rates beyond floating point: no direction to follow
+        return y
     best = (norm, y.copy())
     for _ in range(MAX_STEPS):
         trial, f_new = _implicit_euler(rates, y, unknown, f, tau, is_state)
         norm_new = float(np.linalg.norm(f_new / size)) if f_new is not None else np.inf
-        if not norm_new <= 10.0 * norm:  # diverging (or out of the domain): a shorter step
+        if f_new is None or not norm_new <= 10.0 * norm:  # out of the domain or diverging: a shorter step
             tau /= 4.0
             if tau < 1e-12:
                 break

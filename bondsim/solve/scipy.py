@@ -106,17 +106,39 @@ def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable) -> 
 
 
 def _events(task: SegmentTask) -> list[Callable]:
-    indicators, g = task.fns["indicators"], np.zeros(task.n_indicators)
+    indicators = _Indicators(task)
     events = []
     for k, direction in enumerate(task.directions):
 
         def event(t, y, k=k):
-            indicators(t, np.ascontiguousarray(y, dtype=float), g)
-            return g[k]
+            return indicators(t, y)[k]
 
         event.terminal, event.direction = True, direction  # type: ignore[attr-defined]
         events.append(event)
     return events
+
+
+class _Indicators:
+    """The indicators at a time of the segment, one value per time.  scipy detects a crossing on
+    the values at the step ends, then brackets it on the dense output, which differs from the step
+    ends by round-off: an indicator at round-off from zero there (a part at rest on a contact) would
+    change sign and leave brentq with no bracket.  A time asked again gets the value it had."""
+
+    def __init__(self, task: SegmentTask):
+        self.fn, self.n = task.fns["indicators"], task.n_indicators
+        self.at: dict[float, np.ndarray] = {}
+        self.latest = -np.inf
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        t = float(t)
+        if t not in self.at:
+            if t > self.latest:  # a new step end: only the last one can bracket a crossing
+                self.at = {s: g for s, g in self.at.items() if s >= self.latest}
+                self.latest = t
+            g = np.zeros(self.n)
+            self.fn(t, np.ascontiguousarray(y, dtype=float), g)
+            self.at[t] = g
+        return self.at[t]
 
 
 def _at_event(task: SegmentTask, sol: Any, ts: np.ndarray, ys: np.ndarray, stats: dict) -> Segment:
