@@ -44,8 +44,9 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
         return jj
 
     opt = task.options
+    indicators = _Indicators(task)
     try:
-        sol = _solve_ivp(task, method, fun, jac)
+        sol = _solve_ivp(task, method, fun, jac, indicators)
     except _OverBudget:
         message = (
             f"{method} failed at t = {last[0]:.9g} s: too much work (more than {budget} right-hand side "
@@ -64,7 +65,7 @@ def integrate(task: SegmentTask, solver: str) -> Segment:
             f"{method} failed at t = {t_fail:.9g} s: {sol.message}", t_fail, y_fail, Segment(ts, ys, stats=stats)
         )
     if sol.status == 1:
-        return _at_event(task, sol, ts, ys, stats)
+        return _at_event(task, sol, ts, ys, stats, indicators)
     return Segment(ts, ys, stats=stats)
 
 
@@ -87,7 +88,7 @@ def _evaluation_budget(task: SegmentTask) -> int:
     return EVALUATIONS_PER_STEP * task.options.max_num_steps * max(1, len(task.t_out))
 
 
-def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable) -> Any:
+def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable, indicators: _Indicators) -> Any:
     opt = task.options
     rtol, atol = opt.tolerances(task.n)
     return solve_ivp(
@@ -96,7 +97,7 @@ def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable) -> 
         task.y0,
         method=method,
         t_eval=task.t_out,
-        events=_events(task) or None,
+        events=_events(task, indicators) or None,
         dense_output=task.n_indicators > 0,
         rtol=rtol,
         atol=atol,
@@ -105,8 +106,7 @@ def _solve_ivp(task: SegmentTask, method: str, fun: Callable, jac: Callable) -> 
     )
 
 
-def _events(task: SegmentTask) -> list[Callable]:
-    indicators = _Indicators(task)
+def _events(task: SegmentTask, indicators: _Indicators) -> list[Callable]:
     events = []
     for k, direction in enumerate(task.directions):
 
@@ -141,13 +141,12 @@ class _Indicators:
         return self.at[t]
 
 
-def _at_event(task: SegmentTask, sol: Any, ts: np.ndarray, ys: np.ndarray, stats: dict) -> Segment:
+def _at_event(task: SegmentTask, sol: Any, ts: np.ndarray, ys: np.ndarray, stats: dict, memo: _Indicators) -> Segment:
     """The earliest terminal event, its state taken just past the zero crossing."""
     k, t_root = min(((k, float(te[0])) for k, te in enumerate(sol.t_events) if len(te)), key=lambda kt: kt[1])
     indicators, g = task.fns["indicators"], np.zeros(task.n_indicators)
     t_prev = float(ts[ts < t_root][-1]) if np.any(ts < t_root) else task.t0
-    indicators(t_prev, np.ascontiguousarray(sol.sol(t_prev), dtype=float), g)
-    before = np.sign(g[k]) or -np.sign(task.directions[k] or 1)
+    before = np.sign(memo(t_prev, sol.sol(t_prev))[k]) or -np.sign(task.directions[k] or 1)
     step = 4 * np.finfo(float).eps * max(1.0, abs(t_root))
     t_hit, y_hit = t_root, np.asarray(sol.y_events[k][0], dtype=float)
     for _ in range(20):  # move right until the indicator has crossed

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import sympy
 from bondsim.components import Fixed, GasChamber, HeatTransfer, Mass, Spring
 
 import bondsim as bs
+from bondsim.solve import scipy as scipy_backend
+from bondsim.solve.segment import SegmentTask, SolverOptions
 
 
 def _free_chamber(eos: str) -> bs.System:
@@ -108,3 +111,66 @@ def test_params_that_break_a_relation_between_parameters_are_refused_by_name(par
         model.simulate(0.01, params=params)
     res = model.simulate(0.01, params={"seal.F_S": 12.0, "stop.x_min": -0.02}, output=3)
     assert res["body.s"][-1] == 0.0  # the weight (9.81 N) stays inside the stiction band (12 N)
+
+
+class _Runaway(bs.Component):
+    """A quantity that only grows, ever faster: der(x) = a + b·x², with no rest point.
+
+    Parameters
+    ----------
+    a [1/s]: growth rate at x = 0
+    b [1/s]: quadratic growth coefficient
+
+    States
+    ------
+    x [1]: the growing quantity
+    """
+
+    def __init__(self, name: str, a: float, b: float):
+        super().__init__(name)
+        self.a = self.parameter("a", a, "1/s", "growth rate at x = 0")
+        self.b = self.parameter("b", b, "1/s", "quadratic growth coefficient")
+        self.x = self.variable("x", "1", "the growing quantity", start=0.0)
+
+    def equations(self):
+        return [sympy.Eq(bs.der(self.x), self.a + self.b * self.x**2)]
+
+
+def test_equilibrium_of_a_rate_without_a_root_is_a_typed_error_even_when_the_rates_overflow():
+    # a + b x² > 0 for every x: no rest point.  The first pseudo-time step from x = 0 lands where the
+    # rate overflows; the continuation must refuse that step, not carry on with no rates (fuzz seeds
+    # 591, 703: a numpy object-dtype UFuncTypeError inside np.linalg.solve).
+    system = bs.System("runaway")
+    system.add(_Runaway("r", a=1e297, b=1e300))
+    with pytest.raises(bs.SimulationError, match=r"no static equilibrium found for \['r.x'\]"):
+        system.compile().simulate(0.01, equilibrium=True)
+
+
+def _step_event_task(solver_y0: float) -> SegmentTask:
+    """dy/dt = 1 from a tiny y0, and an indicator that is +1 at the start state exactly and −1 at any
+    other: it crosses zero in the first step, where the dense output at the step's start (BDF's and
+    LSODA's interpolant through the step ends) differs from y0 by round-off."""
+
+    def rhs(t, y, out):
+        out[0] = 1.0
+
+    def jacobian(t, y, jj):
+        jj[0, 0] = 0.0
+
+    def indicators(t, y, g):
+        g[0] = 1.0 if y[0] == solver_y0 else -1.0
+
+    fns = {"rhs": rhs, "jacobian": jacobian, "indicators": indicators}
+    return SegmentTask(
+        0.0, np.array([solver_y0]), np.array([1.0]), fns, 1, [0], SolverOptions(), np.zeros(0), np.zeros(0)
+    )
+
+
+@pytest.mark.parametrize("solver", ["scipy-radau", "scipy-bdf", "scipy-lsoda"])
+def test_scipy_brackets_a_crossing_on_the_indicator_values_of_the_step_ends(solver):
+    # fuzz seeds 421, 510, 565, 606, 694, 800: a part at rest on a contact leaves an indicator at
+    # round-off from zero, and scipy's brentq met the opposite sign on the dense output: a bare
+    # "ValueError: f(a) and f(b) must have different signs".
+    seg = scipy_backend.integrate(_step_event_task(1e-20), solver)
+    assert seg.fired == [(0, -1)]  # from + (the start state) to −
+    assert 0.0 < seg.t_event < 1e-12  # located within the first step, at the start
