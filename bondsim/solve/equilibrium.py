@@ -66,6 +66,8 @@ MASS_UNIT = "kg"  # the unit of the variables whose conserved sums the equilibri
 MASS_STEP = 1e-7  # relative step of the mass gradient's central differences
 MASS_SCATTER, MASS_SAMPLES = 1e-2, 3  # relative scatter of the sample points; samples beyond one per mass
 CONSERVED_TOL = 1e-6  # a singular value this far below the largest marks a conserved sum
+RUNAWAY = 1e12  # a state this many times its start scale (|start| + 1 in SI) is no rest position
+KEPT_TOL = 1e-6  # relative to the masses summed: an equilibrium keeps each conserved sum this well
 SNAP = 1e-4  # a coefficient of a conserved sum this close to a whole number is that number
 VELOCITY_UNITS, REST_SPEED = ("m/s", "rad/s"), 1e-9  # [m/s or rad/s] a velocity this small is round-off at rest
 REST_TOL = 1e-10  # scaled residual of a solution (rates relative to their Jacobian's size)
@@ -77,11 +79,24 @@ def equilibrium(run: Any, t: float, y: np.ndarray, z: np.ndarray, which: Any, co
     chosen = _chosen_states(run, which)
     masses = ConservedMasses(run, t, y)
     free = _friction_free(run)
-    if free is not None:
-        at_rest = _at_rest(run, t, y, chosen, free, masses)
-        if at_rest is not None:
-            return at_rest
-    return _solved_or_settled(run, t, y, z, chosen, component_modes, masses)
+    found = _at_rest(run, t, y, chosen, free, masses) if free is not None else None
+    if found is None:
+        found = _solved_or_settled(run, t, y, z, chosen, component_modes, masses)
+    _check_found(run, t, y, found, chosen, masses)
+    return found
+
+
+def _check_found(run: Any, t: float, y0: np.ndarray, found: tuple, chosen: list[int], masses: ConservedMasses) -> None:
+    """Refuse what a search that ran away returns (rates that vanish far out, where a scaled test
+    passes): states beyond RUNAWAY times their start scale, or conserved masses not kept."""
+    y = found[0]
+    far = [n for k, n in enumerate(run.model.states) if not abs(y[k]) <= RUNAWAY * (abs(y0[k]) + 1.0)]
+    if far:
+        values = ", ".join(f"{n} = {y[run.model.states.index(n)]:.4g}" for n in far)
+        _no_equilibrium(run, t, chosen, f"the search ran away ({values}: beyond {RUNAWAY:g} times its start scale)")
+    lost = masses.not_kept(*found)
+    if lost:
+        _no_equilibrium(run, t, chosen, f"the solution does not keep the conserved masses: {lost}")
 
 
 @dataclass
@@ -396,6 +411,23 @@ class ConservedMasses:
             if np.all(np.isfinite(rate)):
                 self.samples.append(rate)
 
+    def not_kept(self, y: np.ndarray, z: np.ndarray) -> str:
+        """The conserved sums that (y, z) does not keep at their start values (to KEPT_TOL of the
+        masses summed), as "c·m = value kg (start: value kg)" text; empty when all are kept."""
+        if not self.names:
+            return ""
+        sums = self._sums(z)
+        if not len(sums):
+            return ""
+        start = self.masses(self.y0, z) if self.start is None else self.start
+        before, after = sums @ start, sums @ self.masses(y, z)
+        scale = np.abs(sums) @ np.abs(start)
+        lost = ~(np.abs(after - before) <= KEPT_TOL * scale)  # (NaN counts as lost)
+        return "; ".join(
+            f"{_sum_text(c, self.names)} = {a:.6g} kg (start: {b:.6g} kg)"
+            for c, a, b in zip(sums[lost], after[lost], before[lost], strict=True)
+        )
+
     def _sums(self, z: np.ndarray) -> np.ndarray:
         """The conserved combinations (rows c) in every mode set met so far, z included."""
         if not any(np.array_equal(z, seen) for seen in self.modes_seen):
@@ -470,6 +502,13 @@ def _least_squares(
     )
     sol.success = bool(np.all(np.isfinite(sol.fun)) and np.max(np.abs(sol.fun), initial=0.0) <= REST_TOL)
     return sol
+
+
+def _sum_text(c: np.ndarray, names: list[str]) -> str:
+    """A conserved combination as text, e.g. "oil0.m + oil1.m"."""
+    coefficient = {1.0: "", -1.0: "-"}
+    terms = [coefficient.get(k, f"{k:g}·") + n for k, n in zip(c, names, strict=True) if k]
+    return " + ".join(terms).replace("+ -", "- ")
 
 
 def _whole_sums(basis: np.ndarray, rates: np.ndarray) -> np.ndarray:

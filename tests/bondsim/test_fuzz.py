@@ -43,3 +43,11 @@ def test_fuzz_seed_1706_a_non_finite_jacobian_under_scipy_radau_is_a_simulation_
     """Seed 1706 (stop, friction and two prescribed positions on scipy-radau): a Jacobian holding
     NaN/Inf at the start made scipy's LU raise a bare ValueError."""
     assert fuzz_networks.example(1706) == ("typed", "SimulationError")
+
+
+def test_fuzz_seed_694_an_equilibrium_search_that_ran_away_is_refused():
+    """Seed 694 with equilibrium=True (friction, a mass and a closed oil chamber on scipy-lsoda) came back
+    "ok" from a search that ran away to where every rate passes a test scaled by the state: m0.s = -2.2e31 m,
+    the oil mass 8.6e29 kg (0.33 kg at the start). Now a typed error naming the runaway state."""
+    record = fuzz_networks.outcome(694, equilibrium=True)
+    assert record["error"] == "SimulationError" and "ran away (m0.s = " in record["message"], record
