@@ -37,21 +37,25 @@ class CavitationWarning(UserWarning):
     """An oil volume's pressure fell below the oil's vapour pressure."""
 
 
+#: the rigs' own warnings, which studies and sweeps record instead of printing
+RIG_WARNINGS = (BottomingWarning, CavitationWarning)
+
+
 @contextlib.contextmanager
 def recorded_warnings() -> Iterator[list[str]]:
-    """Collect the rigs' BottomingWarning and CavitationWarning as "Category: message" lines (for a study's log
-    or a sweep's row) instead of printing them; other warnings pass as usual."""
+    """Collect the rigs' warnings (RIG_WARNINGS) as "Category: message" lines (for a study's log or a
+    sweep's row) instead of printing them; other warnings pass as usual."""
     lines: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", BottomingWarning)
-        warnings.simplefilter("always", CavitationWarning)
+        for category in RIG_WARNINGS:
+            warnings.simplefilter("always", category)
         try:
             yield lines
         finally:
-            ours = [w for w in caught if issubclass(w.category, (BottomingWarning, CavitationWarning))]
-            lines.extend(f"{w.category.__name__}: {w.message}" for w in ours)
-    for w in caught:
-        if not issubclass(w.category, (BottomingWarning, CavitationWarning)):
+            ours = [issubclass(w.category, RIG_WARNINGS) for w in caught]
+            lines.extend(f"{w.category.__name__}: {w.message}" for w, mine in zip(caught, ours, strict=True) if mine)
+    for w, mine in zip(caught, ours, strict=True):
+        if not mine:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
