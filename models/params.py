@@ -43,10 +43,14 @@ SCHEMA = {
     "support.oil_area": ("m^2", ">0", "area A_ph of the oil volume in the orifice support (pressure p_ph)"),
     "support.oil_volume": ("m^3", ">0", "oil volume in the orifice support at full extension"),
     "support.hole_area": ("m^2", ">0", "flow area of the holes between the orifice-support oil and the upper chamber"),
+    "recoil.annulus_area": ("m^2", ">0", "recoil-chamber ring A_r between the cylinder bore and the piston tube"),
+    "recoil.volume": ("m^3", ">0", "recoil-chamber oil volume at full extension"),
+    "recoil.hole_area": ("m^2", ">0", "recoil holes: the recoil chamber's only outlet on extension"),
+    "recoil.refill_area": ("m^2", ">0", "refill (check) valve area from the lower chamber on compression"),
     "orifice.discharge_coefficient": ("1", "0..1", "discharge coefficient c_q"),
     "orifice.area_extended": ("m^2", ">0", "net orifice area at full extension"),
     "orifice.area_compressed": ("m^2", ">0", "net orifice area at full stroke"),
-    "orifice.recoil_area": ("m^2", ">0", "recoil (extension) flow area behind the flapper valve"),
+    "orifice.recoil_area": ("m^2", ">0", "flapper design: the main orifice's extension flow area (flapper closed)"),
     "primary.oil_volume": ("m^3", ">0", "oil under the primary gas at full extension"),
     "primary.gas_oil_conductance": ("W/K", ">=0", "heat conductance between the primary gas and its oil"),
     "thermal.oil_conductance": ("W/K", ">=0", "heat conductance of each oil volume to the housing wall"),
@@ -82,6 +86,11 @@ OPTIONAL_DEFAULTS: dict[str, float | None] = {
     "support.oil_area": None,
     "support.oil_volume": None,
     "support.hole_area": None,
+    # no recoil chamber (all four keys or none)
+    "recoil.annulus_area": None,
+    "recoil.volume": None,
+    "recoil.hole_area": None,
+    "recoil.refill_area": None,
     # 0.1 L: a thin oil layer over the orifice plate (a strut is serviced with oil above it)
     "primary.oil_volume": 1.0e-4,
     # free convection at the gas-oil interface, h ~ 200 W/(m^2 K), on ~0.01 m^2 (the bore)
@@ -105,6 +114,10 @@ def setting(params: dict, dotted: str):
 
 #: the keys of the orifice-support oil volume (p_ph, A_ph), given together or not at all
 SUPPORT_OIL = ("support.oil_area", "support.oil_volume", "support.hole_area")
+#: the keys of the recoil chamber, given together or not at all
+RECOIL = ("recoil.annulus_area", "recoil.volume", "recoil.hole_area", "recoil.refill_area")
+#: the optional features whose keys come together: their name (for the error) -> keys
+KEY_GROUPS = {"the orifice-support oil volume": SUPPORT_OIL, "the recoil chamber": RECOIL}
 _FLOATING = ("floating_piston.", "friction.floating_piston.")
 _SUPPORT = ("support.", "friction.support.")
 #: the keys a kind of strut does without
@@ -159,6 +172,16 @@ def _check_value(params: dict, key: str, value, unit: str, rule: str, source: st
     _set(params, key, value)
 
 
+def _check_groups(flat: dict, source: str) -> None:
+    """ParameterError naming the missing keys of a feature (KEY_GROUPS) given in part."""
+    for feature, keys in KEY_GROUPS.items():
+        missing = [k for k in keys if k not in flat]
+        if 0 < len(missing) < len(keys):
+            raise ParameterError(
+                f"{source}: {feature} needs {', '.join(keys)} together: missing {', '.join(map(repr, missing))}"
+            )
+
+
 def validate(params: dict, source: str = "parameters") -> dict:
     """Check every key against SCHEMA; returns the params (floats normalised)."""
     flat = dict(_flatten(params))
@@ -178,9 +201,7 @@ def validate(params: dict, source: str = "parameters") -> dict:
     for part, f in fr.items():
         if f["coulomb"] > f["stiction"]:
             raise ParameterError(f"{source}: friction.{part}.coulomb exceeds friction.{part}.stiction")
-    given = [k for k in SUPPORT_OIL if k in flat]
-    if given and len(given) < len(SUPPORT_OIL):
-        raise ParameterError(f"{source}: the orifice-support oil volume needs {', '.join(SUPPORT_OIL)} together")
+    _check_groups(flat, source)
     geometry = params.get("geometry", {})
     if geometry.get("pin_area", 0.0) >= geometry["hydraulic_area"]:
         raise ParameterError(f"{source}: geometry.pin_area must be below geometry.hydraulic_area")

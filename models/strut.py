@@ -17,6 +17,16 @@ metering pin of section A_mp reaches into the upper chamber (it displaces A_mp
 of it per metre of stroke and sees p_u), and a ring of the piston (A_ph) moves
 oil from the upper chamber into the orifice-support volume (p_ph) through the
 support's holes.
+
+Recoil chamber (any strut with a ``[recoil]`` section): the annulus between the
+cylinder bore and the piston tube, closed by the piston's upper bearing and the
+cylinder's gland.  The compression stroke enlarges it (A_r per metre), and it
+refills from the lower chamber through a check valve of large area; the extension
+stroke shrinks it and drives its oil back through small recoil holes only, so it
+is pressurised on extension and its pressure on the ring A_r resists the extension
+(no oil is pulled anywhere).  The bearing's upper face then is the bore, A_h + A_r:
+the lower chamber's wall, of which A_r·v refills the annulus and A_h·v (less the
+pin's A_mp) passes the orifice, so ``geometry.hydraulic_area`` keeps its meaning.
 """
 
 from __future__ import annotations
@@ -32,6 +42,12 @@ from bondsim.components.volumes import WallSpec
 from bondsim import Component, Translational
 
 from .params import oil_medium, setting
+
+#: [Pa] the refill valve's transition: closed to 2.5e-5 of its weight at 1 MPa of recoil pressure, so the
+#: extension flow passes the recoil holes alone (at the Orifice default, 0.1 MPa, the closed refill valve
+#: would still leak (A_refill − A_holes)·2.5e-3 at 1 MPa, a tenth of the holes' area); quasi-statically the
+#: valve passes A_r·v at micropascals, far inside the transition, so it stays smooth at creep speed
+RECOIL_VALVE_DP = 300.0
 
 
 class _Strut(Component):
@@ -59,7 +75,10 @@ class _Strut(Component):
         if secondary == "support":
             self._add_support(p, eos)
         x0 = self._floating_piston_seat(p) if secondary is True else None
+        self.has_recoil = setting(p, "recoil.annulus_area") is not None
         self._add_oil_path(p)
+        if self.has_recoil:
+            self._add_recoil(p)
         self._add_primary(p, eos, x0)
         if self.has_support_oil:
             self._add_support_oil(p)
@@ -101,12 +120,15 @@ class _Strut(Component):
         """Lower oil chamber and metering-pin orifice (upstream density, enthalpy upwind)."""
         g, prim, orf = p["geometry"], p["primary"], p["orifice"]
         pin = setting(p, "geometry.pin_area")
+        annulus = setting(p, "recoil.annulus_area")
         self.lower = self.add(
             OilChamber(
                 "lower",
                 self.oil,
                 V0=g["lower_oil_volume"],
-                area=g["hydraulic_area"] - (pin or 0.0),  # A_L − A_mp: the pin's section sees p_u
+                # A_L − A_mp: the pin's section sees p_u; with a recoil chamber the bearing's face
+                # is the bore, A_L + A_r (its ring A_r has the recoil chamber below it)
+                area=g["hydraulic_area"] + (annulus or 0.0) - (pin or 0.0),
                 p_start=prim["pressure"],
                 T_start=prim["temperature"],
             )
@@ -125,6 +147,48 @@ class _Strut(Component):
         self.connect(self.lower.port_a, self.orifice.port_a)
         self.connect(self.lower.heat, self.orifice.heat_a)
         self._oil_to_wall("lower_heat", self.lower.heat, setting(p, "thermal.oil_conductance"))
+
+    def _add_recoil(self, p: dict) -> None:
+        """The recoil chamber (``recoil``): the annulus (area A_r) between the cylinder bore and the
+        piston tube, enlarged by the compression stroke (direction −1, as the support oil), and the
+        ``recoil_valve`` between it and the lower chamber, the oil over the piston head that the
+        bearing separates it from: a constant-area Orifice whose forward area is the refill
+        (check) valve's, open from the lower chamber into the annulus on compression, and whose
+        reverse area is the recoil holes', the only way out on extension (upstream density,
+        enthalpy upwind: the holes' loss heats the lower chamber's oil).  Its housing is the body
+        the lower chamber and the primary stops are fixed to (the cylinder; the seed strut's
+        orifice support, which carries the primary unit: on the cylinder the support's travel
+        would pump oil into the annulus and put p_L·A_r on the support's balance).  Its own heat
+        link to the housing wall."""
+        rc, prim = p["recoil"], p["primary"]
+        self.recoil = self.add(
+            OilChamber(
+                "recoil",
+                self.oil,
+                V0=rc["volume"],
+                area=rc["annulus_area"],
+                direction=-1,  # the compression stroke enlarges it
+                p_start=prim["pressure"],
+                T_start=prim["temperature"],
+            )
+        )
+        self.recoil_valve = self.add(
+            Orifice(
+                "recoil_valve",
+                MeteringPin.constant(rc["refill_area"]),
+                Cd=p["orifice"]["discharge_coefficient"],
+                recoil_area=rc["hole_area"],
+                oil=self.oil,
+                valve_dp=RECOIL_VALVE_DP,
+            )
+        )
+        self.connect(self.housing, self.recoil.housing)
+        self.connect(self.flange_b, self.recoil.wall)
+        self.connect(self.lower.port_b, self.recoil_valve.port_a)
+        self.connect(self.recoil_valve.port_b, self.recoil.port_a)
+        self.connect(self.lower.heat, self.recoil_valve.heat_a)
+        self.connect(self.recoil_valve.heat_b, self.recoil.heat)
+        self._oil_to_wall("recoil_heat", self.recoil.heat, setting(p, "thermal.oil_conductance"))
 
     def _add_primary(self, p: dict, eos, x0: float | None) -> None:
         """Primary gas over its oil; walls: an annulus if A_p > A_h, the metering pin (A_mp) and the
@@ -290,6 +354,8 @@ class _Strut(Component):
             "T_oil_lower": f"{base}lower.T",
             "T_oil_primary": f"{base}primary.T_liquid",
         }
+        if self.has_recoil:
+            ch.update({"p_recoil": f"{base}recoil.p", "T_oil_recoil": f"{base}recoil.T"})
         if self.has_support_oil:
             ch.update({"p_support_oil": f"{base}support_oil.p", "T_oil_support": f"{base}support_oil.T"})
         if hasattr(self, "support"):

@@ -17,14 +17,18 @@ def ramp_speed(x_target: float, stroke: float, duration: float) -> float:
 def isothermal_force(p: dict, eos_key: str, x: float, piston_force: float, speed: float) -> float:
     """Drive force [N] at stroke x [m], everything at the wall temperature (independent of
     the model's equations): the primary gas mass at its precharge fills the primary volume
-    left by the oil (5.1 L, compressed by e^(−Δp/β)) and the floating piston; the piston
-    either sits on its seat (pressed by p2 − p1 against the stop stiffness) or floats with
-    p1 − p2 = piston_force/A_fp; the drive adds the main seal's Stribeck force at its speed."""
+    left by the oil (the lower, recoil and primary chambers' 5.8 L, compressed by e^(−Δp/β))
+    and the floating piston; the piston either sits on its seat (pressed by p2 − p1 against
+    the stop stiffness) or floats with p1 − p2 = piston_force/A_fp; the drive adds the main
+    seal's Stribeck force at its speed."""
     eos = make_eos(eos_key)
     g, prim, sec, fp, oil = p["geometry"], p["primary"], p["secondary"], p["floating_piston"], p["oil"]
     T, A, A_fp, Kb = prim["temperature"], g["hydraulic_area"], fp["area"], p["end_stops"]["stiffness"]
     y0 = -(sec["pressure"] - prim["pressure"]) * A_fp / Kb  # the piston's seat penetration at rest
-    V_oil0 = g["lower_oil_volume"] + prim["oil_volume"]
+    # the recoil chamber (if any) grows by A_r per metre of stroke as the lower chamber's bore face shrinks by A + A_r:
+    # it adds its oil at full extension to the oil and to the volume the gas and oil share
+    V_recoil = p.get("recoil", {}).get("volume", 0.0)
+    V_oil0 = g["lower_oil_volume"] + prim["oil_volume"] + V_recoil
     V_prim0 = prim["volume"] + prim["oil_volume"]
     m1 = float(eos.density(prim["pressure"], T)) * (V_prim0 + A_fp * y0 - prim["oil_volume"])
     m2 = float(eos.density(sec["pressure"], T)) * (sec["volume"] - A_fp * y0)
@@ -35,7 +39,7 @@ def isothermal_force(p: dict, eos_key: str, x: float, piston_force: float, speed
 
         def gas_residual(p1: float) -> float:
             V_oil = V_oil0 * np.exp(-(p1 - prim["pressure"]) / oil["bulk_modulus"])
-            V1 = g["lower_oil_volume"] - A * x + V_prim0 + A_fp * y - V_oil
+            V1 = g["lower_oil_volume"] + V_recoil - A * x + V_prim0 + A_fp * y - V_oil
             return float(eos.pressure(T, m1 / V1)) - p1
 
         return brentq(gas_residual, 1e5, 1e9), p2
@@ -46,7 +50,7 @@ def isothermal_force(p: dict, eos_key: str, x: float, piston_force: float, speed
 
     # the primary gas at 800 kg/m^3 (70 MPa as an ideal gas, more as a real one: above any
     # pressure reached) bounds the piston from below
-    y_lo = max(0.0, (A * x + V_oil0 - g["lower_oil_volume"] - V_prim0 + m1 / 800.0) / A_fp)
+    y_lo = max(0.0, (A * x + V_oil0 - g["lower_oil_volume"] - V_recoil - V_prim0 + m1 / 800.0) / A_fp)
     if y_lo == 0.0 and seated(0.0) < 0:
         y = brentq(seated, -1e-3, 0.0)
     else:

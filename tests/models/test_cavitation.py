@@ -1,5 +1,6 @@
 """Oil that cannot pull: with free air in the oil no oil volume's pressure reaches zero (the air
-fills the space the oil leaves); pure oil's negative pressures are reported and warned."""
+fills the space the oil leaves); pure oil's negative pressures are reported and warned (the shipped struts' recoil
+chamber no longer pulls any oil: their former flapper design does, tests/models/flapper.py)."""
 
 import warnings
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 from bondsim.models.params import load_parameters, load_strut
 from bondsim.models.rigs import CavitationWarning, drop_test
+from flapper import flapper_design
 
 from bondsim.errors import ParameterError
 
@@ -48,8 +50,14 @@ def test_free_air_leaves_the_compression_unchanged(seed_drops):
         assert air.info[key] == pytest.approx(pure.info[key], rel=1e-3)
 
 
-def test_pure_oil_pulls_and_is_warned(seed_drops):
-    _, (res, caught) = seed_drops
+@pytest.fixture(scope="module")
+def flapper_drop(tmp_path_factory):
+    """The seed strut's drop (PR) in its former flapper design, pure oil."""
+    return _drop(flapper_design("seed_two_stage", tmp_path_factory.mktemp("flapper")), "pr")
+
+
+def test_pure_oil_pulls_and_is_warned(flapper_drop):
+    res, caught = flapper_drop
     assert load_parameters("seed_two_stage")["oil"]["air_fraction"] == 0.0  # the shipped oil
     p_min = float(np.min(res["p_lower"]))
     assert p_min < -1e6  # a liquid that cannot cavitate pulls the piston back on the rebound

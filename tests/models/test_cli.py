@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from bondsim.models import SCHEMA, drop_test, load_strut
+from flapper import flapper_design
 
 NO_FP_FRICTION = ["--set", "friction.floating_piston.stiction=0", "--set", "friction.floating_piston.coulomb=0"]
 CHANNELS = ["stroke", "stroke_rate", "force", "p_primary", "p_secondary", "T_primary", "T_secondary"]
@@ -339,7 +340,9 @@ def test_run_study_on_two_eos_with_a_short_quasi_static_ramp(tmp_path):
 
     eos_list = (("ideal", "Ideal gas"), ("pr", "Peng-Robinson"))
     log: list[str] = []
-    rows = run_study(tmp_path, strut="naval_two_stage", eos_list=eos_list, progress=log.append, quasi_duration=10.0)
+    # (the naval strut's former flapper design, whose pure oil the rebound pulls: tests/models/flapper.py)
+    strut = flapper_design("naval_two_stage", tmp_path)
+    rows = run_study(tmp_path, strut=strut, eos_list=eos_list, progress=log.append, quasi_duration=10.0)
     # the pure oil's rebound suction (-4 MPa in the naval drop) is in the study's log, named, not lost in a worker
     notes = [m.strip() for m in log if m.startswith("    ")]
     assert any(m.startswith("CavitationWarning: strut: the oil pressure strut.lower.p fell to -") for m in notes), log
@@ -422,6 +425,10 @@ def test_fit_recovers_a_discharge_coefficient_from_a_measured_csv(tmp_path):
     truth = load_strut("naval_two_stage", eos="ideal", overrides={"orifice.discharge_coefficient": 0.72})
     res = drop_test(truth, duration=0.15, output=150)
     _, first = np.unique(res.t, return_index=True)  # event instants appear twice: keep one sample each
+    # an instrument samples on its own clock, not at the model's events: at an event instant (the velocity reversal at
+    # the maximum stroke, where the main seal's force steps by 6 kN) the fitted curve's interpolation gives the other
+    # side of the step
+    first = first[~np.isin(res.t[first], [event.time for event in res.events])]
     t, force = res.t[first][::3], res["force"][first][::3]
     with open(tmp_path / "measured.csv", "w") as fh:
         fh.write("t,force\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(t, force, strict=True)))

@@ -22,12 +22,13 @@ def drop():
 def test_oil_mass_is_conserved_to_the_integration_tolerance(drop):
     # (p, T) are the oil states (see OilChamber: a mass state was ill-conditioned), so the mass
     # m = ρ(p, T)·V is conserved to the solver's tolerance (rtol 1e-6), measured 9e-8
-    m = drop["strut.lower.m"] + drop["strut.primary.m_liquid"]
+    m = drop["strut.lower.m"] + drop["strut.primary.m_liquid"] + drop["strut.recoil.m"]
     assert np.max(np.abs(m / m[0] - 1)) <= 1e-6
-    # the fill: 5 L below the orifice and 0.1 L under the gas, at the precharge state
-    # (the strut starts on its extension stop, 25 um below x = 0: the lower chamber is A·25 um larger)
+    # the fill: 5.6 L below the orifice, 0.06 L in the recoil chamber and 0.1 L under the gas, at the precharge
+    # state (the strut starts on its extension stop, 25 um below x = 0: the lower chamber is (A + A_r)·25 um larger,
+    # the recoil chamber A_r·25 um smaller; before the recoil chamber: 5 L below the orifice)
     rho0 = HydraulicOil().density(2.5e6, 293.15)
-    assert m[0] == pytest.approx(rho0 * (5.0e-3 + 0.01 * 2.5e-5 + 1.0e-4), rel=1e-9)
+    assert m[0] == pytest.approx(rho0 * (5.6e-3 + 0.012 * 2.5e-5 + 6.0e-5 - 0.002 * 2.5e-5 + 1.0e-4), rel=1e-9)
     # oil really flowed: most of the stroke's volume passed the orifice
     assert np.max(drop["strut.primary.m_liquid"]) > 0.5 * rho0 * 0.01 * drop.info["max_stroke"]
 

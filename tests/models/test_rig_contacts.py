@@ -51,11 +51,12 @@ def test_stops_never_pull_in_any_rig_and_one_strut_serves_them_all(strut):
         _assert_stops_never_pull(res)
 
 
-def test_recoil_keeps_the_top_out_below_the_applied_force(strut):
+def test_recoil_keeps_the_top_out_below_the_applied_force():
     """250 kN applied, then released: the gas extends the strut back onto its extension stop.
-    The recoil path (orifice.recoil_area) throttles the return; the stop's force stays below the
-    peak applied force (it was 533–573 kN with the bilateral, undamped-return stop)."""
-    res = dynamic_test(strut)
+    The recoil path of a flapper design (orifice.recoil_area, which the shipped files no longer use:
+    their recoil chamber, tests/models/test_recoil.py) throttles the return; the stop's force stays below
+    the peak applied force (it was 533–573 kN with the bilateral, undamped-return stop)."""
+    res = dynamic_test(load_strut("naval_two_stage", eos="ideal", overrides={"orifice.recoil_area": 5.0e-5}))
     released = res.t > 0.36
     assert np.max(res["force"]) == pytest.approx(250e3)
     assert np.max(res["strut.stops.f"]) < 250e3

@@ -34,18 +34,22 @@ def test_isothermal_quasi_static_force_with_compressible_oil(eos):
 
 def test_drop_oil_temperature_rise_is_the_orifice_dissipation():
     """No oil heat exchange (gas–oil and wall conductances 0): the oil's mean temperature rise is
-    ∫ ṁ·Δp/ρ_up dt / (m·c_p), after removing the reversible compression heating
-    V·α_P·T·(p − p0) of each volume (eq. 15's pressure term), which vanishes as p returns."""
+    ∫ ṁ·Δp/ρ_up dt / (m·c_p) (the main orifice's and the recoil valve's), after removing the
+    reversible compression heating V·α_P·T·(p − p0) of each volume (eq. 15's pressure term),
+    which vanishes as p returns."""
     overrides = {"primary.gas_oil_conductance": 0.0, "thermal.oil_conductance": 0.0}
     strut = load_strut("naval_two_stage", eos="pr", overrides=overrides)
     res = drop_test(strut, output=1200)
     oil, T0, p0 = strut.params["oil"], strut.params["primary"]["temperature"], strut.params["primary"]["pressure"]
     cp, alpha = oil["specific_heat"], oil["expansion"]
-    power = res["strut.orifice.m_flow"] * res["strut.orifice.dp"] / res["strut.orifice.rho_up"]
+    power = sum(
+        res[f"strut.{o}.m_flow"] * res[f"strut.{o}.dp"] / res[f"strut.{o}.rho_up"] for o in ("orifice", "recoil_valve")
+    )
     dissipated = np.concatenate([[0.0], np.cumsum(np.diff(res.t) * 0.5 * (power[1:] + power[:-1]))])
     volumes = (
         ("lower.m", "lower.T", "lower.p", "lower.rho"),
         ("primary.m_liquid", "primary.T_liquid", "primary.p", "primary.rho_liquid"),
+        ("recoil.m", "recoil.T", "recoil.p", "recoil.rho"),
     )
     m_total = sum(res[f"strut.{m}"][0] for m, *_ in volumes)
     heat = sum(res[f"strut.{m}"] * cp * (res[f"strut.{T}"] - T0) for m, T, _, _ in volumes)

@@ -3,7 +3,10 @@ volume (p_ph, A_ph) besides the lower and upper chambers, the secondary chamber 
 
 Eq. 1 (seed paper sec. 2) lumps every moving part into one balance,
 
-    F = p_u·A_mp + p_L·(A_L − A_mp) + A_ph·(p_u − p_ph) + A_HP·P_HP + F_μ1 + F_μ2 + F_μ3   (compression > 0).
+    F = p_u·A_mp + p_L·(A_L − A_mp) + A_ph·(p_u − p_ph) + A_HP·P_HP + F_μ1 + F_μ2 + F_μ3   (compression > 0),
+
+extended by the recoil chamber (not in the seed): the bearing's face is the bore, A_L + A_r, with p_L over it, and its
+ring A_r has the recoil chamber's p_r under it, a term A_r·(p_L − p_r) that resists the extension.
 
 The strut has two moving parts, the piston and the orifice support, so it is written here, by hand from the
 result's pressures and the TOML's areas, once at each end of the strut:
@@ -28,6 +31,7 @@ from bondsim.models.params import load_parameters
 P = load_parameters("seed_two_stage")
 A_L, A_MP = P["geometry"]["hydraulic_area"], P["geometry"]["pin_area"]
 A_PH, A_HP, M_SUPPORT = P["support"]["oil_area"], P["support"]["area"], P["support"]["mass"]
+A_R = P["recoil"]["annulus_area"]
 #: the balances are algebraic equations of the model, evaluated at each output: they hold to rounding
 #: (measured 2e-16 of the peak force), far below the solver's tolerance (rtol 1e-6), which does not enter them
 ROUNDING = 1e-9
@@ -49,9 +53,9 @@ def dynamic(strut):
 
 
 def pressure_terms(res) -> np.ndarray:
-    """Eq. 1's primary-unit pressure terms on the piston [N] (compression positive)."""
+    """Eq. 1's primary-unit pressure terms on the piston [N] (compression positive), with the recoil chamber's."""
     p_u, p_L, p_ph = res["strut.primary.p"], res["strut.lower.p"], res["strut.support_oil.p"]
-    return p_u * A_MP + p_L * (A_L - A_MP) + A_PH * (p_u - p_ph)
+    return p_u * A_MP + p_L * (A_L - A_MP) + A_PH * (p_u - p_ph) + A_R * (p_L - res["strut.recoil.p"])
 
 
 def piston_balance(res) -> np.ndarray:
@@ -80,7 +84,9 @@ def test_eq1_holds_at_every_output_at_both_ends(rig, request):
     # the new terms matter: without them the balance would be off by far more than the tolerance
     pin = A_MP * (res["strut.lower.p"] - res["strut.primary.p"])
     ring = A_PH * (res["strut.primary.p"] - res["strut.support_oil.p"])
-    assert np.max(np.abs(pin)) > 2e4  # the orifice's pressure drop on the pin's section: 23-32 kN
+    # the orifice's pressure drop on the pin's section: 19.5 kN in the drop (compression), 23 kN in the dynamic test;
+    # 32 kN in the drop before the recoil chamber, when the flapper's rebound drop on the pin dominated
+    assert np.max(np.abs(pin)) > 1.5e4
     assert np.max(np.abs(ring)) > 1e3  # the support holes' pressure drop on the ring: 1.9 kN
     # first stage (support on its seat, piston between its stops): F = pressures + F_μ2 alone
     first = (res["strut.support_stops.f"] > 0) & (res["strut.stops.f"] == 0)
@@ -124,7 +130,7 @@ def test_oil_mass_is_conserved_over_the_three_volumes(strut):
     measured 6e-7 at the rig's rtol 1e-6 and 6e-11 at 1e-10, where a missing flow term (0.7 kg passes into the
     support volume) would show as a loss of order 0.1."""
     res = drop_test(strut, rtol=1e-10, atol=1e-12)
-    masses = [res[f"strut.{name}"] for name in ("lower.m", "primary.m_liquid", "support_oil.m")]
+    masses = [res[f"strut.{name}"] for name in ("lower.m", "primary.m_liquid", "support_oil.m", "recoil.m")]
     total = sum(masses)
     assert np.max(np.abs(total / total[0] - 1)) <= 1e-9
     assert np.max(masses[2]) - masses[2][0] > 0.5  # kg into the support's volume during the stroke

@@ -49,14 +49,22 @@ def test_a_pin_as_large_as_the_piston_is_refused():
 
 def test_the_support_oil_keys_come_together(tmp_path):
     text = (DATA / f"{STRUT}.toml").read_text()
-    partial = "\n".join(line for line in text.splitlines() if not line.startswith("hole_area"))
+    # (only the [support] table's keys: the [recoil] table has a hole_area too)
+    start = text.index("[support]")
+    end = text.index("\n[", start + 1)
+    head, support, tail = text[:start], text[start:end], text[end:]
+
+    def without(*keys: str) -> str:
+        return head + "\n".join(line for line in support.splitlines() if not line.startswith(keys)) + tail
+
+    partial = without("hole_area")
     path = tmp_path / "partial.toml"
     path.write_text(partial)
     assert "hole_area" not in tomllib.loads(partial)["support"]
     with pytest.raises(ParameterError, match="support.hole_area"):
         load_parameters(path)
     # none of them: the strut has no orifice-support volume (and its force balance no A_ph term)
-    none = "\n".join(line for line in text.splitlines() if not line.startswith(("hole_area", "oil_area", "oil_volume")))
+    none = without("hole_area", "oil_area", "oil_volume")
     path.write_text(none)
     strut = load_strut(path, eos=EOS)
     assert not strut.has_support_oil and "ring" not in strut.primary.walls
