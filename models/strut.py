@@ -43,11 +43,13 @@ from bondsim import Component, Translational
 
 from .params import oil_medium, setting
 
-#: [Pa] the refill valve's transition: closed to 2.5e-5 of its weight at 1 MPa of recoil pressure, so the
-#: extension flow passes the recoil holes alone (at the Orifice default, 0.1 MPa, the closed refill valve
-#: would still leak (A_refill − A_holes)·2.5e-3 at 1 MPa, a tenth of the holes' area); quasi-statically the
-#: valve passes A_r·v at micropascals, far inside the transition, so it stays smooth at creep speed
-RECOIL_VALVE_DP = 300.0
+#: [Pa] the refill valve's transition (Orifice's smooth check-valve weight; its default, 0.1 MPa, is for the main
+#: orifice's flapper).  A smooth valve of 160 times the holes' area leaves a leaky branch: the half-open valve passes a
+#: slow extension at a few hundred pascal (over 10 kPa a 0.2 m/s extension settled at 800 Pa instead of the holes'
+#: 2.7 MPa).  Over 1 kPa only extensions below 8.5 cm/s can stay on it, where the holes would resist with < 1 kN, and
+#: the closed valve leaks 5e-6 of the holes' area at 2.7 MPa; 300 Pa, a few times the solver's tolerance on a 40 MPa
+#: pressure, stalled CVODE in the naval strut's quasi-static ramp (RKS, t = 5521 s)
+RECOIL_VALVE_DP = 1.0e3
 
 
 class _Strut(Component):
