@@ -85,8 +85,10 @@ def test_two_stage_strut_at_rest_under_a_static_load_without_friction(load):
     # (to 3 %: the equilibrium conditions do not contain the conservation law; the solve follows the dynamics)
     start = model.simulate(1e-6, output=2)
     oil = res["strut.lower.rho"] * res["strut.lower.V"] + res["strut.lower.rho"] * res["strut.primary.V_liquid"]
+    oil += res["strut.recoil.rho"] * res["strut.recoil.V"]  # (the recoil chamber's, which the stroke enlarged)
     # (since strut physics v2 the primary chamber starts with its own oil, primary.oil_volume)
     oil0 = start["strut.lower.rho"][0] * (start["strut.lower.V"][0] + start["strut.primary.V_liquid"][0])
+    oil0 += start["strut.recoil.rho"][0] * start["strut.recoil.V"][0]
     assert oil[0] == pytest.approx(oil0, rel=0.03)
 
 
@@ -192,8 +194,9 @@ def test_two_stage_strut_with_friction_at_200kN_rests_off_its_piston_seat_at_the
     for position in ("rod.s", "strut.floating_piston.s"):
         assert res[position][0] == pytest.approx(free[position][0], abs=1e-9)  # the friction-off equilibrium
     start = model.simulate(1e-6, output=2)
-    oil = res["strut.lower.m"] + res["strut.primary.m_liquid"]
-    assert oil[0] == pytest.approx(start["strut.lower.m"][0] + start["strut.primary.m_liquid"][0], rel=1e-9)
+    oil = res["strut.lower.m"] + res["strut.primary.m_liquid"] + res["strut.recoil.m"]  # (with the recoil chamber's)
+    oil0 = start["strut.lower.m"][0] + start["strut.primary.m_liquid"][0] + start["strut.recoil.m"][0]
+    assert oil[0] == pytest.approx(oil0, rel=1e-9)
     if rig == "dae":
         assert res["tyre.f"][0] == pytest.approx(load, rel=1e-9)
 

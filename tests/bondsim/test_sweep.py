@@ -157,11 +157,14 @@ def test_dask_local_cluster_gives_the_local_rows():
 
 
 def test_a_cavitating_design_says_so_in_its_row():
-    """The naval strut's pure oil pulls on the drop's rebound (about -4 MPa in the lower chamber): the row keeps
-    the rig's CavitationWarning (not printed by the worker) beside min_oil_pressure, which equals a direct call."""
-    table = sweep(STRUT, "drop", grid={"primary.pressure": [2.5e6]}, fixed={"eos": "ideal"}, workers=1, progress=False)
+    """A naval strut whose recoil chamber's refill valve is too small for the drop (5e-5 m² instead of 1e-3 m²): the
+    annulus cannot fill as fast as the stroke enlarges it and its pure oil is pulled (about -26 MPa at touchdown): the
+    row keeps the rig's CavitationWarning (not printed by the worker) beside min_oil_pressure, which equals a direct
+    call.  (The shipped design no longer pulls: its recoil chamber keeps every oil pressure above 2 MPa.)"""
+    grid = {"recoil.refill_area": [5e-5]}
+    table = sweep(STRUT, "drop", grid=grid, fixed={"eos": "ideal"}, workers=1, progress=False)
     (row,) = [r for _, r in table.iterrows()]
-    with pytest.warns(CavitationWarning, match="strut.lower.p"):  # the direct call prints it
-        res = drop_test(load_strut(STRUT, eos="ideal", overrides={"primary.pressure": 2.5e6}))
+    with pytest.warns(CavitationWarning, match="strut.recoil.p"):  # the direct call prints it
+        res = drop_test(load_strut(STRUT, eos="ideal", overrides={"recoil.refill_area": 5e-5}))
     assert row["status"] == "ok" and row["min_oil_pressure"] == res.info["min_oil_pressure"] < -1e6
-    assert row["warnings"].startswith("CavitationWarning: strut: the oil pressure strut.lower.p fell to -")
+    assert row["warnings"].startswith("CavitationWarning: strut: the oil pressure strut.recoil.p fell to -")
