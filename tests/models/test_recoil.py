@@ -66,6 +66,8 @@ def test_pure_oil_is_never_pulled(pure):
     # the extension is resisted by the recoil chamber's pressure, well above the lower chamber's
     released = np.arange(len(pure.t)) > np.argmax(pure["stroke"])
     assert np.max((pure["strut.recoil.p"] - pure["strut.lower.p"])[released]) > 1e7
+    if "actuator.F" in pure:  # the dynamic test's top-out: the extension stop's 25 kN preload, below the load
+        assert np.max(pure["strut.stops.f"]) < 0.2 * APPLIED
 
 
 def test_free_air_changes_nothing_and_the_extension_stays_damped(aerated):

@@ -88,6 +88,8 @@ def test_eq1_holds_at_every_output_at_both_ends(rig, request):
     # 32 kN in the drop before the recoil chamber, when the flapper's rebound drop on the pin dominated
     assert np.max(np.abs(pin)) > 1.5e4
     assert np.max(np.abs(ring)) > 1e3  # the support holes' pressure drop on the ring: 1.9 kN
+    annulus = A_R * (res["strut.lower.p"] - res["strut.recoil.p"])
+    assert np.min(annulus) < -1e5  # the recoil chamber braking the extension: 122 kN (dynamic), 208 kN (drop)
     # first stage (support on its seat, piston between its stops): F = pressures + F_μ2 alone
     first = (res["strut.support_stops.f"] > 0) & (res["strut.stops.f"] == 0)
     assert first.sum() > 10
