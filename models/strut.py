@@ -17,6 +17,16 @@ metering pin of section A_mp reaches into the upper chamber (it displaces A_mp
 of it per metre of stroke and sees p_u), and a ring of the piston (A_ph) moves
 oil from the upper chamber into the orifice-support volume (p_ph) through the
 support's holes.
+
+Recoil chamber (any strut with a ``[recoil]`` section): the annulus between the
+cylinder bore and the piston tube, closed by the piston's upper bearing and the
+cylinder's gland.  The compression stroke enlarges it (A_r per metre), and it
+refills from the lower chamber through a check valve of large area; the extension
+stroke shrinks it and drives its oil back through small recoil holes only, so it
+is pressurised on extension and its pressure on the ring A_r resists the extension
+(no oil is pulled anywhere).  The bearing's upper face then is the bore, A_h + A_r:
+the lower chamber's wall, of which A_r·v refills the annulus and A_h·v (less the
+pin's A_mp) passes the orifice, so ``geometry.hydraulic_area`` keeps its meaning.
 """
 
 from __future__ import annotations
@@ -32,6 +42,14 @@ from bondsim.components.volumes import WallSpec
 from bondsim import Component, Translational
 
 from .params import oil_medium, setting
+
+#: [Pa] the refill valve's transition (Orifice's smooth check-valve weight; its default, 0.1 MPa, is for the main
+#: orifice's flapper).  A smooth valve of 160 times the holes' area leaves a leaky branch: the half-open valve passes a
+#: slow extension at a few hundred pascal (over 10 kPa a 0.2 m/s extension settled at 800 Pa instead of the holes'
+#: 2.7 MPa).  Over 1 kPa only extensions below 8.5 cm/s can stay on it, where the holes would resist with < 1 kN, and
+#: the closed valve leaks 5e-6 of the holes' area at 2.7 MPa; 300 Pa, a few times the solver's tolerance on a 40 MPa
+#: pressure, stalled CVODE in the naval strut's quasi-static ramp (RKS, t = 5521 s)
+RECOIL_VALVE_DP = 1.0e3
 
 
 class _Strut(Component):
@@ -59,7 +77,10 @@ class _Strut(Component):
         if secondary == "support":
             self._add_support(p, eos)
         x0 = self._floating_piston_seat(p) if secondary is True else None
+        self.has_recoil = setting(p, "recoil.annulus_area") is not None
         self._add_oil_path(p)
+        if self.has_recoil:
+            self._add_recoil(p)
         self._add_primary(p, eos, x0)
         if self.has_support_oil:
             self._add_support_oil(p)
@@ -101,12 +122,15 @@ class _Strut(Component):
         """Lower oil chamber and metering-pin orifice (upstream density, enthalpy upwind)."""
         g, prim, orf = p["geometry"], p["primary"], p["orifice"]
         pin = setting(p, "geometry.pin_area")
+        annulus = setting(p, "recoil.annulus_area")
         self.lower = self.add(
             OilChamber(
                 "lower",
                 self.oil,
                 V0=g["lower_oil_volume"],
-                area=g["hydraulic_area"] - (pin or 0.0),  # A_L − A_mp: the pin's section sees p_u
+                # A_L − A_mp: the pin's section sees p_u; with a recoil chamber the bearing's face
+                # is the bore, A_L + A_r (its ring A_r has the recoil chamber below it)
+                area=g["hydraulic_area"] + (annulus or 0.0) - (pin or 0.0),
                 p_start=prim["pressure"],
                 T_start=prim["temperature"],
             )
@@ -125,6 +149,48 @@ class _Strut(Component):
         self.connect(self.lower.port_a, self.orifice.port_a)
         self.connect(self.lower.heat, self.orifice.heat_a)
         self._oil_to_wall("lower_heat", self.lower.heat, setting(p, "thermal.oil_conductance"))
+
+    def _add_recoil(self, p: dict) -> None:
+        """The recoil chamber (``recoil``): the annulus (area A_r) between the cylinder bore and the
+        piston tube, enlarged by the compression stroke (direction −1, as the support oil), and the
+        ``recoil_valve`` between it and the lower chamber, the oil over the piston head that the
+        bearing separates it from: a constant-area Orifice whose forward area is the refill
+        (check) valve's, open from the lower chamber into the annulus on compression, and whose
+        reverse area is the recoil holes', the only way out on extension (upstream density,
+        enthalpy upwind: the holes' loss heats the lower chamber's oil).  Its housing is the body
+        the lower chamber and the primary stops are fixed to (the cylinder; the seed strut's
+        orifice support, which carries the primary unit: on the cylinder the support's travel
+        would pump oil into the annulus and put p_L·A_r on the support's balance).  Its own heat
+        link to the housing wall."""
+        rc, prim = p["recoil"], p["primary"]
+        self.recoil = self.add(
+            OilChamber(
+                "recoil",
+                self.oil,
+                V0=rc["volume"],
+                area=rc["annulus_area"],
+                direction=-1,  # the compression stroke enlarges it
+                p_start=prim["pressure"],
+                T_start=prim["temperature"],
+            )
+        )
+        self.recoil_valve = self.add(
+            Orifice(
+                "recoil_valve",
+                MeteringPin.constant(rc["refill_area"]),
+                Cd=p["orifice"]["discharge_coefficient"],
+                recoil_area=rc["hole_area"],
+                oil=self.oil,
+                valve_dp=RECOIL_VALVE_DP,
+            )
+        )
+        self.connect(self.housing, self.recoil.housing)
+        self.connect(self.flange_b, self.recoil.wall)
+        self.connect(self.lower.port_b, self.recoil_valve.port_a)
+        self.connect(self.recoil_valve.port_b, self.recoil.port_a)
+        self.connect(self.lower.heat, self.recoil_valve.heat_a)
+        self.connect(self.recoil_valve.heat_b, self.recoil.heat)
+        self._oil_to_wall("recoil_heat", self.recoil.heat, setting(p, "thermal.oil_conductance"))
 
     def _add_primary(self, p: dict, eos, x0: float | None) -> None:
         """Primary gas over its oil; walls: an annulus if A_p > A_h, the metering pin (A_mp) and the
@@ -290,6 +356,8 @@ class _Strut(Component):
             "T_oil_lower": f"{base}lower.T",
             "T_oil_primary": f"{base}primary.T_liquid",
         }
+        if self.has_recoil:
+            ch.update({"p_recoil": f"{base}recoil.p", "T_oil_recoil": f"{base}recoil.T"})
         if self.has_support_oil:
             ch.update({"p_support_oil": f"{base}support_oil.p", "T_oil_support": f"{base}support_oil.T"})
         if hasattr(self, "support"):
