@@ -20,7 +20,7 @@ from bondsim.components.media import HelmholtzEOS, HydraulicOil, make_eos
 from bondsim import Component, Equation, Hydraulic, MediumRangeError, ParameterError, Thermal, der
 from bondsim.symbols import ParamInfo
 
-from .hydraulic import adiabatic_bulk_modulus, require_stable_oil
+from .hydraulic import adiabatic_bulk_modulus, oil_state, require_stable_oil
 from .volumes import MovingWalls, WallSpec
 
 
@@ -31,17 +31,27 @@ class GasChamber(Component):
     The gas mass m is a state fixed by the initial equations p = p0, T = T0 (so ``params=``
     on p0 or T0 takes effect without recompiling); its start value is the EOS density at
     the declared p0, T0 times the initial gas volume.  With ``liquid=True`` the chamber
-    also holds compressible oil (states V_liquid and T_liquid, eq. 15; its mass
-    m_liquid = ρ(p, T_liquid)·V_liquid, conserved to the integration tolerance).  Gas and oil
-    share the pressure, so their volume rates split by their stiffnesses: with K_s the gas's
-    adiabatic modulus −v·((∂p/∂v)_T − T·(∂p/∂T)_v²/c_v) and β_s the oil's,
+    also holds compressible oil (the ``oil`` medium at the chamber's pressure and the oil's own
+    temperature T_liquid, eq. 15), tracked as ``liquid_state`` says (default: hydraulic.OIL_STATE):
+
+    * ``"pressure"``: states V_liquid and T_liquid; m_liquid = ρ(p, T_liquid)·V_liquid is
+      reported and conserved to the integration tolerance.
+    * ``"mass"``: states m_liquid and T_liquid; the liquid port's mass flow fills it,
+      dm_liquid/dt = ṁ_liquid, so the oil is conserved by construction, and its volume follows
+      from the oil law, V_liquid = m_liquid/ρ(p, T_liquid).  Gas and oil share the pressure:
+      p = p_EOS(T, V/m) with V = V_walls − m_liquid/ρ(p, T_liquid) is one implicit equation in p,
+      a Newton block (the model becomes a DAE, which IDA integrates).
+
+    Their volume rates split by their stiffnesses: with K_s the gas's adiabatic modulus
+    −v·((∂p/∂v)_T − T·(∂p/∂T)_v²/c_v) and β_s the oil's,
 
         dp/dt·(1 + K_s·V_liquid/(V·β_s)) = (∂p/∂T)_v·Q̇/(m·c_v) − K_s/V·(dV_walls/dt − D0),
         dV_liquid/dt = D0 − V_liquid·(dp/dt)/β_s,   D0 = ṁ_liquid/ρ_l + α_P·Q̇_l/(ρ_l·c_p),
         m·c_v·dT/dt = Q̇ − T·(∂p/∂T)_v·dV/dt,   dV/dt = dV_walls/dt − dV_liquid/dt
 
-    (the first law of the gas, eq. 16–25, with eq. 8 and 15 of the oil).  Gas and oil
-    exchange Q̇_go = G_gas_liquid·(T − T_liquid).
+    (the first law of the gas, eq. 16–25, with eq. 8 and 15 of the oil; dV_liquid/dt is the
+    derivative of V_liquid = m_liquid/ρ(p, T_liquid) along eq. 15, so with the mass tracked dp/dt
+    is the derivative of the Newton block's p).  Gas and oil exchange Q̇_go = G_gas_liquid·(T − T_liquid).
 
     Parameters
     ----------
@@ -57,7 +67,8 @@ class GasChamber(Component):
     ------
     m [kg]: gas mass
     T [K]: gas temperature
-    V_liquid [m^3]: oil volume (with ``liquid``)
+    V_liquid [m^3]: oil volume (with ``liquid``, ``liquid_state="pressure"``)
+    m_liquid [kg]: oil mass (with ``liquid``, ``liquid_state="mass"``)
     T_liquid [K]: oil temperature (with ``liquid``)
 
     Variables
@@ -67,7 +78,8 @@ class GasChamber(Component):
     p [Pa]: pressure
     u [J/kg]: specific internal energy
     s_gas [J/(kg*K)]: specific entropy (EOS reference)
-    m_liquid [kg]: oil mass (with ``liquid``)
+    m_liquid [kg]: oil mass (with ``liquid``, ``liquid_state="pressure"``)
+    V_liquid [m^3]: oil volume (with ``liquid``, ``liquid_state="mass"``)
     rho_liquid [kg/m^3]: oil density (with ``liquid``)
     dpdt [Pa/s]: pressure rate (with ``liquid``)
     Q_gas_liquid [W]: heat from the gas to the oil (with ``liquid``)
@@ -106,6 +118,7 @@ class GasChamber(Component):
         oil=None,
         V_liquid0=1e-5,
         G_gas_liquid=0.0,
+        liquid_state: str | None = None,
     ):
         super().__init__(name)
         self.inline_eos = inline_eos
@@ -122,6 +135,7 @@ class GasChamber(Component):
         self.has_liquid = liquid
         V_gas = self.walls.initial_volume(self.parameters["V0"].value)
         if liquid:
+            self.liquid_state = oil_state(liquid_state, name)
             V_gas -= self._declare_liquid(oil, liquid_density, V_liquid0, G_gas_liquid)
             if not V_gas > 0:
                 raise ParameterError(f"{name}: V_liquid0 fills the whole chamber (gas volume {V_gas} m^3)")
@@ -134,7 +148,9 @@ class GasChamber(Component):
         self.T = self.variable("T", "K", "gas temperature", start=T_start, min=T_min, max=T_max, state_priority=1)
         self.V = self.variable("V", "m^3", "gas volume", min=0.0)
         self.v = self.variable("v", "m^3/kg", "specific volume", min=self.eos.v_min)
-        self.p = self.variable("p", "Pa", "gas pressure", max=bounds["p"][1])
+        # (over oil, p is the Newton unknown of the pressure equation: the precharge is its first guess)
+        p_guess = self.parameters["p0"].value if self.oil_by_mass else None
+        self.p = self.variable("p", "Pa", "gas pressure", start=p_guess, max=bounds["p"][1])
         self.u = self.variable("u", "J/kg", "specific internal energy")
         self.s_gas = self.variable("s_gas", "J/(kg*K)", "specific entropy (EOS reference)")
 
@@ -166,13 +182,24 @@ class GasChamber(Component):
         self.heat_liquid = self.port("heat_liquid", Thermal, "heat exchange of the oil")
         V_l = self.parameters["V_liquid0"].value
         T0 = self.parameters["T0"].value
-        self.m_liquid = self.variable("m_liquid", "kg", "oil mass", min=0.0)
-        self.V_liquid = self.variable("V_liquid", "m^3", "oil volume", start=V_l, min=0.0, state_priority=1)
+        by_mass = self.liquid_state == "mass"
+        m_l = float(oil.density(self.parameters["p0"].value, T0)) * V_l
+        self.m_liquid = self.variable(
+            "m_liquid", "kg", "oil mass", start=m_l if by_mass else None, min=0.0, state_priority=1 if by_mass else 0
+        )
+        self.V_liquid = self.variable(
+            "V_liquid", "m^3", "oil volume", start=V_l, min=0.0, state_priority=0 if by_mass else 1
+        )
         self.T_liquid = self.variable("T_liquid", "K", "oil temperature", start=T0, min=0.0, state_priority=1)
         self.rho_liquid = self.variable("rho_liquid", "kg/m^3", "oil density", min=0.0)
         self.dpdt = self.variable("dpdt", "Pa/s", "pressure rate")
         self.Q_gas_liquid = self.variable("Q_gas_liquid", "W", "heat from the gas to the oil")
         return V_l
+
+    @property
+    def oil_by_mass(self) -> bool:
+        """True with an oil fill tracked by its mass (``liquid_state="mass"``)."""
+        return self.has_liquid and self.liquid_state == "mass"
 
     def port_density(self, port):
         """Density [kg/m³] of the oil at the liquid port (energy audit's flow work)."""
@@ -190,7 +217,22 @@ class GasChamber(Component):
     def volume_rate(self) -> sympy.Expr:
         """dV/dt [m³/s] of the gas: the walls' rate less the oil's."""
         rate = self.walls.rate()
-        return rate - der(self.V_liquid) if self.has_liquid else rate
+        if not self.has_liquid:
+            return rate
+        return rate - (self._liquid_volume_rate() if self.oil_by_mass else der(self.V_liquid))
+
+    def _oil_supply(self) -> sympy.Expr:
+        """D0 = ṁ_liquid/ρ_l + α_P·Q̇_l/(ρ_l·c_p) [m³/s]: the oil volume's rate at constant pressure."""
+        oil_props = self.oil.symbolic(self.p, self.T_liquid)
+        Q_l = self.heat_liquid.Q_flow + self.Q_gas_liquid
+        return (self.liquid.m_flow + oil_props["alpha"] * Q_l / oil_props["cp"]) / self.rho_liquid
+
+    def _liquid_volume_rate(self) -> sympy.Expr:
+        """dV_liquid/dt [m³/s] = D0 − V_liquid·(dp/dt)/β_s: the derivative of V_liquid = m_liquid/ρ(p, T_liquid)
+        along dm_liquid/dt = ṁ_liquid and eq. 15 (D0: _oil_supply); the state equation of V_liquid when
+        the oil is tracked by its volume."""
+        beta_s = adiabatic_bulk_modulus(self.oil, self.p, self.T_liquid, self.rho_liquid)
+        return self._oil_supply() - self.V_liquid * self.dpdt / beta_s
 
     def _properties(self) -> dict:
         # small EOS inline (readable LaTeX); large ones (Span) as opaque compiled functions
@@ -205,7 +247,7 @@ class GasChamber(Component):
         eqs = self.walls.force_equations(self.p) + [
             sympy.Eq(self.V, volume),
             sympy.Eq(self.v, self.V / self.m),
-            Equation(self.p, props["p"], f"pressure from the {medium}", check_units=False),
+            self._pressure_equation(props["p"], medium),
             Equation(self.u, props["u"], f"internal energy from the {medium}", check_units=False),
             Equation(self.s_gas, props["s"], f"entropy from the {medium}", check_units=False),
             sympy.Eq(der(self.m), 0),
@@ -220,17 +262,37 @@ class GasChamber(Component):
         ]
         return eqs + (self._liquid_equations(props, Q_gas) if self.has_liquid else [])
 
+    def _pressure_equation(self, p_eos: sympy.Expr, medium: str) -> Equation:
+        """p from the EOS at v = V/m; over an oil fill with the gas volume written out,
+        V = V_walls − m_liquid/ρ(p, T_liquid), so that the loop p → V_liquid → V → v → p is this one
+        implicit equation in p (one Newton unknown) and V_liquid, V, v follow from p explicitly."""
+        if not self.oil_by_mass:
+            return Equation(self.p, p_eos, f"pressure from the {medium}", check_units=False)
+        rho_l = self.oil.symbolic(self.p, self.T_liquid)["rho"]
+        v_gas = (self.walls.volume(self.V0) - self.m_liquid / rho_l) / self.m
+        return Equation(
+            self.p, p_eos.xreplace({self.v: v_gas}), f"pressure from the {medium} over the oil", check_units=False
+        )
+
     def _liquid_equations(self, props, Q_gas) -> list:
         oil, p, T_l, rho_l = self.oil, self.p, self.T_liquid, self.rho_liquid
         oil_props = oil.symbolic(p, T_l)
         beta_s = adiabatic_bulk_modulus(oil, p, T_l, rho_l)
         K_s = -self.v * (props["dpdv_T"] - self.T * props["dpdT_v"] ** 2 / props["cv"])
         Q_l = self.heat_liquid.Q_flow + self.Q_gas_liquid
-        D0 = self.liquid.m_flow / rho_l + oil_props["alpha"] * Q_l / (rho_l * oil_props["cp"])
         stiff = 1 + K_s * self.V_liquid / (self.V * beta_s)
-        return [
+        if self.oil_by_mass:  # the mass balance; the volume follows from the oil law
+            tracking = [
+                sympy.Eq(der(self.m_liquid), self.liquid.m_flow),
+                sympy.Eq(self.V_liquid * rho_l, self.m_liquid),
+            ]
+        else:  # the volume's rate (eq. 8 and 15 with the gas in series); the mass is reported
+            tracking = [
+                sympy.Eq(self.m_liquid, rho_l * self.V_liquid),
+                Equation(der(self.V_liquid), self._liquid_volume_rate(), "oil volume rate", check_units=False),
+            ]
+        return tracking + [
             Equation(rho_l, oil_props["rho"], "density of the oil medium", check_units=False),
-            sympy.Eq(self.m_liquid, rho_l * self.V_liquid),
             Equation(
                 self.m_liquid * oil_props["cp"] * der(T_l),
                 Q_l + oil_props["alpha"] * T_l * self.V_liquid * self.dpdt,
@@ -239,11 +301,11 @@ class GasChamber(Component):
             ),
             Equation(
                 self.dpdt * stiff,
-                props["dpdT_v"] * Q_gas / (self.m * props["cv"]) - K_s / self.V * (self.walls.rate() - D0),
+                props["dpdT_v"] * Q_gas / (self.m * props["cv"])
+                - K_s / self.V * (self.walls.rate() - self._oil_supply()),
                 "pressure rate of gas and oil in series",
                 check_units=False,
             ),
-            Equation(der(self.V_liquid), D0 - self.V_liquid * self.dpdt / beta_s, "oil volume rate", check_units=False),
             sympy.Eq(self.Q_gas_liquid, self.G_gas_liquid * (self.T - T_l)),
             sympy.Eq(self.liquid.p, p),
             sympy.Eq(self.heat_liquid.T, T_l),

@@ -49,17 +49,67 @@ def oil_enthalpy_difference(oil: HydraulicOil, p_a, T_a, p_b, T_b, rho: sympy.Ex
     return props["cp"] * (T_a - T_b) + (1 - props["alpha"] * T_a) * (p_a - p_b) / rho
 
 
+def oil_temperature_rate(
+    oil: HydraulicOil, p: sympy.Expr, T: sympy.Expr, rho: sympy.Expr, V: sympy.Expr, net_mass_flow, dVdt, Q_flow
+) -> sympy.Expr:
+    """dT/dt [K/s] of an oil volume V [m³] at (p, T, ρ) gaining ``net_mass_flow`` [kg/s] and heat ``Q_flow`` [W]
+    while its volume grows at ``dVdt`` [m³/s]: eq. 15, ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt, with eq. 8's
+    dp/dt = β_T·[(ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt] substituted (the derivative of the density law at the
+    volume's mass m = ρ·V), so no dp/dt is needed:
+
+        dT/dt = [Q̇ + α_P·T·β_T·(ṁ − ρ·dV/dt)/ρ] / (ρ·V·(c_p − T·α_P²·β_T/ρ)),
+
+    whose denominator holds c_v = c_p − T·α_P²·β_T/ρ (see require_stable_oil)."""
+    props = oil.symbolic(p, T)
+    beta, alpha, cp = props["beta"], props["alpha"], props["cp"]
+    cv = cp - T * alpha**2 * beta / rho
+    return (Q_flow + alpha * T * beta * (net_mass_flow - rho * dVdt) / rho) / (rho * V * cv)
+
+
+def oil_pressure_equation(oil: HydraulicOil, p: sympy.Symbol, T: sympy.Expr, rho: sympy.Expr) -> Equation:
+    """The oil law that fixes the pressure p [Pa] of a volume whose density ρ [kg/m³] its mass gives: the
+    explicit inverse p(ρ, T) of pure oil, else ρ = ρ(p, T) (with air: a Newton block solves it for p)."""
+    inverse = oil.pressure_symbolic(rho, T)
+    if inverse is not None:
+        return Equation(p, inverse, "pressure from the oil law (inverse of eq. 2)", check_units=False)
+    return Equation(
+        rho, oil.symbolic(p, T)["rho"], "density of the oil medium (eq. 2, solved for p)", check_units=False
+    )
+
+
+#: how every oil volume is tracked unless its constructor says otherwise: "pressure" (states p and T, the mass
+#: m = ρ·V conserved to the integration tolerance) or "mass" (states m and T, the mass conserved by construction)
+OIL_STATE = "pressure"
+OIL_STATES = ("pressure", "mass")
+
+
+def oil_state(state: str | None, owner: str) -> str:
+    """The oil-state choice ``state`` (None: OIL_STATE, read now), or a ParameterError naming ``owner``."""
+    chosen = OIL_STATE if state is None else state
+    if chosen not in OIL_STATES:
+        raise ParameterError(f"{owner}: oil state must be one of {OIL_STATES}, got {chosen!r}")
+    return chosen
+
+
 class OilChamber(Component):
     """Compressible oil volume with a moving wall, flow ports and a heat port.
 
-    Pressure (seed eq. 8):  dp/dt = β_T·[ (ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt ]
-    Temperature (eq. 15):   ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt
-    ρ(p, T), β_T, α_P, c_p come from the ``oil`` medium (HydraulicOil).  A stream entering at
-    another enthalpy brings its enthalpy difference through the heat port (see Orifice), so
-    eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  The mass m = ρ·V is
-    reported; (p, T) are the states because the orifice law is driven by pressure differences
-    of a few pascal at creep speed, which a mass state (p from the inverted density law,
-    δp = β·δm/m) would drown in its integration error.
+    ρ(p, T), β_T, α_P, c_p come from the ``oil`` medium (HydraulicOil).  ``state`` chooses what the
+    solver integrates (default: the module's OIL_STATE):
+
+    * ``"pressure"``: states p and T, seed eq. 8 and 15,
+      dp/dt = β_T·[(ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt],  ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt;
+      m = ρ(p, T)·V is reported and conserved to the integration tolerance.
+    * ``"mass"``: states m and T, dm/dt = ṁ_a + ṁ_b, ρ = m/V, p from the oil law ρ(p, T) = ρ (the pure
+      oil's explicit inverse; with air, whose law has none, a Newton block), and eq. 15 with eq. 8
+      substituted (oil_temperature_rate).  The oil of a network of chambers is conserved by construction;
+      the price is that p is β_T·δm/m-sensitive to the mass's integration error (1.5 kPa per 1e-6 of the
+      mass), where the pressure state's own error is rtol·p.
+
+    A stream entering at another enthalpy brings its enthalpy difference through the heat port (see
+    Orifice), so eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  ``p_start``,
+    ``T_start``: the initial pressure and temperature (with ``state="mass"`` the initial equations
+    p = p_start, T = T_start, which fix the start mass at the walls' initial positions).
 
     Parameters
     ----------
@@ -68,12 +118,14 @@ class OilChamber(Component):
 
     States
     ------
-    p [Pa]: oil pressure
+    p [Pa]: oil pressure (``state="pressure"``)
+    m [kg]: oil mass (``state="mass"``)
     T [K]: oil temperature
 
     Variables
     ---------
-    m [kg]: oil mass
+    m [kg]: oil mass (``state="pressure"``)
+    p [Pa]: oil pressure (``state="mass"``)
     V [m^3]: oil volume
     rho [kg/m^3]: oil density
 
@@ -86,24 +138,31 @@ class OilChamber(Component):
     heat (Thermal): heat exchange
     """
 
-    def __init__(self, name, oil=None, V0=1e-3, area=None, direction=1, p_start=1e5, T_start=293.15):
+    def __init__(
+        self, name, oil=None, V0=1e-3, area=None, direction=1, p_start=1e5, T_start=293.15, state: str | None = None
+    ):
         super().__init__(name)
         self.oil = oil or HydraulicOil()
+        self.state = oil_state(state, name)
         self.V0 = self.parameter("V0", V0, "m^3", "oil volume with the wall at s = 0", positive=True)
         self.direction = 1 if direction >= 0 else -1
         # start values are not parameters, so nothing checked them: validate them like parameters
-        p_start = ParamInfo("p_start", 0.0, "Pa", min=0.0).check(p_start, name)
-        T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
-        require_stable_oil(self.oil, p_start, T_start, name)
+        self.p_start = ParamInfo("p_start", 0.0, "Pa", min=0.0).check(p_start, name)
+        self.T_start = ParamInfo("T_start", 0.0, "K", min=0.0, min_inclusive=False).check(T_start, name)
+        require_stable_oil(self.oil, self.p_start, self.T_start, name)
         self.walls = MovingWalls(self, {} if area is None else {"wall": WallSpec(area, self.direction)})
         if area is not None:
             self.area, self.wall, self.housing = self.walls["wall"].area, self.walls["wall"].port, self.walls.housing
         self.port_a = self.port("port_a", Hydraulic, "flow port")
         self.port_b = self.port("port_b", Hydraulic, "flow port")
         self.heat = self.port("heat", Thermal, "heat exchange")
-        self.p = self.variable("p", "Pa", "oil pressure", start=p_start, state_priority=1)
-        self.T = self.variable("T", "K", "oil temperature", start=T_start, min=0.0, state_priority=1)
-        self.m = self.variable("m", "kg", "oil mass", min=0.0)
+        by_mass = self.state == "mass"
+        m_start = float(self.oil.density(self.p_start, self.T_start)) * self.walls.initial_volume(V0)
+        self.p = self.variable("p", "Pa", "oil pressure", start=self.p_start, state_priority=0 if by_mass else 1)
+        self.T = self.variable("T", "K", "oil temperature", start=self.T_start, min=0.0, state_priority=1)
+        self.m = self.variable(
+            "m", "kg", "oil mass", start=m_start if by_mass else None, min=0.0, state_priority=1 if by_mass else 0
+        )
         self.V = self.variable("V", "m^3", "oil volume", min=0.0)
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
 
@@ -112,17 +171,25 @@ class OilChamber(Component):
         return self.rho
 
     def equations(self):
+        m_flow = self.port_a.m_flow + self.port_b.m_flow
+        common = self.walls.force_equations(self.p) + [
+            sympy.Eq(self.V, self.walls.volume(self.V0)),
+            sympy.Eq(self.port_a.p, self.p),
+            sympy.Eq(self.port_b.p, self.p),
+            sympy.Eq(self.heat.T, self.T),
+        ]
+        return common + (self._mass_equations(m_flow) if self.state == "mass" else self._pressure_equations(m_flow))
+
+    def _pressure_equations(self, m_flow: sympy.Expr) -> list:
+        """States (p, T): eq. 8 and 15 as the seed writes them; the mass is reported."""
         props = self.oil.symbolic(self.p, self.T)
         beta, alpha, cp = props["beta"], props["alpha"], props["cp"]
-        m_flow = self.port_a.m_flow + self.port_b.m_flow
-        dVdt = self.walls.rate()
-        return self.walls.force_equations(self.p) + [
-            sympy.Eq(self.V, self.walls.volume(self.V0)),
+        return [
             Equation(self.rho, props["rho"], "density of the oil medium", check_units=False),
             sympy.Eq(self.m, self.rho * self.V),
             Equation(
                 der(self.p),
-                beta * ((m_flow - self.rho * dVdt) / (self.rho * self.V) + alpha * der(self.T)),
+                beta * ((m_flow - self.rho * self.walls.rate()) / (self.rho * self.V) + alpha * der(self.T)),
                 "pressure dynamics (eq. 8)",
                 check_units=False,
             ),
@@ -132,9 +199,28 @@ class OilChamber(Component):
                 "temperature dynamics (eq. 15)",
                 check_units=False,
             ),
-            sympy.Eq(self.port_a.p, self.p),
-            sympy.Eq(self.port_b.p, self.p),
-            sympy.Eq(self.heat.T, self.T),
+        ]
+
+    def _mass_equations(self, m_flow: sympy.Expr) -> list:
+        """States (m, T): the mass balance, the oil law solved for p, eq. 15 with eq. 8 substituted."""
+        dTdt = oil_temperature_rate(
+            self.oil, self.p, self.T, self.rho, self.V, m_flow, self.walls.rate(), self.heat.Q_flow
+        )
+        return [
+            sympy.Eq(der(self.m), m_flow),
+            sympy.Eq(self.rho, self.m / self.V),
+            oil_pressure_equation(self.oil, self.p, self.T, self.rho),
+            Equation(der(self.T), dTdt, "temperature dynamics (eq. 15 with eq. 8)", check_units=False),
+        ]
+
+    def initial_equations(self):
+        """With ``state="mass"``: the start pressure and temperature fix the start mass (at the walls'
+        initial positions)."""
+        if self.state != "mass":
+            return []
+        return [
+            Equation(self.p, sympy.Float(self.p_start), "start pressure", check_units=False),
+            Equation(self.T, sympy.Float(self.T_start), "start temperature", check_units=False),
         ]
 
 

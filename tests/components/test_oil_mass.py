@@ -1,0 +1,109 @@
+"""Oil volumes tracked by mass (``state="mass"``): the pressure from the oil law at the volume's density, the
+temperature from eq. 15 with eq. 8 substituted, against independent inversions and integrations of the same law."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.optimize
+from bondsim.components import Fixed, OilChamber, Orifice, Position
+from bondsim.components.hydraulic import MeteringPin
+from bondsim.components.media import HydraulicOil
+
+import bondsim as bs
+
+P_START, T_START = 1e6, 293.15
+
+
+def pressure_at(oil: HydraulicOil, rho: float, T: float) -> float:
+    """The pressure [Pa] at which the oil (numpy law) has density ``rho`` at ``T``: a root search,
+    independent of the chamber's explicit inverse or Newton block."""
+    return scipy.optimize.brentq(lambda p: oil.density(p, T) - rho, 1e3, 5e9, xtol=1e-6, rtol=1e-14)
+
+
+def squeezed_chamber(oil: HydraulicOil, stroke: float, duration: float = 1.0):
+    """A closed adiabatic oil chamber (1 L, wall area 1e-3 m²) whose wall moves ``stroke`` [m] in ``duration`` [s]."""
+    system = bs.System("squeeze")
+    chamber = system.add(OilChamber("oil", oil, V0=1e-3, area=1e-3, p_start=P_START, T_start=T_START, state="mass"))
+    ground, piston = system.add(Fixed("ground")), system.add(Position("piston", s=stroke * bs.t / duration))
+    system.connect(chamber.housing, ground.flange)
+    system.connect(chamber.wall, piston.flange)
+    # (CVODE on the states, the air's Newton block solved inside: IDA starts a torn unknown with a zero
+    # derivative, and at rtol 1e-10 its first steps fail on the air's fast initial compression)
+    return system.compile().simulate(duration, rtol=1e-10, atol=1e-12, output=11, solver="cvode")
+
+
+@pytest.mark.parametrize(
+    ("oil", "stroke"),
+    [
+        (HydraulicOil(expansion=1e-12), 0.5),  # constant β: the explicit ln inverse, to V/2
+        (HydraulicOil(expansion=1e-12, bulk_modulus_slope=8.0), 0.2),  # β(p): the explicit expm1 inverse
+        (HydraulicOil(expansion=1e-12, air_fraction=1e-3), 0.2),  # with air: a Newton block
+    ],
+    ids=["constant-beta", "beta-of-p", "air"],
+)
+def test_closed_chamber_squeezed_follows_the_oil_law(oil, stroke):
+    """α ≈ 0, so the compression is isothermal: the mass stays, ρ = m/V, and p is the root of ρ(p, T) = m/V
+    (to V/2 with the constant modulus: 1 GPa; to 0.8·V with β(p) or air: 0.9 GPa, 0.3 GPa)."""
+    res = squeezed_chamber(oil, stroke)
+    m = res["oil.m"]
+    assert m[0] == pytest.approx(oil.density(P_START, T_START) * 1e-3, rel=1e-12)
+    assert np.all(m == m[0])  # the state has no source: exact
+    assert res["oil.V"][-1] == pytest.approx((1 - stroke) * 1e-3, rel=1e-12)
+    expected = [pressure_at(oil, m[0] / V, T) for V, T in zip(res["oil.V"], res["oil.T"], strict=True)]
+    np.testing.assert_allclose(res["oil.p"], expected, rtol=1e-9)
+    if oil.air_fraction == 0.0 and oil.bulk_modulus_slope == 0.0:  # by hand: p = p_start + β·ln(V0/V)
+        assert res["oil.p"][-1] == pytest.approx(P_START + 1.5e9 * np.log(2.0), rel=1e-9)
+    # (the air's own expansion, x·r/p, heats the mixture by 0.3 mK: nearly isothermal too)
+    np.testing.assert_allclose(res["oil.T"], T_START, rtol=0, atol=1e-3 if oil.air_fraction else 1e-6)
+
+
+def test_adiabatic_compression_heats_the_oil_along_its_isentrope():
+    """Eq. 15 with eq. 8 substituted, for a closed adiabatic chamber: ds = c_p·dT/T − α·dp/ρ = 0 with
+    d ln ρ = dp/β − α·dT gives dT/d ln ρ = α·T·β/(ρ·c_p − α²·T·β), integrated here independently."""
+    oil = HydraulicOil()  # α = 7e-4 1/K, β = 1.5 GPa, c_p = 1900 J/(kg K)
+    res = squeezed_chamber(oil, stroke=0.05)  # 5 % of the volume: about +77 MPa
+    rho0 = oil.density(P_START, T_START)
+    rho_end = rho0 / 0.95
+    alpha, beta, cp = 7e-4, 1.5e9, 1900.0
+
+    def slope(ln_rho, T):
+        rho = np.exp(ln_rho)
+        return alpha * T * beta / (rho * cp - alpha**2 * T * beta)
+
+    isentrope = scipy.integrate.solve_ivp(slope, (np.log(rho0), np.log(rho_end)), [T_START], rtol=1e-12, atol=1e-12)
+    T_end = isentrope.y[0, -1]
+    assert T_end - T_START > 2.0  # the oil really heats (about 3.5 K)
+    assert res["oil.T"][-1] == pytest.approx(T_end, abs=1e-7)
+    assert res["oil.p"][-1] == pytest.approx(pressure_at(oil, rho_end, T_end), rel=1e-8)
+
+
+def test_throttled_flow_heats_the_receiving_oil_by_the_dissipated_energy():
+    """A piston pushes oil through an orifice into a closed 10 L volume.  With α ≈ 0 the upwind enthalpy
+    c_p·(T_u − T_d) + Δp/ρ heats the receiving oil only by the throttling loss:
+    c_p·(m·T − m0·T0) = c_p·T0·(m − m0) + E_diss, so T − T0 = E_diss/(m·c_p), with E_diss the orifice's
+    dissipation from the energy audit (∫ ṁ·Δp/ρ dt, integrated by the solver)."""
+    oil = HydraulicOil(expansion=1e-12)
+    system = bs.System("throttle", energy=True)
+    up = system.add(OilChamber("up", oil, V0=1e-3, area=1e-3, p_start=P_START, T_start=T_START, state="mass"))
+    down = system.add(OilChamber("down", oil, V0=1e-2, p_start=P_START, T_start=T_START, state="mass"))
+    orifice = system.add(Orifice("orifice", MeteringPin.constant(1e-6), oil=oil))
+    ground, piston = system.add(Fixed("ground")), system.add(Position("piston", s=0.1 * bs.t))
+    system.connect(up.housing, ground.flange)
+    system.connect(up.wall, piston.flange)
+    system.connect(up.port_a, orifice.port_a)
+    system.connect(orifice.port_b, down.port_a)
+    system.connect(up.heat, orifice.heat_a)
+    system.connect(orifice.heat_b, down.heat)
+    res = system.compile().simulate(1.0, rtol=1e-9, atol=1e-12, output=11)
+    assert np.min(res["orifice.dp"][1:]) > 1e6  # a real throttle (MPa), in one direction
+    total = res["up.m"] + res["down.m"]
+    assert np.max(np.abs(total / total[0] - 1)) <= 1e-12
+    dissipated = res.energy().loc["orifice", "dissipated"]
+    m = res["down.m"][-1]
+    assert m - res["down.m"][0] > 0.05  # kg passed (of the 0.1 L displaced; the rest compressed the upstream oil)
+    rise = res["down.T"][-1] - T_START
+    assert rise == pytest.approx(dissipated / (m * 1900.0), rel=1e-5)
+    assert rise > 0.02  # K
+    assert res["up.T"][-1] == pytest.approx(T_START, abs=1e-6)  # the outflow takes no heat from the upstream oil

@@ -1,0 +1,49 @@
+"""The strut's oil tracked by mass in every volume (hydraulic.OIL_STATE = "mass": OilChamber.m,
+GasChamber.m_liquid): its sum is conserved by construction, at the rigs' own tolerance, pure or with free air
+(the (p, T) states keep it only to the tolerance: measured 6e-7 in the seed drop, 2.5e-5 with air, 1.9e-4 in
+the naval quasi-static run)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from bondsim.components import hydraulic
+from bondsim.models import drop_test, load_strut, quasi_static_test
+
+OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m")
+
+
+@pytest.fixture(autouse=True)
+def oil_by_mass(monkeypatch):
+    """Every oil volume built in these tests is tracked by its mass (hydraulic.OIL_STATE)."""
+    monkeypatch.setattr(hydraulic, "OIL_STATE", "mass")
+
+
+def oil_mass_drift(res) -> float:
+    """The largest relative change of the oil mass summed over the strut's oil volumes."""
+    total = sum(res[f"strut.{name}"] for name in OIL_MASSES if f"strut.{name}" in res)
+    return float(np.max(np.abs(total / total[0] - 1)))
+
+
+@pytest.mark.parametrize("air", [0.0, 1e-3], ids=["pure", "air"])
+def test_seed_drop_conserves_the_oil_mass_and_closes_its_energy_balance(air):
+    res = drop_test(load_strut("seed_two_stage", overrides={"oil.air_fraction": air}))  # rtol 1e-6
+    assert oil_mass_drift(res) <= 1e-9
+    moved = res["strut.support_oil.m"] - res["strut.support_oil.m"][0]
+    assert np.max(moved) > 0.5  # kg into the support's volume: the flows are real
+    assert res.info["energy_balance_error"] <= 1e-4
+    assert res.energy().attrs["relative_closure"] <= 1e-4
+
+
+def test_naval_fast_ramp_with_air_runs_to_its_end_after_a_dynamic_run():
+    """The 60 s quasi-static ramp with 0.1 % free air (once stopped by CVODE at t = 31 s), on a strut object
+    that served a dynamic run before; its oil mass is conserved like the drop's."""
+    from bondsim.models import dynamic_test
+
+    strut = load_strut("naval_two_stage", overrides={"oil.air_fraction": 1e-3})
+    dynamic_test(strut)
+    res = quasi_static_test(strut, duration=60.0)
+    assert res.t[-1] == pytest.approx(60.0)
+    assert res["stroke"][-1] == pytest.approx(0.44, rel=1e-9)
+    assert oil_mass_drift(res) <= 1e-9
+    assert np.max(res["force"]) > 3e5  # N: the fast ramp compresses the hot gas hard
