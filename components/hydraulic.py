@@ -108,13 +108,16 @@ class OilChamber(Component):
 
     A stream entering at another enthalpy brings its enthalpy difference through the heat port (see
     Orifice), so eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  ``p_start``,
-    ``T_start``: the initial pressure and temperature (with ``state="mass"`` the initial equations
-    p = p_start, T = T_start, which fix the start mass at the walls' initial positions).
+    ``T_start``: the initial pressure and temperature (start values of the states; with
+    ``state="mass"`` parameters of the initial equations p = p_start, T = T_start, which fix the start
+    mass at the walls' initial positions, so ``params=`` on them takes effect without recompiling).
 
     Parameters
     ----------
     V0 [m^3]: oil volume with the wall at s = 0
     area [m^2]: wall area (with ``area``)
+    p_start [Pa]: initial pressure (``state="mass"``)
+    T_start [K]: initial temperature (``state="mass"``)
 
     States
     ------
@@ -157,6 +160,9 @@ class OilChamber(Component):
         self.port_b = self.port("port_b", Hydraulic, "flow port")
         self.heat = self.port("heat", Thermal, "heat exchange")
         by_mass = self.state == "mass"
+        if by_mass:
+            self.p_start_parameter = self.parameter("p_start", self.p_start, "Pa", "initial pressure", nonnegative=True)
+            self.T_start_parameter = self.parameter("T_start", self.T_start, "K", "initial temperature", positive=True)
         m_start = float(self.oil.density(self.p_start, self.T_start)) * self.walls.initial_volume(V0)
         self.p = self.variable("p", "Pa", "oil pressure", start=self.p_start, state_priority=0 if by_mass else 1)
         self.T = self.variable("T", "K", "oil temperature", start=self.T_start, min=0.0, state_priority=1)
@@ -218,10 +224,7 @@ class OilChamber(Component):
         initial positions)."""
         if self.state != "mass":
             return []
-        return [
-            Equation(self.p, sympy.Float(self.p_start), "start pressure", check_units=False),
-            Equation(self.T, sympy.Float(self.T_start), "start temperature", check_units=False),
-        ]
+        return [sympy.Eq(self.p, self.p_start_parameter), sympy.Eq(self.T, self.T_start_parameter)]
 
 
 class MeteringPin:

@@ -20,6 +20,8 @@ import inspect
 import re
 
 import pytest
+from bondsim.components.hydraulic import MeteringPin
+from bondsim.components.media import HydraulicOil
 
 import bondsim as bs
 from bondsim import Component, der, units
@@ -31,6 +33,7 @@ MODULES = [
     "bondsim.components.friction",
     "bondsim.components.sources",
     "bondsim.components.thermal",
+    "bondsim.components.hydraulic",
 ]
 
 #: Constructor arguments besides the defaults that declare a component's optional parts.
@@ -38,6 +41,8 @@ CONFIGURATIONS = {
     "KarnoppFriction": [dict(free_range=(0.0, 0.1))],
     "Force": [dict(F=100.0 * bs.t)],
     "Position": [dict(s=0.01 * bs.t)],
+    "OilChamber": [dict(area=1e-3), dict(area=1e-3, state="mass")],
+    "Orifice": [dict(pin=MeteringPin.linear(1e-4, 1e-5, 0.4), oil=HydraulicOil(), recoil_area=1e-5)],
 }
 
 SECTIONS = ("Parameters", "States", "Variables", "Modes", "Ports")
