@@ -216,7 +216,12 @@ class OilChamber(Component):
             sympy.Eq(der(self.m), m_flow),
             sympy.Eq(self.rho, self.m / self.V),
             oil_pressure_equation(self.oil, self.p, self.T, self.rho),
-            Equation(der(self.T), dTdt, "temperature dynamics (eq. 15 with eq. 8)", check_units=False),
+            Equation(
+                der(self.T),
+                dTdt,
+                "temperature dynamics (eq. 15, pressure dynamics (eq. 8) substituted)",
+                check_units=False,
+            ),
         ]
 
     def initial_equations(self):
