@@ -274,7 +274,7 @@ class GasChamber(Component):
             self.p, p_eos.xreplace({self.v: v_gas}), f"pressure from the {medium} over the oil", check_units=False
         )
 
-    def _liquid_equations(self, props, Q_gas) -> list:
+    def _liquid_equations(self, props: dict, Q_gas: sympy.Expr) -> list:
         oil, p, T_l, rho_l = self.oil, self.p, self.T_liquid, self.rho_liquid
         oil_props = oil.symbolic(p, T_l)
         beta_s = adiabatic_bulk_modulus(oil, p, T_l, rho_l)

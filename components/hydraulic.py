@@ -142,8 +142,16 @@ class OilChamber(Component):
     """
 
     def __init__(
-        self, name, oil=None, V0=1e-3, area=None, direction=1, p_start=1e5, T_start=293.15, state: str | None = None
-    ):
+        self,
+        name: str,
+        oil: HydraulicOil | None = None,
+        V0: float = 1e-3,
+        area: float | None = None,
+        direction: int = 1,
+        p_start: float = 1e5,
+        T_start: float = 293.15,
+        state: str | None = None,
+    ) -> None:
         super().__init__(name)
         self.oil = oil or HydraulicOil()
         self.state = oil_state(state, name)
@@ -176,7 +184,7 @@ class OilChamber(Component):
         """Density [kg/m³] of the oil at a flow port: the chamber's (energy audit's flow work)."""
         return self.rho
 
-    def equations(self):
+    def equations(self) -> list:
         m_flow = self.port_a.m_flow + self.port_b.m_flow
         common = self.walls.force_equations(self.p) + [
             sympy.Eq(self.V, self.walls.volume(self.V0)),
@@ -224,7 +232,7 @@ class OilChamber(Component):
             ),
         ]
 
-    def initial_equations(self):
+    def initial_equations(self) -> list:
         """With ``state="mass"``: the start pressure and temperature fix the start mass (at the walls'
         initial positions)."""
         if self.state != "mass":
