@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from sympy.codegen.cfunctions import expm1, log1p
+from sympy.codegen.cfunctions import log1p
 
 from bondsim.errors import MediumRangeError, ParameterError
 
@@ -119,15 +119,17 @@ class HydraulicOil:
             constant beta_T:  p = p0 + beta_T·[ln(rho/rho0) + alpha_P (T - T0)]
             beta(p):          p = p0 + beta_T·[(rho/rho0)^k·exp(k alpha_P (T - T0)) - 1]/k
 
-        (the second written with expm1 so that small k keeps its digits).  None with air, whose mixture law
+        (the second loses digits as k -> 0, of order beta_T·eps/k: 0.3 µPa at k = 1, 1 kPa at k = 1e-9, where the
+        first applies; sympy folds expm1 of this argument back into exp - 1, so it is written so).  None with
+        air, whose mixture law
         v = (1 - x)/rho_oil(p, T) + x·r_air·T/p has no closed-form inverse: a caller solves rho(p, T) = rho
         for p instead."""
         if self.air_fraction > 0.0:
             return None
         rho, T = sp.sympify(rho), sp.sympify(T)
-        dilation = sp.log(rho / self.rho0) + self.alpha_P * (T - self.T0)  # int_p0^p dp'/beta(p')
+        dilation = log1p(rho / self.rho0 - 1) + self.alpha_P * (T - self.T0)  # int_p0^p dp'/beta(p')
         k = self.bulk_modulus_slope
-        return self.p0 + self.beta_T * (dilation if k == 0.0 else expm1(k * dilation) / k)
+        return self.p0 + self.beta_T * (dilation if k == 0.0 else (sp.exp(k * dilation) - 1) / k)
 
     def symbolic(self, p, T) -> dict[str, sp.Expr]:
         """Expressions of the oil with its air in the caller's sympy p [Pa], T [K]:

@@ -107,3 +107,19 @@ def test_throttled_flow_heats_the_receiving_oil_by_the_dissipated_energy():
     assert rise == pytest.approx(dissipated / (m * 1900.0), rel=1e-5)
     assert rise > 0.02  # K
     assert res["up.T"][-1] == pytest.approx(T_START, abs=1e-6)  # the outflow takes no heat from the upstream oil
+
+
+@pytest.mark.parametrize("slope", [0.0, 1.0, 8.0])
+def test_the_pure_oils_explicit_inverse_undoes_its_density_law(slope):
+    """p(ρ, T) of HydraulicOil.pressure_symbolic applied to the numpy density law's ρ(p, T) gives p again, to
+    1 mPa over 0–500 MPa and 250–400 K."""
+    import sympy
+
+    oil = HydraulicOil(bulk_modulus_slope=slope)
+    rho, T = sympy.symbols("rho T", positive=True)
+    inverse = sympy.lambdify((rho, T), oil.pressure_symbolic(rho, T), modules="numpy")
+    p = np.linspace(0.0, 5e8, 11)[:, None]
+    temperature = np.linspace(250.0, 400.0, 4)[None, :]
+    densities = oil.density(p, temperature)
+    np.testing.assert_allclose(inverse(densities, temperature), np.broadcast_to(p, densities.shape), rtol=0, atol=1e-3)
+    assert HydraulicOil(air_fraction=1e-3).pressure_symbolic(rho, T) is None  # no closed form: a Newton block
