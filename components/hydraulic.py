@@ -78,7 +78,12 @@ def oil_pressure_equation(oil: HydraulicOil, p: sympy.Symbol, T: sympy.Expr, rho
 
 
 #: how every oil volume is tracked unless its constructor says otherwise: "pressure" (states p and T, the mass
-#: m = ρ·V conserved to the integration tolerance) or "mass" (states m and T, the mass conserved by construction)
+#: m = ρ·V conserved to the integration tolerance) or "mass" (states m and T, the mass conserved by construction).
+#: Still "pressure": with mass states the solvers' scalar rtol allows a pressure error of β·rtol (a mass state
+#: would need its own relative tolerance, rtol·p/β), so at rtol 1e-6 the stiff-oil (β = 1e12 Pa) quasi-static
+#: ramps stop on max_num_steps and the seed's support oil strays 32 Pa from the upper chamber; and the strut
+#: with an oil-filled gas chamber becomes a torn DAE, which IDA integrates through Python (2-12 times slower).
+#: benchmarks/oil_state.py measures both.
 OIL_STATE = "pressure"
 OIL_STATES = ("pressure", "mass")
 
