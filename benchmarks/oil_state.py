@@ -30,7 +30,7 @@ CASES = {
     "stiff": {"oil.bulk_modulus": 1e12, "oil.expansion": 1e-9},
 }
 RIGS = {"quasi-static": quasi_static_test, "dynamic": dynamic_test, "drop": drop_test}
-OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m")
+OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m", "recoil.m")  # those the strut has
 
 
 def oil_mass_drift(res) -> float:

@@ -10,7 +10,7 @@ import pytest
 from bondsim.components import hydraulic
 from bondsim.models import drop_test, load_strut, quasi_static_test
 
-OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m")
+OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m", "recoil.m")  # those the strut has
 
 
 @pytest.fixture(autouse=True)
