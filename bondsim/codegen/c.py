@@ -117,13 +117,65 @@ def _array_names(plan: Plan) -> dict:
     return names
 
 
+#: A function with at least this many stores that copy one entry of an array (or write a number)
+#: writes them in loops over static tables: gcc compiles a table entry in a fraction of the time of
+#: a statement (a 1000-mass chain: 12000 of the 12020 lines of ``values``, 2000 of the 7000 of ``rhs``).
+TABLE_MIN = 64
+
+_COPY = re.compile(r"(-?)([ypzw])\[(\d+)\]")
+_NUMBER = re.compile(r"-?\d+(\.\d*)?(e[+-]?\d+)?")
+
+
+def _stores(target: str, stores: list[tuple[int, str]], sources: str = "ypzw") -> tuple[list[str], list[str]]:
+    """The C of ``target[k] = value`` for each (k, value text): (table loops, other statements).
+
+    With at least TABLE_MIN of them, the stores that copy an entry of one of the arrays
+    ``sources`` (negated or not) or write a number are written by one loop per array and
+    sign (and one for numbers) over static index tables; the values are the same bits."""
+    tables: dict[tuple[str, str], list[tuple[int, str]]] = {}
+    rest: list[str] = []
+    for k, value in stores:
+        copy = _COPY.fullmatch(value)
+        if copy is not None and copy[2] in sources:
+            tables.setdefault((copy[2], copy[1]), []).append((k, copy[3]))
+        elif _NUMBER.fullmatch(value):
+            tables.setdefault(("", ""), []).append((k, value))
+        else:
+            rest.append(f"    {target}[{k}] = {value};")
+    if sum(len(entries) for entries in tables.values()) < TABLE_MIN:
+        return [], [f"    {target}[{k}] = {value};" for k, value in stores]
+    loops = []
+    for (vec, sign), entries in tables.items():
+        kind, read = ("double", "value[k]") if not vec else ("int", f"{sign}{vec}[from[k]]")
+        loops += [
+            "    {",
+            f"        static const int to[] = {{{', '.join(str(k) for k, _ in entries)}}};",
+            f"        static const {kind} {'value' if not vec else 'from'}[] = {{{', '.join(v for _, v in entries)}}};",
+            f"        for (int k = 0; k < {len(entries)}; k++) {target}[to[k]] = {read};",
+            "    }",
+        ]
+    return loops, rest
+
+
 def _sequence(body: list, printer: CPrinter) -> list[str]:
-    """The function that computes the whole sequence into ``w`` (its temporaries stay local)."""
+    """The function that computes the whole sequence into ``w`` (its temporaries stay local).
+    Entries that copy an input (``w[3] = y[1]``) are written first, from tables."""
     lines = ["void bondsim_sequence(double t, const double *y, const double *p, const double *z, double *w)", "{"]
-    for target, expr in body:
-        name, value = printer.text(target), printer.text(expr)
-        lines.append(f"    {name} = {value};" if name.startswith("w[") else f"    const double {name} = {value};")
-    return lines + ["}", ""]
+    texts = [(printer.text(target), printer.text(expr)) for target, expr in body]
+    copies = [(int(name[2:-1]), value) for name, value in texts if name.startswith("w[") and _input_copy(value)]
+    loops, _ = _stores("w", copies, sources="ypz")
+    for name, value in texts:
+        if not name.startswith("w["):
+            lines.append(f"    const double {name} = {value};")
+        elif not (loops and _input_copy(value)):
+            lines.append(f"    {name} = {value};")
+    return lines[:2] + loops + lines[2:] + ["}", ""]
+
+
+def _input_copy(value: str) -> bool:
+    """Whether a printed value is an entry of an input array (y, p, z), negated or not."""
+    copy = _COPY.fullmatch(value)
+    return copy is not None and copy[2] != "w"
 
 
 def _calling_sequence(spec: FunctionSpec, printer: CPrinter, n_body: int, n_w: int) -> list[str]:
@@ -137,17 +189,19 @@ def _calling_sequence(spec: FunctionSpec, printer: CPrinter, n_body: int, n_w: i
         "    bondsim_sequence(t, y, p, z, w);",
     ]
     lines += [f"    const double {target.name} = {printer.text(expr)};" for target, expr in spec.body[n_body:]]
-    lines += [f"    out[{k}] = {printer.text(value)};" for k, value in enumerate(spec.results)]
-    return lines + ["    free(w);", "}", ""]
+    loops, rest = _stores("out", [(k, printer.text(value)) for k, value in enumerate(spec.results)])
+    return lines + loops + rest + ["    free(w);", "}", ""]
 
 
 def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _function(spec: FunctionSpec, printer: CPrinter) -> list[str]:
+def _function(spec: FunctionSpec, printer: CPrinter, tables: bool = False) -> list[str]:
     """``spec`` as a C function; a statement whose target is also a result is written
-    straight into its ``out`` slot (later statements read it there): one line, not two."""
+    straight into its ``out`` slot (later statements read it there): one line, not two.
+    ``tables``: results that copy an array entry or are numbers may be written from
+    tables (see :func:`_stores`)."""
     args = ", ".join(f"const double *{vec}" for vec, _, _ in spec.inputs)
     lines = [f"void {spec.name}(double t, {args}, double *out)", "{"]
     targets = {target for target, _ in spec.body}
@@ -159,8 +213,9 @@ def _function(spec: FunctionSpec, printer: CPrinter) -> list[str]:
     for target, expr in spec.body:
         name = f"out[{slots[target]}]" if target in slots else f"const double {target.name}"
         lines.append(f"    {name} = {printer.text(expr)};")
-    lines += [f"    out[{k}] = {printer.text(v)};" for k, v in enumerate(spec.results) if slots.get(v) != k]
-    return lines + ["}", ""]
+    stores = [(k, printer.text(v)) for k, v in enumerate(spec.results) if slots.get(v) != k]
+    loops, rest = _stores("out", stores) if tables else ([], [f"    out[{k}] = {v};" for k, v in stores])
+    return lines + loops + rest + ["}", ""]
 
 
 _HEAD = """/* generated by bondsim from the reduced model; do not edit */
@@ -180,7 +235,8 @@ SPLIT_LINES = 1500
 
 
 class Unit(NamedTuple):
-    """A C translation unit; ``hot``: called in the solver's inner loop (worth optimising)."""
+    """A C translation unit; ``hot``: worth the optimiser (called in the solver's inner loop, and
+    not above its size limit, counted in statements: a table entry is one)."""
 
     text: str
     hot: bool
@@ -191,11 +247,12 @@ def c_source(plan: Plan) -> list[Unit]:
     indicators and values of ``plan``, with the Jacobian's pattern and the names of
     the outputs and of the functions called back into Python: one unit, or one
     per function for a large model (compiled in parallel; values, called once
-    per event, is not hot)."""
+    per event, is not hot, nor is a function above the optimiser's size limit)."""
     static: dict = {}
     callbacks: list = []
     printer = CPrinter(indexed_names(plan), static, callbacks)
     specs, body = plan.functions(), plan.body()
+    sizes: dict[str, int] = {}  # statements per function, where tables make them more than its lines
     if len(body) + len(specs[0].results) > build.OPTIMISE_LINES and len(specs[0].body) == len(body):
         # a model this large is compiled without the optimiser: its sequence is printed
         # once, as a function that rhs (or residual) and values call, not in each of them
@@ -205,14 +262,26 @@ def c_source(plan: Plan) -> list[Unit]:
         functions = [
             "\n".join(_calling_sequence(spec, arrays, len(body), n_w))
             if spec is specs[0] or spec.name == "values"
-            else "\n".join(_function(spec, printer))
+            else "\n".join(_function(spec, printer, tables=True))
             for spec in specs
         ]
         functions[0] = shared[0] + "\n" + functions[0]
+        sizes = {spec.name: len(spec.body) + len(spec.results) for spec in specs}
     else:
         functions = ["\n".join(_function(spec, printer)) for spec in specs]
+    data = _data(plan, callbacks)
+    small = [sizes.get(spec.name, 0) <= build.OPTIMISE_LINES for spec in specs]
+    if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
+        return [Unit(_unit("\n".join(functions + data), static), all(small))]
+    hot = [spec.name != "values" and ok for spec, ok in zip(specs, small, strict=True)]
+    units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), static), hot[0])]
+    return units + [Unit(_unit(f, static), h) for f, h in zip(functions[1:], hot[1:], strict=True)]
+
+
+def _data(plan: Plan, callbacks: list) -> list[str]:
+    """The library's data: the Jacobian's pattern, the names of the outputs and of the call-backs."""
     pattern = plan.pattern()
-    data = [
+    return [
         "bondsim_cb bondsim_cb_python = 0;",
         "void bondsim_set_callback(bondsim_cb f) { bondsim_cb_python = f; }",
         f"static const int jac_colptr[] = {{{', '.join(map(str, pattern.colptr))}}};",
@@ -225,11 +294,6 @@ def c_source(plan: Plan) -> list[Unit]:
         "static const char *cb_names[] = {" + "".join(f"{_c_string(c)}, " for c in callbacks) + "0};",
         "const char *bondsim_callback_name(int k) { return cb_names[k]; }",
     ]
-    if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
-        return [Unit(_unit("\n".join(functions + data), static), True)]
-    names = [spec.name for spec in plan.functions()]
-    units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), static), True)]
-    return units + [Unit(_unit(f, static), name != "values") for f, name in zip(functions[1:], names[1:], strict=True)]
 
 
 def _unit(body: str, static: dict) -> str:

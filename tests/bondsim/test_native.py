@@ -14,6 +14,7 @@ from bondsim.components.media import SpanNitrogen
 
 import bondsim as bs
 import bondsim.codegen.build as native
+import bondsim.codegen.c as c_module
 from bondsim.codegen.c import c_source
 from bondsim.codegen.plan import Plan
 from bondsim.solve.native_cvode import cvode_driver
@@ -108,6 +109,38 @@ def test_shared_sequence_of_a_large_model_equals_python_code(monkeypatch):
     y0 = model.initial_vector({})
     states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0)) for _ in range(8)]
     assert _compare(model, states) <= 1e-11
+
+
+def test_table_stores_of_a_large_model_equal_python_code(monkeypatch):
+    """Above TABLE_MIN stores, the C of a large model writes copies of array entries and
+    numbers from static tables (forced here on a small model by zero limits): the
+    same values as the generated Python code's statements."""
+    monkeypatch.setenv("BONDSIM_CACHE", "off")
+    monkeypatch.setattr(native, "OPTIMISE_LINES", 0)
+    monkeypatch.setattr(c_module, "TABLE_MIN", 1)
+    sys = bs.System("tabled_chain")
+    prev = sys.add(Fixed("ground", s0=0.1)).flange
+    for i in range(3):
+        spring, mass = sys.add(Spring(f"k{i}", k=1e4 * (i + 1), s_rel0=0.2)), sys.add(Mass(f"m{i}", m=1.0 + i, g=9.81))
+        sys.connect(prev, spring.flange_a)
+        sys.connect(spring.flange_b, mass.flange)
+        prev = mass.flange
+    sys.connect(prev, sys.add(Force("push", F=800.0 * sympy.sin(3 * bs.t))).flange)
+    model = sys.compile()
+    units = c_source(Plan(model.reduced, model.layout))
+    text = "\n".join(u.text for u in units)
+    for read in (
+        "w[to[k]] = y[from[k]]",
+        "out[to[k]] = w[from[k]]",
+        "out[to[k]] = -w[from[k]]",
+        "out[to[k]] = value[k]",
+    ):
+        assert read in text  # input copies in the sequence; copies, negated copies and numbers in results
+    assert not any(u.hot for u in units if "bondsim_sequence(t" in u.text)  # above the limit: -O0
+    rng = np.random.default_rng(5)
+    y0 = model.initial_vector({})
+    states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0)) for _ in range(8)]
+    assert _compare(model, states) == 0.0  # copies and numbers: the same bits
 
 
 def test_native_and_python_simulations_agree():
