@@ -31,19 +31,20 @@ def renamed(expr: sympy.Basic, replacement: Replacement, memo: dict | None = Non
     cost of ``xreplace``.  Any other node is rebuilt by its constructor.  ``memo``
     (subtree → result) may be shared between the expressions of one renaming.
     """
-    memo = {} if memo is None else memo
+    return _renamed_tree(expr, replacement, {} if memo is None else memo)
 
-    def walk(e: sympy.Basic) -> sympy.Basic:
-        out = memo.get(e)
-        if out is not None:
-            return out
-        out = replacement(e)
-        if out is None:
-            out = _rebuilt(e, [walk(a) for a in e.args]) if e.args else e
-        memo[e] = out
+
+def _renamed_tree(e: sympy.Basic, replacement: Replacement, memo: dict) -> sympy.Basic:
+    # (a module function, not a recursive closure: a closure that calls itself is a reference
+    # cycle, which kept every renaming's memo alive until the cyclic garbage collector ran)
+    out = memo.get(e)
+    if out is not None:
         return out
-
-    return walk(expr)
+    out = replacement(e)
+    if out is None:
+        out = _rebuilt(e, [_renamed_tree(a, replacement, memo) for a in e.args]) if e.args else e
+    memo[e] = out
+    return out
 
 
 def _rebuilt(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:

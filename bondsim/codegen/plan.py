@@ -115,23 +115,28 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
         return [], list(exprs)
     statements: list[Statement] = []
     memo: dict = {}
-
-    def rebuild(e: sympy.Basic) -> sympy.Basic:
-        done = memo.get(e)
-        if done is not None:
-            return done
-        if not e.args:
-            return e
-        new = _with_args(e, [rebuild(a) for a in e.args])
-        if counts.get(e, 0) > 1 and _extractable(e):
-            sym = sympy.Symbol(f"{prefix}{len(statements)}")
-            statements.append((sym, new))
-            new = sym
-        memo[e] = new
-        return new
-
-    reduced = [rebuild(e) for e in exprs]
+    reduced = [_with_temporaries(e, counts, prefix, statements, memo) for e in exprs]
     return statements, reduced
+
+
+def _with_temporaries(
+    e: sympy.Basic, counts: dict, prefix: str, statements: list[Statement], memo: dict
+) -> sympy.Basic:
+    """``e`` with each subtree that ``counts`` saw more than once replaced by a temporary
+    (its statement appended to ``statements``, inner ones first).  (A module function, not
+    a recursive closure: that would be a reference cycle, freed only by the cyclic collector.)"""
+    done = memo.get(e)
+    if done is not None:
+        return done
+    if not e.args:
+        return e
+    new = _with_args(e, [_with_temporaries(a, counts, prefix, statements, memo) for a in e.args])
+    if counts.get(e, 0) > 1 and _extractable(e):
+        sym = sympy.Symbol(f"{prefix}{len(statements)}")
+        statements.append((sym, new))
+        new = sym
+    memo[e] = new
+    return new
 
 
 def _with_args(e: sympy.Basic, args: list) -> sympy.Basic:
@@ -150,15 +155,24 @@ def derivative(expr: sympy.Basic, s: sympy.Symbol) -> sympy.Basic:
     differentiated without building ``Derivative`` objects, each shared subtree
     once, and a Piecewise keeps its conditions as they are (sympy re-evaluates
     them, which is costly)."""
-    memo: dict = {}
+    return _Derivative(s)(expr)
 
-    def d(e: sympy.Basic) -> sympy.Basic:
-        done = memo.get(e)
+
+class _Derivative:
+    """d/ds of expressions, each shared subtree once.  (An object, not a recursive
+    closure: a closure that calls itself is a reference cycle, which kept every
+    derivative's memo alive until the cyclic garbage collector ran.)"""
+
+    __slots__ = ("memo", "s")
+
+    def __init__(self, s: sympy.Symbol) -> None:
+        self.s, self.memo = s, {}
+
+    def __call__(self, e: sympy.Basic) -> sympy.Basic:
+        done = self.memo.get(e)
         if done is None:
-            done = memo[e] = _rule(e, s, d)
+            done = self.memo[e] = _rule(e, self.s, self)
         return done
-
-    return d(expr)
 
 
 _ZERO, _ONE = sympy.Integer(0), sympy.Integer(1)

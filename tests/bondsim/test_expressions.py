@@ -5,6 +5,7 @@ real-gas and reference equations of state) and on sums whose terms merge."""
 
 from __future__ import annotations
 
+import gc
 import itertools
 
 import pytest
@@ -101,3 +102,28 @@ def test_products_and_sums_as_sympy_builds_them():
     for a, b, c in itertools.product(pieces[:11], repeat=3):
         assert sympy.srepr(product(a, b, c)) == sympy.srepr(sympy.Mul(a, b, c)), (a, b, c)
         assert sympy.srepr(total(a, b, c)) == sympy.srepr(sympy.Add(a, b, c)), (a, b, c)
+
+
+def test_renaming_and_differentiating_leave_no_cyclic_garbage():
+    """A renaming and a derivative free their memos by reference counting (compile() pauses
+    the cyclic collector: garbage in cycles stayed until its next run, 286k objects for a
+    1000-mass chain)."""
+    from bondsim.codegen.plan import cse, derivative
+
+    x, y, k = sympy.symbols("x y k", real=True)
+    a, b = sympy.symbols("a b", real=True)
+    expr = k * (x - y) ** 2 + x * y * (x - y) ** 3  # (sum, product and power rules: no sympy.diff)
+    gc.collect()
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        out = renamed(expr, {x: a, y: b}.get)
+        dx = derivative(out, a)
+        temps, _ = cse([dx, out], "c")
+        assert gc.collect() == 0
+    finally:
+        if enabled:
+            gc.enable()
+    assert out == expr.xreplace({x: a, y: b})  # (and they still compute what they did)
+    assert sympy.simplify(dx - sympy.diff(out, a)) == 0
+    assert temps
