@@ -47,6 +47,41 @@ def _renamed_tree(e: sympy.Basic, replacement: Replacement, memo: dict) -> sympy
     return out
 
 
+def substituted(expr: sympy.Basic, mapping: dict, memo: dict | None = None) -> sympy.Basic:
+    """``expr.xreplace(mapping)``, the same expression, about twice as fast: a sum or product
+    whose arguments changed is rebuilt by :func:`total` or :func:`product` (built directly
+    where no terms merge, by sympy otherwise), any other node by its constructor.  Unlike a
+    renaming, a substitution may make terms merge (``a + b`` with ``b -> a``).  ``memo``
+    (subtree -> result) may be shared between the expressions of one substitution."""
+    return _substituted_tree(expr, mapping, {} if memo is None else memo)
+
+
+def _substituted_tree(e: sympy.Basic, mapping: dict, memo: dict) -> sympy.Basic:
+    out = memo.get(e)
+    if out is None:
+        out = mapping.get(e)
+        if out is None:
+            out = _evaluated(e, [_substituted_tree(a, mapping, memo) for a in e.args]) if e.args else e
+        memo[e] = out
+    return out
+
+
+def _evaluated(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:
+    if all(a is b for a, b in zip(args, e.args, strict=True)):
+        return e
+    kind = type(e)
+    if kind is sympy.Add:
+        return total(*args)
+    if kind is sympy.Mul:
+        return product(*args)
+    return e.func(*args)
+
+
+def signed(sign: int, expr: sympy.Expr) -> sympy.Expr:
+    """``sign * expr`` for a sign of +1 or -1, as sympy gives it, without sympy's multiplication."""
+    return expr if sign == 1 else negative(expr)
+
+
 def _rebuilt(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:
     if all(a is b for a, b in zip(args, e.args, strict=True)):
         return e

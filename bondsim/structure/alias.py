@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import sympy
 
+from ..expressions import signed, substituted
 from ..symbols import t
 from .state import der_symbol
 
@@ -102,15 +103,15 @@ class _AliasSets:
         if ra in self.const:
             self.related[i] = [self.const_eq[ra]]
             return
-        self.const[ra], self.const_eq[ra] = k * sa, i
+        self.const[ra], self.const_eq[ra] = signed(sa, k), i
         self.consumed.add(i)
 
     def value(self, v: sympy.Symbol) -> sympy.Expr | None:
         """What v is replaced by (None if v stays an unknown)."""
         r, s = self.find(v)
         if r in self.const:
-            return s * self.const[r]
-        return s * r if r != v else None
+            return signed(s, self.const[r])
+        return signed(s, r) if r != v else None
 
     def mark_fixed_conflicts(self, residuals: list[sympy.Expr], variables: set[sympy.Symbol]) -> None:
         """A kept equation all of whose unknowns have fixed values is a conflict too
@@ -175,7 +176,7 @@ def _substitutions(s: SystemStructure, sets: _AliasSets) -> tuple[dict[Any, Any]
                 dsubst[s.derivatives[v]] = sympy.Integer(0)
             else:
                 derivatives.setdefault(root, der_symbol(root))
-                dsubst[s.derivatives[v]] = sign * derivatives[root]
+                dsubst[s.derivatives[v]] = signed(sign, derivatives[root])
     return subst, dsubst, derivatives
 
 
@@ -195,15 +196,16 @@ def eliminate_aliases(s: SystemStructure) -> SystemStructure:
     kept = [i for i in range(len(s.equations)) if i not in sets.consumed]
     conflicts = {pos: [s.descriptions[j] for j in sets.related[i]] for pos, i in enumerate(kept) if i in sets.related}
     variables = [v for v in s.variables if v not in subst]
+    memo: dict = {}  # (one substitution: a shared subtree is rewritten once)
     return replace(
         s,
-        equations=[s.equations[i].xreplace(full) for i in kept],
+        equations=[substituted(s.equations[i], full, memo) for i in kept],
         origins=[s.origins[i] for i in kept],
         descriptions=s.descriptions.pick(kept),
         variables=variables,
         derivatives={x: dx for x, dx in derivatives.items() if x not in subst},
-        events=[replace(ev, indicator=ev.indicator.xreplace(full)) for ev in s.events],
-        relations=[replace(r, indicator=r.indicator.xreplace(full)) for r in s.relations],
+        events=[replace(ev, indicator=substituted(ev.indicator, full, memo)) for ev in s.events],
+        relations=[replace(r, indicator=substituted(r.indicator, full, memo)) for r in s.relations],
         observables=subst,
         substitution=full,
         conflicts=conflicts,

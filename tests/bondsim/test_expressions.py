@@ -14,8 +14,10 @@ from bondsim.models import load_strut
 
 import bondsim as bs
 from bondsim.component import as_equation
-from bondsim.expressions import difference, negative, product, renamed, total
+from bondsim.expressions import difference, negative, product, renamed, signed, substituted, total
 from bondsim.flatten import flatten
+from bondsim.structure.alias import eliminate_aliases
+from bondsim.structure.pipeline import PASSES, run
 from bondsim.symbols import der, t
 
 
@@ -102,6 +104,32 @@ def test_products_and_sums_as_sympy_builds_them():
     for a, b, c in itertools.product(pieces[:11], repeat=3):
         assert sympy.srepr(product(a, b, c)) == sympy.srepr(sympy.Mul(a, b, c)), (a, b, c)
         assert sympy.srepr(total(a, b, c)) == sympy.srepr(sympy.Add(a, b, c)), (a, b, c)
+
+
+@pytest.mark.parametrize(("name", "eos"), [("naval_two_stage", "pr"), ("seed_two_stage", "span")])
+def test_alias_substitution_is_sympys_xreplace(name, eos):
+    """The alias pass's substitution (a variable by ±another or by a value: terms may merge)
+    of every residual and indicator of the shipped struts, against xreplace."""
+    system = bs.System("rig")
+    system.add(load_strut(name, eos=eos))
+    before = run(flatten(system), PASSES[:2])
+    full = eliminate_aliases(before).substitution
+    assert len(full) > 20
+    memo: dict = {}
+    exprs = before.equations + [ev.indicator for ev in before.events] + [r.indicator for r in before.relations]
+    for expr in exprs:
+        assert sympy.srepr(substituted(expr, full, memo)) == sympy.srepr(expr.xreplace(full))
+
+
+def test_substitution_whose_terms_merge_or_cancel():
+    x, y, z, k = sympy.symbols("x y z k", real=True)
+    exprs = [x + y, x - y, 2 * x * y + k, x * y / z, sympy.exp(x + y) * k, -x * y * z + 3, (x - y) ** 2, x + y + z]
+    for mapping in ({y: x}, {y: -x}, {y: sympy.Integer(0)}, {y: 2 * x, z: sympy.Integer(1)}, {x: k, y: -k}):
+        for expr in exprs:
+            assert sympy.srepr(substituted(expr, mapping)) == sympy.srepr(expr.xreplace(mapping)), (expr, mapping)
+    for sign in (1, -1):
+        for expr in [*exprs, x, sympy.Integer(2)]:
+            assert sympy.srepr(signed(sign, expr)) == sympy.srepr(sign * expr)
 
 
 def test_renaming_and_differentiating_leave_no_cyclic_garbage():
