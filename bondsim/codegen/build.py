@@ -14,7 +14,7 @@ import shutil
 import subprocess
 import tempfile
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -111,6 +111,45 @@ def _run(cmd: list[str]) -> None:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
 
 
+def _level(text: str, optimise: bool) -> str:
+    """The optimisation level of one translation unit (none above OPTIMISE_LINES)."""
+    return "-O1" if optimise and text.count("\n") <= OPTIMISE_LINES else "-O0"
+
+
+class Compilation:
+    """Translation units compiled in the background as they are added (in parallel, one
+    per core), then linked into one shared library.  ``extra``: further compiler and
+    linker arguments."""
+
+    def __init__(self, cc: str, extra: Sequence[str] = ()) -> None:
+        self.cc, self.extra = cc, list(extra)
+        self.folder = tempfile.TemporaryDirectory(prefix="bondsim-cc-")
+        # (a pool per build: a process forked by a worker pool never inherits a pool whose thread it lacks)
+        self.pool = ThreadPoolExecutor(max_workers=os.cpu_count() or 1, thread_name_prefix="bondsim-cc")
+        self.objects: list[str] = []
+        self.jobs: list[Future] = []
+
+    def add(self, text: str, optimise: bool = True) -> None:
+        """Start compiling one translation unit (``optimise``: whether it is worth the optimiser)."""
+        c_file = Path(self.folder.name) / f"unit{len(self.objects)}.c"
+        c_file.write_text(text)
+        self.objects.append(f"{c_file}.o")
+        cmd = [self.cc, _level(text, optimise), "-fPIC", "-c", "-o", self.objects[-1], str(c_file)]
+        self.jobs.append(self.pool.submit(_run, cmd))
+
+    def link(self, target: Path) -> None:
+        """Wait for every unit, link them into ``target`` (written atomically), clean up."""
+        try:
+            for job in self.jobs:
+                job.result()
+            so_file = Path(self.folder.name) / "library.so"
+            _run([self.cc, "-shared", "-o", str(so_file), *self.objects, *self.extra, "-lm"])
+            cache.write_atomic(target, so_file.read_bytes())
+        finally:
+            self.pool.shutdown()
+            self.folder.cleanup()
+
+
 def compile_library(
     source: str | Sequence[str],
     target: Path,
@@ -123,26 +162,20 @@ def compile_library(
     then linked.  ``extra``: further compiler and linker arguments.  ``optimise``:
     per unit, whether it is worth the optimiser (a unit above OPTIMISE_LINES never is)."""
     units = [source] if isinstance(source, str) else list(source)
+    wanted = list(optimise) if optimise is not None else [True] * len(units)
+    levels = [_level(text, w) for text, w in zip(units, wanted, strict=True)]
+    if len(units) > 1:
+        build = Compilation(cc, extra)
+        # the costliest units first (-O1 costs several times -O0 per line): the last to start is a short one
+        cost = [text.count("\n") * (3 if lv == "-O1" else 1) for lv, text in zip(levels, units, strict=True)]
+        for k in sorted(range(len(units)), key=lambda k: -cost[k]):
+            build.add(units[k], wanted[k])
+        build.link(target)
+        return
     with tempfile.TemporaryDirectory(prefix="bondsim-cc-") as tmp:
-        so_file = Path(tmp) / "library.so"
-        files = []
-        for k, text in enumerate(units):
-            files.append(Path(tmp) / f"unit{k}.c")
-            files[-1].write_text(text)
-        wanted = list(optimise) if optimise is not None else [True] * len(units)
-        levels = [
-            "-O1" if w and text.count("\n") <= OPTIMISE_LINES else "-O0" for w, text in zip(wanted, units, strict=True)
-        ]
-        if len(units) == 1:
-            _run([cc, levels[0], "-fPIC", "-shared", "-o", str(so_file), str(files[0]), *extra, "-lm"])
-        else:
-            jobs = [[cc, lv, "-fPIC", "-c", "-o", f"{c}.o", str(c)] for lv, c in zip(levels, files, strict=True)]
-            # the costliest units first (-O1 costs several times -O0 per line): the last to start is a short one
-            cost = [text.count("\n") * (3 if lv == "-O1" else 1) for lv, text in zip(levels, units, strict=True)]
-            jobs = [jobs[k] for k in sorted(range(len(units)), key=lambda k: -cost[k])]
-            with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
-                list(pool.map(_run, jobs))
-            _run([cc, "-shared", "-o", str(so_file), *(f"{c}.o" for c in files), *extra, "-lm"])
+        so_file, c_file = Path(tmp) / "library.so", Path(tmp) / "unit0.c"
+        c_file.write_text(units[0])
+        _run([cc, levels[0], "-fPIC", "-shared", "-o", str(so_file), str(c_file), *extra, "-lm"])
         cache.write_atomic(target, so_file.read_bytes())
 
 

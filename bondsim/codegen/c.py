@@ -245,37 +245,69 @@ class Unit(NamedTuple):
 def c_source(plan: Plan) -> list[Unit]:
     """C99 translation units of rhs (or residual), jacobian (compressed columns),
     indicators and values of ``plan``, with the Jacobian's pattern and the names of
-    the outputs and of the functions called back into Python: one unit, or one
-    per function for a large model (compiled in parallel; values, called once
-    per event, is not hot, nor is a function above the optimiser's size limit)."""
-    static: dict = {}
-    callbacks: list = []
-    printer = CPrinter(indexed_names(plan), static, callbacks)
-    specs, body = plan.functions(), plan.body()
-    sizes: dict[str, int] = {}  # statements per function, where tables make them more than its lines
-    if len(body) + len(specs[0].results) > build.OPTIMISE_LINES and len(specs[0].body) == len(body):
-        # a model this large is compiled without the optimiser: its sequence is printed
-        # once, as a function that rhs (or residual) and values call, not in each of them
-        arrays = CPrinter(_array_names(plan), static, callbacks)
-        n_w = sum(1 for name in plan.names.values() if name.startswith("w"))
-        shared = ["\n".join(_sequence(body, arrays))]
-        functions = [
-            "\n".join(_calling_sequence(spec, arrays, len(body), n_w))
-            if spec is specs[0] or spec.name == "values"
-            else "\n".join(_function(spec, printer, tables=True))
-            for spec in specs
+    the outputs and of the functions called back into Python (see :class:`CSource`)."""
+    source = CSource(plan)
+    first = source.first_unit()
+    return ([first] if first is not None else []) + source.units()
+
+
+class CSource:
+    """The C translation units of one plan, printed in two stages.
+
+    A small model is one unit, or one per function above SPLIT_LINES (compiled in
+    parallel; values, called once per event, is not hot).  A large one (above the
+    optimiser's size limit, whose rhs needs the whole sequence) prints its sequence
+    once, as a function that rhs (or residual) and values call; that unit, with rhs,
+    needs no Jacobian: :meth:`first_unit` prints it before the plan's gradients are
+    computed, so the compiler can work on it meanwhile.  :meth:`units` prints the rest
+    (with the library's data: the Jacobian's pattern, the names of outputs and call-backs).
+    """
+
+    def __init__(self, plan: Plan) -> None:
+        self.plan = plan
+        self.static: dict = {}  # C name -> source of the static functions printed so far
+        self.callbacks: list = []  # (names called back into Python, shared by every unit)
+        self.printer = CPrinter(indexed_names(plan), self.static, self.callbacks)
+        first, body = plan.first(), plan.body()
+        self.large = len(body) + len(first.results) > build.OPTIMISE_LINES and len(first.body) == len(body)
+        if self.large:
+            self.arrays = CPrinter(_array_names(plan), self.static, self.callbacks)
+            self.n_w = sum(1 for name in plan.names.values() if name.startswith("w"))
+
+    def first_unit(self) -> Unit | None:
+        """A large model's unit of the sequence and rhs (not optimised: above the limit); None for a small model."""
+        if not self.large:
+            return None
+        plan, body = self.plan, self.plan.body()
+        text = "\n".join(
+            _sequence(body, self.arrays) + _calling_sequence(plan.first(), self.arrays, len(body), self.n_w)
+        )
+        return Unit(_unit(text, self.static), False)
+
+    def units(self) -> list[Unit]:
+        """The units after :meth:`first_unit` (all of a small model's)."""
+        specs, plan = self.plan.functions(), self.plan
+        if not self.large:
+            functions = ["\n".join(_function(spec, self.printer)) for spec in specs]
+            data = _data(plan, self.callbacks)
+            if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
+                return [Unit(_unit("\n".join(functions + data), self.static), True)]
+            units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), self.static), True)]
+            return units + [
+                Unit(_unit(f, self.static), s.name != "values") for f, s in zip(functions[1:], specs[1:], strict=True)
+            ]
+        texts = [
+            "\n".join(
+                _calling_sequence(spec, self.arrays, len(plan.body()), self.n_w)
+                if spec.name == "values"
+                else _function(spec, self.printer, tables=True)
+            )
+            for spec in specs[1:]
         ]
-        functions[0] = shared[0] + "\n" + functions[0]
-        sizes = {spec.name: len(spec.body) + len(spec.results) for spec in specs}
-    else:
-        functions = ["\n".join(_function(spec, printer)) for spec in specs]
-    data = _data(plan, callbacks)
-    small = [sizes.get(spec.name, 0) <= build.OPTIMISE_LINES for spec in specs]
-    if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
-        return [Unit(_unit("\n".join(functions + data), static), all(small))]
-    hot = [spec.name != "values" and ok for spec, ok in zip(specs, small, strict=True)]
-    units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), static), hot[0])]
-    return units + [Unit(_unit(f, static), h) for f, h in zip(functions[1:], hot[1:], strict=True)]
+        texts[0] += "\n" + "\n".join(_data(plan, self.callbacks))  # (after every unit's call-backs are known)
+        # statements, not lines, against the optimiser's limit: a table entry counts as one
+        hot = [spec.name != "values" and len(spec.body) + len(spec.results) <= build.OPTIMISE_LINES for spec in specs]
+        return [Unit(_unit(text, self.static), h) for text, h in zip(texts, hot[1:], strict=True)]
 
 
 def _data(plan: Plan, callbacks: list) -> list[str]:

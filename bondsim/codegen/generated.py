@@ -8,6 +8,7 @@ the solvers wherever a compiler is available.
 
 from __future__ import annotations
 
+import functools
 import tempfile
 import time
 import warnings
@@ -21,7 +22,7 @@ import sympy
 
 from ..structure import ReducedModel
 from . import build, cache
-from .c import Unit, c_source
+from .c import CSource
 from .plan import Layout, Plan
 from .python import PythonCode, python_source
 
@@ -120,11 +121,14 @@ def generate(
     times.lap("key")
     plans: list[Plan] = []
 
-    def plan() -> Plan:
+    def plan(complete: bool = True) -> Plan:
+        """The plan, built once; ``complete=False``: only its sequence is needed yet
+        (its Jacobian is computed when first read)."""
         if not plans:
             plans.append(Plan(reduced, layout))
+        if complete:
             plans[0].functions()
-            times.lap("plan")
+        times.lap("plan")
         return plans[0]
 
     finish = _native(key, entry, plan, functions, len(layout.y), times)
@@ -170,7 +174,7 @@ NativeResult = tuple[build.NativeCode | None, str | None, str | None]
 
 
 def _native(
-    key: str, entry: cache.Entry | None, plan: Callable[[], Plan], functions: dict, n: int, times: Stopwatch
+    key: str, entry: cache.Entry | None, plan: Callable[..., Plan], functions: dict, n: int, times: Stopwatch
 ) -> Callable[[], NativeResult]:
     """A function that gives (library or None, its sha256, what was wrong with the
     cached one).  A library to build is compiled in the background meanwhile."""
@@ -191,34 +195,48 @@ def _native(
                 problem = f"{target.name} does not load ({exc})"
         else:
             problem = f"{target.name} is missing or does not match its sha256"
-    units = c_source(plan())
-    times.lap("c")
-    return _start(units, target, functions, n, cc, times, problem)
-
-
-def _start(
-    units: list[Unit], target: Path | None, functions: dict, n: int, cc: str, times: Stopwatch, problem: str | None
-) -> Callable[[], NativeResult]:
-    """Compile ``units`` in a background thread (the compiler runs while Python
-    prints and loads its own code); the returned function waits and loads."""
     tmp = None
     if target is None:  # no cache: build in a temporary folder, deleted once the library is loaded
         tmp = tempfile.TemporaryDirectory(prefix="bondsim-native-")
-        path = Path(tmp.name) / "model.so"
-    else:
-        path = target
-        cache.write_atomic(
-            target.with_suffix(".c"), "\n".join(u.text for u in units)
-        )  # kept beside the library, for reading
+    path = target if target is not None else Path(tmp.name) / "model.so"  # type: ignore[union-attr]
+    source = CSource(plan(complete=False))
+    first = source.first_unit()  # (a large model's sequence: compiled while the Jacobian is computed)
+    staged = build.Compilation(cc) if first is not None else None
+    if staged is not None and first is not None:
+        staged.add(first.text, first.hot)
+    times.lap("c")
+    plan()
+    units = ([first] if first is not None else []) + source.units()
+    times.lap("c")
+    if target is not None:  # kept beside the library, for reading
+        cache.write_atomic(target.with_suffix(".c"), "\n".join(u.text for u in units))
+    if staged is not None:
+        for u in units[1:]:
+            staged.add(u.text, u.hot)
+        return _finish(functools.partial(staged.link, path), path, tmp, functions, n, times, problem)
     # (a pool per build: a process forked by a worker pool never inherits a pool whose thread it lacks)
     pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="bondsim-cc")
     job = pool.submit(build.compile_library, [u.text for u in units], path, cc, (), [u.hot for u in units])
     pool.shutdown(wait=False)
+    return _finish(job.result, path, tmp, functions, n, times, problem)
+
+
+def _finish(
+    wait: Callable[[], object],
+    path: Path,
+    tmp: tempfile.TemporaryDirectory | None,
+    functions: dict,
+    n: int,
+    times: Stopwatch,
+    problem: str | None,
+) -> Callable[[], NativeResult]:
+    """The function that waits for the library being compiled in the background (the
+    compiler runs while Python prints and loads its own code) and loads it."""
 
     def finish() -> NativeResult:
         try:
             build.ffi()  # (cffi's declarations parsed while the compiler runs, not after it)
-            job.result()
+            wait()
             times.lap("cc")
             digest = None if tmp is not None else cache.sha256(path.read_bytes())
             return build.NativeCode(path, functions, n), digest, problem

@@ -240,16 +240,33 @@ class Plan:
         for i, a in enumerate(self.assigns):
             temps, (value,) = cse([a.expr], f"c{i}_")
             self.statements[a.var] = [*temps, (sympy.Symbol(self.names[a.var]), value)]
-        keep = self.needed(self.derivs + self.residuals)
-        grad, self.grad_steps = self._forward_gradients(keep)
-        self.rows = [grad[d] if d in grad else _gradient(sympy.sympify(d), grad) for d in self.derivs]
-        self.rows += [_gradient(r, grad) for r in self.residuals]
         self.indicators = [(r.indicator, None) for r in reduced.relations] + [
             (e.indicator, e.active) for e in reduced.events
         ]
         self.outputs = _outputs(reduced, self.names)
+        self._jacobian: tuple[list[dict], list[Statement]] | None = None
+        self._first: FunctionSpec | None = None
         self._functions: list[FunctionSpec] | None = None
         self._pattern: Pattern | None = None
+
+    @property
+    def rows(self) -> list[dict]:
+        """The Jacobian rows {column: expression} (computed when first read)."""
+        return self._gradients()[0]
+
+    @property
+    def grad_steps(self) -> list[Statement]:
+        """The statements that compute the gradients of the sequence (computed when first read)."""
+        return self._gradients()[1]
+
+    def _gradients(self) -> tuple[list[dict], list[Statement]]:
+        """(rows, gradient steps), computed once, when first needed: the C compiler can
+        meanwhile compile what needs only the sequence (see :meth:`first`)."""
+        if self._jacobian is None:
+            grad, steps = self._forward_gradients(self.needed(self.derivs + self.residuals))
+            rows = [grad[d] if d in grad else _gradient(sympy.sympify(d), grad) for d in self.derivs]
+            self._jacobian = (rows + [_gradient(r, grad) for r in self.residuals], steps)
+        return self._jacobian
 
     def _forward_gradients(self, keep: set) -> tuple[dict, list[Statement]]:
         """Gradients {symbol: {column: symbol}} of the assigned variables in ``keep``
@@ -326,15 +343,22 @@ class Plan:
             self._functions = self._layout_functions()
         return self._functions
 
+    def first(self) -> FunctionSpec:
+        """rhs (ODE) or residual (DAE), the first of :meth:`functions`: it needs the
+        sequence only, not the Jacobian's gradients."""
+        if self._first is None:
+            f = [sympy.sympify(d) for d in self.derivs]
+            body = self.body(self.derivs + self.residuals)
+            if self.layout.tears:
+                yp = [sympy.Symbol(f"yp{k}") for k in range(self.n_states)]
+                results = [yp[k] - d for k, d in enumerate(f)] + list(self.residuals)
+                self._first = FunctionSpec("residual", self._inputs(True), body, results)
+            else:
+                self._first = FunctionSpec("rhs", self._inputs(), body, f)
+        return self._first
+
     def _layout_functions(self) -> list[FunctionSpec]:
-        f = [sympy.sympify(d) for d in self.derivs]
-        body = self.body(self.derivs + self.residuals)
-        if self.layout.tears:
-            yp = [sympy.Symbol(f"yp{k}") for k in range(self.n_states)]
-            results = [yp[k] - d for k, d in enumerate(f)] + list(self.residuals)
-            first = FunctionSpec("residual", self._inputs(True), body, results)
-        else:
-            first = FunctionSpec("rhs", self._inputs(), body, f)
+        first = self.first()
         jac = [sympy.sympify(self.rows[i].get(k, 0)) for i, k in self.pattern().entries]
         # only the part of the sequence the gradients read (none for a model linear in y)
         jacobian = FunctionSpec("jacobian", self._inputs(), self._gradient_body(jac) + self.grad_steps, jac)
