@@ -47,6 +47,25 @@ def _renamed_tree(e: sympy.Basic, replacement: Replacement, memo: dict) -> sympy
     return out
 
 
+def contains(expr: sympy.Basic, *items: type | sympy.Basic) -> bool:
+    """``expr.has(*items)`` for classes and atoms (symbols, numbers): whether a subtree
+    of ``expr`` is an instance of one of the classes or equals one of the atoms.  One
+    plain walk, without the cache lookup and generator traversal of sympy's ``has``
+    (which were a fifth of the BLT pass of a large model)."""
+    kinds = tuple(item for item in items if isinstance(item, type))
+    atoms = [item for item in items if not isinstance(item, type)]
+    stack = [expr]
+    while stack:
+        e = stack.pop()
+        if kinds and isinstance(e, kinds):
+            return True
+        if e.args:
+            stack.extend(e.args)
+        elif any(e is a or e == a for a in atoms):
+            return True
+    return False
+
+
 def substituted(expr: sympy.Basic, mapping: dict, memo: dict | None = None) -> sympy.Basic:
     """``expr.xreplace(mapping)``, the same expression, about twice as fast: a sum or product
     whose arguments changed is rebuilt by :func:`total` or :func:`product` (built directly
@@ -148,6 +167,8 @@ def _direct_sum(terms: list[sympy.Expr]) -> sympy.Expr | None:
 def total(*terms: sympy.Expr) -> sympy.Expr:
     """The sum of ``terms`` as sympy gives it; built directly when no term is a multiple
     of another (and at most one is a number)."""
+    if len(terms) == 1:
+        return terms[0]  # (a sum of one term is that term, as sympy's Add gives it)
     parts = [a for t in terms for a in _terms(t) if a is not sympy.S.Zero]
     if not parts:
         return sympy.S.Zero

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import sympy
 
-from ..expressions import signed, substituted
+from ..expressions import contains, signed, substituted
 from ..symbols import t
 from .state import der_symbol
 
@@ -40,7 +40,7 @@ def _alias_form(res: sympy.Expr, variables: set[sympy.Symbol], unknowns: set[sym
             (a, ca), (b, cb) = first, second
             return ("pair", a, b, -ca * cb)  # ca*a + cb*b = 0 → a = -cb/ca b
         for term, other in ((first, res.args[1]), (second, res.args[0])):
-            if term and not (other.free_symbols & unknowns) and not other.has(t):
+            if term and not (other.free_symbols & unknowns) and not contains(other, t):
                 return ("const", term[0], -other / term[1])
     elif res in variables:
         return ("const", res, sympy.Integer(0))

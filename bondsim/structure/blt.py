@@ -22,7 +22,7 @@ import numpy as np
 import sympy
 
 from ..errors import StructureError
-from ..expressions import negative, product, total
+from ..expressions import contains, negative, product, total
 from .state import Assign, ModeValues, SequenceItem, TornBlock
 
 if TYPE_CHECKING:
@@ -67,9 +67,9 @@ def _linear_split(expr: sympy.Expr, var: sympy.Symbol) -> tuple[sympy.Expr, symp
 
 def _linear_solution(var: sympy.Symbol, coeff: sympy.Expr, rest: sympy.Expr) -> sympy.Expr | None:
     """var from expr = 0, given ``coeff`` = ∂expr/∂var and ``rest`` = expr at var = 0, if expr is linear in var."""
-    if coeff == 0 or coeff.has(var):
+    if coeff == 0 or contains(coeff, var):
         return None
-    if rest.has(sympy.zoo, sympy.nan):
+    if contains(rest, sympy.zoo, sympy.nan):
         return None
     if coeff is sympy.S.One:  # (x/1 is x itself)
         return negative(rest)
@@ -317,7 +317,7 @@ def _check_finite(sequence: list[SequenceItem], s: SystemStructure) -> None:
     for item in sequence:
         assigns = [item] if isinstance(item, Assign) else item.assigns
         for a in assigns:
-            if a.expr.has(sympy.zoo, sympy.nan):
+            if contains(a.expr, sympy.zoo, sympy.nan):
                 raise StructureError(
                     f"solving the equations of {a.origin} for {a.var} divides by zero in some mode "
                     "(structurally singular there)",

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import sympy
 from sympy.core.relational import Relational
 
+from ..expressions import contains
 from ..symbols import t
 
 if TYPE_CHECKING:
@@ -68,7 +69,7 @@ class _RelationTable:
         return sympy.StrictGreaterThan(self._index[key], sympy.Rational(1, 2))
 
     def replace(self, expr: sympy.Expr, origin: str) -> sympy.Expr:
-        if not expr.has(sympy.Piecewise, *_REWRITE):  # (most equations: one walk)
+        if not contains(expr, sympy.Piecewise, *_REWRITE):  # (most equations: one walk)
             return expr
         expr = _rewrite(expr)
         if not expr.has(sympy.Piecewise):

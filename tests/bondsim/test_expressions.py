@@ -14,7 +14,7 @@ from bondsim.models import load_strut
 
 import bondsim as bs
 from bondsim.component import as_equation
-from bondsim.expressions import difference, negative, product, renamed, signed, substituted, total
+from bondsim.expressions import contains, difference, negative, product, renamed, signed, substituted, total
 from bondsim.flatten import flatten
 from bondsim.structure.alias import eliminate_aliases
 from bondsim.structure.pipeline import PASSES, run
@@ -119,6 +119,29 @@ def test_alias_substitution_is_sympys_xreplace(name, eos):
     exprs = before.equations + [ev.indicator for ev in before.events] + [r.indicator for r in before.relations]
     for expr in exprs:
         assert sympy.srepr(substituted(expr, full, memo)) == sympy.srepr(expr.xreplace(full))
+
+
+@pytest.mark.parametrize(("name", "eos"), [("naval_two_stage", "pr"), ("seed_two_stage", "span")])
+def test_contains_is_sympys_has(name, eos):
+    """contains() against has() for classes and atoms, on every residual of the shipped struts."""
+    system = bs.System("rig")
+    system.add(load_strut(name, eos=eos))
+    s = run(flatten(system), PASSES[:1])
+    x = s.variables[0]
+    queries = [
+        (sympy.Piecewise, sympy.Abs, sympy.Max),
+        (sympy.exp,),
+        (t,),
+        (x,),
+        (sympy.zoo, sympy.nan),
+        (sympy.Pow, x),
+    ]
+    found = dict.fromkeys(range(len(queries)), 0)
+    for expr in s.equations + [sympy.Piecewise((x, x > 0), (sympy.nan, True)), sympy.zoo * x, sympy.sin(3 * t) * x]:
+        for k, query in enumerate(queries):
+            assert contains(expr, *query) == expr.has(*query), (expr, query)
+            found[k] += contains(expr, *query)
+    assert all(found.values())  # every query is true somewhere
 
 
 def test_substitution_whose_terms_merge_or_cancel():
