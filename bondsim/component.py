@@ -184,7 +184,15 @@ class Component:
     Subclasses call ``parameter``, ``variable``, ``port`` and ``add`` in
     ``__init__`` and override ``equations`` (and optionally ``events``,
     ``initial_equations``).
+
+    ``template_equations = True`` on a class (set on the class itself; a subclass
+    does not inherit it) says that its ``equations`` and ``initial_equations`` depend
+    only on the symbols it declares, never on parameter values or other constructor
+    arguments: the flattener then builds them once per class and renames them for
+    every further instance with the same declared names (checked on the second).
     """
+
+    template_equations = False
 
     def __init__(self, name: str):
         self.name = _check_name(name, "component")

@@ -69,6 +69,7 @@ class _Flattener:
         self.components: dict[str, Component] = {}
         self.graph = nx.Graph()  # nodes (port path, "inside" | "outside")
         self.ports: dict[str, Port] = {}
+        self.templates = _EquationTemplates()
 
     def declare(self, comp: Component) -> dict[sympy.Symbol, sympy.Symbol]:
         """Flat symbols for comp's own variables, parameters and modes; local → flat symbol."""
@@ -95,10 +96,9 @@ class _Flattener:
         origin = comp.path or self.root.name
         memo: dict = {}
         if self.with_equations:
-            for item in comp.equations():
-                self.equations.append(_renamed(as_equation(item, origin), mapping, memo))
-            for item in comp.initial_equations():
-                self.initial.append(_renamed(as_equation(item, origin), mapping, memo))
+            equations, initial = self.templates.flat_equations(comp, origin, mapping)
+            self.equations += equations
+            self.initial += initial
         for ev in comp.events():
             active = None if ev.active is None else renamed(ev.active, mapping.get, memo)
             affect = _bind_affect(ev.affect, mapping)
@@ -137,6 +137,69 @@ class _Flattener:
             for a in across[1:]:
                 self.equations.append(Equation(a, across[0], label=f"connection {label}", origin="connection"))
             self.equations.append(Equation(through, sympy.Integer(0), label=f"connection {label}", origin="connection"))
+
+
+@dataclass
+class _Template:
+    """The equation items of the first instance of a class (in its local symbols)."""
+
+    owner: Component
+    equations: list
+    initial: list
+    checked: bool = False  # found equal to a second instance's own equations
+
+
+def _declared(comp: Component) -> list[sympy.Symbol]:
+    """comp's local symbols, in declaration order: variables, parameters, modes."""
+    return [
+        *(v.symbol for v in comp.variables.values()),
+        *(p.symbol for p in comp.parameters.values()),
+        *(m.symbol for m in comp.modes.values()),
+    ]
+
+
+class _EquationTemplates:
+    """Equations built once per component class that declares ``template_equations``
+    (on the class itself, not inherited: a subclass may depend on more) and renamed for
+    each further leaf instance with the same declared names: building a component's
+    equations with sympy arithmetic was most of flattening a large model.  The second
+    instance's own equations are built too and compared; a class whose equations
+    differ after all is built per instance from then on."""
+
+    def __init__(self) -> None:
+        self.entries: dict[tuple, _Template | None] = {}
+
+    def flat_equations(
+        self, comp: Component, origin: str, mapping: dict[sympy.Symbol, sympy.Symbol]
+    ) -> tuple[list[Equation], list[Equation]]:
+        """comp's equations and initial equations in flat symbols."""
+        kind = type(comp)
+        key = None
+        if kind.__dict__.get("template_equations", False) and not comp.children:
+            key = (kind, *(tuple(table) for table in (comp.variables, comp.parameters, comp.modes, comp.ports)))
+        entry = self.entries.get(key) if key is not None else None
+        if entry is None:
+            own = _flat_items(comp.equations(), comp.initial_equations(), origin, mapping)
+            if key is not None and key not in self.entries:
+                self.entries[key] = _Template(comp, *own[2:])
+            return own[0], own[1]
+        to_flat = dict(zip(_declared(entry.owner), (mapping[s] for s in _declared(comp)), strict=True))
+        renamed_items = _flat_items(entry.equations, entry.initial, origin, to_flat)
+        if not entry.checked:
+            own = _flat_items(comp.equations(), comp.initial_equations(), origin, mapping)
+            if own[:2] != renamed_items[:2]:
+                self.entries[key] = None  # (not the same equations: every instance builds its own)
+                return own[0], own[1]
+            entry.checked = True
+        return renamed_items[0], renamed_items[1]
+
+
+def _flat_items(equations: list, initial: list, origin: str, mapping: dict) -> tuple[list, list, list, list]:
+    """(equations, initial equations) in flat symbols, and the items they came from."""
+    memo: dict = {}
+    flat = [_renamed(as_equation(item, origin), mapping, memo) for item in equations]
+    flat_initial = [_renamed(as_equation(item, origin), mapping, memo) for item in initial]
+    return flat, flat_initial, list(equations), list(initial)
 
 
 def flatten(root: Component) -> FlatModel:

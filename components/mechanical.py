@@ -28,6 +28,8 @@ class Fixed(Component):
         self.s0 = self.parameter("s0", s0, "m", "fixed position")
         self.flange = self.port("flange", Translational)
 
+    template_equations = True  # (equations of the declared symbols only: built once per class)
+
     def equations(self) -> list:
         return [Equation(self.flange.s, self.s0, "fixed position")]
 
@@ -61,6 +63,7 @@ class Mass(Component):
         self.flange = self.port("flange", Translational)
 
     energy_lossless = True  # an ideal store (energy audit): its port work is its energy change
+    template_equations = True  # (equations of the declared symbols only: built once per class)
 
     def stored_energy(self):
         """Kinetic + potential energy ½·m·v² + m·g·s [J] (energy audit)."""
@@ -99,6 +102,7 @@ class Spring(PartialCompliant):
         self.s_rel0 = self.parameter("s_rel0", s_rel0, "m", "unstretched length")
 
     energy_lossless = True  # an ideal store (energy audit)
+    template_equations = True  # (equations of the declared symbols only: built once per class)
 
     def stored_energy(self):
         """Elastic energy ½·k·(x − s_rel0)² [J] (energy audit)."""
@@ -129,6 +133,8 @@ class Damper(PartialCompliant):
     def __init__(self, name: str, d: float = 1.0):
         super().__init__(name)
         self.d = self.parameter("d", d, "N*s/m", "damping coefficient", nonnegative=True)
+
+    template_equations = True  # (equations of the declared symbols only: built once per class)
 
     def equations(self) -> list:
         return [*super().equations(), Equation(self.f, self.d * self.relative_velocity(), "linear damping")]
