@@ -45,13 +45,14 @@ class System(Component):
         from the code cache before flattening (bondsim.codegen.tree_cache); a flat
         model seen before skips the structural passes (bondsim.codegen.reduced_cache).
         """
-        from .codegen import tree_cache
+        from .codegen import cache, tree_cache
 
         energy = self.energy if energy is None else bool(energy)
         t0 = time.perf_counter()
         options = {"check_units": bool(check_units), "energy": energy}
         with _without_cycle_collection():
-            tree_key = tree_cache.tree_key(self, options)
+            # (the keys are for look-ups in the code cache: none are computed with the cache off)
+            tree_key = tree_cache.tree_key(self, options) if cache.cache_dir() is not None else None
             hit = tree_cache.load(tree_key, self) if tree_key is not None else None
             lookup = time.perf_counter() - t0
             model = self._from_cache(*hit, energy) if hit is not None else self._compile(check_units, tree_key, energy)
@@ -75,7 +76,7 @@ class System(Component):
         return model
 
     def _compile(self, check_units: bool, tree_key: str | None, energy: bool):
-        from .codegen import reduced_cache, tree_cache
+        from .codegen import cache, reduced_cache, tree_cache
         from .compiled import CompiledModel
         from .flatten import check_units as _check_units
         from .flatten import flatten
@@ -92,12 +93,13 @@ class System(Component):
         if check_units:
             _check_units(flat)
         t2 = time.perf_counter()
-        key = reduced_cache.flat_key(flat)  # a flat model seen before skips the structural passes
-        cached = reduced_cache.load(key, flat)
+        # a flat model seen before skips the structural passes
+        key = reduced_cache.flat_key(flat) if cache.cache_dir() is not None else None
+        cached = reduced_cache.load(key, flat) if key is not None else None
         reduced, code_key = cached if cached is not None else (reduce(flat), None)
         t3 = time.perf_counter()
         model = CompiledModel(reduced, code_key=code_key)
-        if cached is None:
+        if cached is None and key is not None:
             reduced_cache.store(key, reduced, model.code.key)
         if tree_key is not None:
             tree_cache.store(tree_key, flat, reduced, model.code.key, bool(model.code.functions))

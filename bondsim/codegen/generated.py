@@ -113,11 +113,12 @@ def generate(
     """The generated code of ``reduced``: from the code cache where an intact entry
     exists, else generated (and stored).  A damaged entry is discarded and rebuilt
     with one warning.  ``key``: the code's cache key where known (a cached reduced
-    structure records it), else computed from ``reduced``."""
+    structure records it), else computed from ``reduced`` (not with the cache off)."""
     functions = dict(functions)
     times = Stopwatch()
-    key = key or cache.model_key(reduced, layout)
-    entry, problem = cache.load(key)
+    if not key and cache.cache_dir() is not None:  # (the key is for look-ups in the cache: none without one)
+        key = cache.model_key(reduced, layout)
+    entry, problem = cache.load(key) if key else (None, None)
     times.lap("key")
     plans: list[Plan] = []
 
@@ -146,14 +147,14 @@ def generate(
     python = PythonCode(source, functions, LABEL, compiled)
     times.lap("load")
     native, library_sha, lib_problem = finish()
-    if entry is None or library_sha != entry.library_sha256:
+    if key and (entry is None or library_sha != entry.library_sha256):
         cache.store(key, source, library_sha)
     problems = [p for p in (problem, lib_problem) if p]
     if problems:
         warnings.warn(f"bondsim: damaged code cache entry discarded and rebuilt: {'; '.join(problems)}", stacklevel=3)
     code = GeneratedCode(layout, functions, source, python, native, entry is not None and not lib_problem)
     times.lap("load")
-    code.timings, code.key = dict(times), key
+    code.timings, code.key = dict(times), key or ""
     return code
 
 

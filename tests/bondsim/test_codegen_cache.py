@@ -202,3 +202,29 @@ def test_without_a_compiler_one_warning_per_process(tmp_path):
     out = _run(env, "msd", "ms")
     assert out["msd"]["native"] is False and out["ms"]["native"] is False
     assert len(out["warnings"]) == 1 and "Python code" in out["warnings"][0]
+
+
+def test_no_cache_key_is_computed_with_the_cache_off(monkeypatch):
+    """The keys (tree, flat model, code) serve look-ups in the cache only: with the cache
+    off none is computed, and the model still runs (a mass on a spring: x = x0 cos(ωt))."""
+    import math
+
+    from bondsim.components import Fixed, Mass, Spring
+
+    import bondsim as bs
+    from bondsim.codegen import reduced_cache, tree_cache
+
+    def refused(*args, **kwargs):
+        raise AssertionError("a cache key was computed with the cache off")
+
+    monkeypatch.setenv("BONDSIM_CACHE", "off")
+    for module, name in ((tree_cache, "tree_key"), (reduced_cache, "flat_key"), (cache, "model_key")):
+        monkeypatch.setattr(module, name, refused)
+    s = bs.System("keyless")
+    f, k, m = s.add(Fixed("f")), s.add(Spring("k", k=4e4)), s.add(Mass("m", m=10.0))
+    s.connect(f.flange, k.flange_a)
+    s.connect(k.flange_b, m.flange)
+    model = s.compile()
+    assert model.code.key == ""
+    res = model.simulate(0.1, initial={"m.s": 0.01}, rtol=1e-10, atol=1e-12)
+    assert res["m.s"][-1] == pytest.approx(0.01 * math.cos(math.sqrt(4e4 / 10.0) * 0.1), rel=1e-6)
