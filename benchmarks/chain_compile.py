@@ -1,6 +1,8 @@
 """Compile time of Fixed—spring—mass—spring—mass… chains, per pipeline stage, code cache off.
 
-Each size compiles in a fresh process (so the peak RSS is that size's own).  Stages:
+Each size compiles in a fresh process (so the peak RSS is that size's own), with the code
+cache off (no keys computed), and N = 1000 once more into an empty cache (keys computed,
+entries written: the first compile of a model on a machine).  Stages:
 tree (the component-tree cache key, bondsim.codegen.tree_cache), flatten, units,
 structure; then code generation split into key (cache key), plan (cse, forward-mode
 Jacobian, function layout), python (printing), c (printing), cc (the C compiler, in
@@ -23,6 +25,7 @@ import os
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 
 from bondsim.components.mechanical import Fixed, Mass, Spring
@@ -64,8 +67,9 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _child(n):
-    env = {**os.environ, "BONDSIM_CACHE": "off"}
+def _child(n, cache="off"):
+    """One compile in a fresh process; ``cache``: BONDSIM_CACHE ("off", or an empty folder)."""
+    env = {**os.environ, "BONDSIM_CACHE": cache}
     here = os.path.dirname(os.path.abspath(__file__))
     out = subprocess.run(
         [sys.executable, os.path.join(here, "chain_compile.py"), "--child", str(n)],
@@ -77,20 +81,32 @@ def _child(n):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def _row(label, r):
+    cells = " ".join(f"{r['stages'].get(k, 0.0):9.3f}" for k in STAGES)
+    print(f"{label:>6} {cells} {r['total']:9.3f} {r['cpu']:9.3f} {r['rss'] / 2**20:9.0f}  {r['states']}")
+
+
 def main(sizes):
     head = " ".join(f"{k.split()[0]:>9}" for k in STAGES)
     print(f"{'N':>6} {head} {'total':>9} {'cpu':>9} {'peak RSS':>9}  states   [s, MiB]")
     runs = {}
     for n in sizes:
-        r = runs[n] = _child(n)
-        cells = " ".join(f"{r['stages'].get(k, 0.0):9.3f}" for k in STAGES)
-        print(f"{n:>6} {cells} {r['total']:9.3f} {r['cpu']:9.3f} {r['rss'] / 2**20:9.0f}  {r['states']}")
+        _row(str(n), runs.setdefault(n, _child(n)))
+    empty = None
+    if 1000 in runs:  # the same compile into an empty code cache: keys computed, entries written
+        with tempfile.TemporaryDirectory(prefix="bondsim-bench-cache-") as folder:
+            empty = _child(1000, folder)
+        _row("1000e", empty)
+    print("(1000e: N = 1000 into an empty code cache; the other rows with the cache off)")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (wall times grow with it)")
     print("goals (issue 11), measured in this run (wall; CPU of process + compiler in brackets):")
     t = {n: r["total"] for n, r in runs.items()}
     c = {n: r["cpu"] for n, r in runs.items()}
     if 1000 in t:
         print(f"  N=1000 cold compile {t[1000]:.2f} s [{c[1000]:.2f} s]: {t[1000] / 4:.2f} x the goal (<= 4 s)")
+    if empty is not None:
+        te, ce = empty["total"], empty["cpu"]
+        print(f"  N=1000 cold compile, empty cache {te:.2f} s [{ce:.2f} s]: {te / 4:.2f} x the goal (<= 4 s)")
         speedup = RECORDED_N1000 / t[1000]
         print(f"  N=1000 speed-up over the {RECORDED_N1000} s recorded in issue 11: {speedup:.1f} x (goal >= 8)")
     if 10 in t:
