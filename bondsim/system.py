@@ -15,22 +15,13 @@ def _without_cycle_collection() -> Iterator[None]:
     """Python's cyclic garbage collector paused (and restored as it was): a compile builds
     millions of short-lived expression objects, almost none in reference cycles, and the
     collector's full passes over them were a quarter of a large model's compile time
-    (N = 1000 chain: 5.2 -> 4.1 s CPU, peak RSS 190 -> 220 MiB).
-
-    What survives the compile (the model: a few hundred thousand objects for the N = 1000
-    chain) is long-lived by nature; it joins the collector's oldest generation at once
-    (``freeze`` then ``unfreeze`` moves every tracked object there without a pass over
-    them), instead of being traversed by the young collection that the first allocation
-    after ``gc.enable()`` ran (0.1-0.2 s for that chain).  It is examined by the
-    collector's full passes, as every other old object."""
+    (N = 1000 chain: 5.2 -> 4.1 s CPU, peak RSS 190 -> 220 MiB)."""
     enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
         if enabled:
-            gc.freeze()
-            gc.unfreeze()
             gc.enable()
 
 
