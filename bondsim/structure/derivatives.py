@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import sympy
 
 from ..errors import StructureError
-from ..expressions import renamed
+from ..expressions import contains, renamed
 from ..symbols import der
 from .state import der_symbol
 
@@ -41,6 +41,8 @@ def _replacer(
     memo: dict = {}  # (shared by every expression: one subtree is rewritten once)
 
     def rewrite(expr: sympy.Expr) -> sympy.Expr:
+        if not contains(expr, der):  # (most equations: one plain walk, no rebuilding)
+            return expr
         return renamed(expr, replacement, memo)  # (each der(x) becomes its own symbol: a renaming)
 
     return rewrite
