@@ -173,12 +173,9 @@ class _EquationTemplates:
         self, comp: Component, origin: str, mapping: dict[sympy.Symbol, sympy.Symbol]
     ) -> tuple[list[Equation], list[Equation]]:
         """comp's equations and initial equations in flat symbols."""
-        kind = type(comp)
-        key = None
-        if kind.__dict__.get("template_equations", False) and not comp.children:
-            key = (kind, *(tuple(table) for table in (comp.variables, comp.parameters, comp.modes, comp.ports)))
+        key = _template_key(comp)
         entry = self.entries.get(key) if key is not None else None
-        if entry is None:
+        if key is None or entry is None:
             own = _flat_items(comp.equations(), comp.initial_equations(), origin, mapping)
             if key is not None and key not in self.entries:
                 self.entries[key] = _Template(comp, *own[2:])
@@ -192,6 +189,14 @@ class _EquationTemplates:
                 return own[0], own[1]
             entry.checked = True
         return renamed_items[0], renamed_items[1]
+
+
+def _template_key(comp: Component) -> tuple | None:
+    """The class and declared names of a leaf component whose class declares template equations, else None."""
+    kind = type(comp)
+    if not kind.__dict__.get("template_equations", False) or comp.children:
+        return None
+    return (kind, *(tuple(table) for table in (comp.variables, comp.parameters, comp.modes, comp.ports)))
 
 
 def _flat_items(equations: list, initial: list, origin: str, mapping: dict) -> tuple[list, list, list, list]:

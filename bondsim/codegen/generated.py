@@ -116,8 +116,8 @@ def generate(
     structure records it), else computed from ``reduced`` (not with the cache off)."""
     functions = dict(functions)
     times = Stopwatch()
-    if not key and cache.cache_dir() is not None:  # (the key is for look-ups in the cache: none without one)
-        key = cache.model_key(reduced, layout)
+    if not key:  # (the key is for look-ups in the cache: none without one)
+        key = cache.model_key(reduced, layout) if cache.cache_dir() is not None else ""
     entry, problem = cache.load(key) if key else (None, None)
     times.lap("key")
     plans: list[Plan] = []
@@ -154,7 +154,7 @@ def generate(
         warnings.warn(f"bondsim: damaged code cache entry discarded and rebuilt: {'; '.join(problems)}", stacklevel=3)
     code = GeneratedCode(layout, functions, source, python, native, entry is not None and not lib_problem)
     times.lap("load")
-    code.timings, code.key = dict(times), key or ""
+    code.timings, code.key = dict(times), key
     return code
 
 

@@ -166,7 +166,8 @@ class _Derivative:
     __slots__ = ("memo", "s")
 
     def __init__(self, s: sympy.Symbol) -> None:
-        self.s, self.memo = s, {}
+        self.s = s
+        self.memo: dict[sympy.Basic, sympy.Basic] = {}
 
     def __call__(self, e: sympy.Basic) -> sympy.Basic:
         done = self.memo.get(e)
