@@ -238,14 +238,20 @@ class _Fingerprint:
 
     def instance(self, obj: Any, depth: int) -> None:
         state = getattr(obj, "__dict__", None)
-        slots = [s for c in type(obj).__mro__ for s in getattr(c, "__slots__", ())]
+        slots = _slots(type(obj))
         if state is None and not slots:
             raise Unkeyable(f"an object of type {type(obj).__qualname__} has no attributes to key")
         self.cls(type(obj))
+        texts = self.texts
         for name, value in sorted((state or {}).items()):
-            if name != "timings":  # a System's record of its last compile
-                self.texts.append(name)
-                self.value(value, depth)
+            if name == "timings":  # a System's record of its last compile
+                continue
+            texts.append(name)
+            kind = type(value)
+            if kind in _SCALARS:  # (most attributes: their text here, no call)
+                texts.append(f"{kind.__name__}:{value!r}")
+            else:
+                self.add(value, depth)
         for name in slots:
             if name != "__dict__" and hasattr(obj, name):
                 self.texts.append(name)
@@ -283,6 +289,12 @@ class _Fingerprint:
             else:
                 out.append(cache.serial(node))
         return " ".join(out)
+
+
+@functools.cache
+def _slots(kind: type) -> tuple[str, ...]:
+    """The ``__slots__`` names of a class and its bases."""
+    return tuple(s for c in kind.__mro__ for s in getattr(c, "__slots__", ()))
 
 
 def tree_key(root: Component, options: dict) -> str | None:
