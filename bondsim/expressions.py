@@ -31,19 +31,74 @@ def renamed(expr: sympy.Basic, replacement: Replacement, memo: dict | None = Non
     cost of ``xreplace``.  Any other node is rebuilt by its constructor.  ``memo``
     (subtree → result) may be shared between the expressions of one renaming.
     """
-    memo = {} if memo is None else memo
+    return _renamed_tree(expr, replacement, {} if memo is None else memo)
 
-    def walk(e: sympy.Basic) -> sympy.Basic:
-        out = memo.get(e)
-        if out is not None:
-            return out
-        out = replacement(e)
-        if out is None:
-            out = _rebuilt(e, [walk(a) for a in e.args]) if e.args else e
-        memo[e] = out
+
+def _renamed_tree(e: sympy.Basic, replacement: Replacement, memo: dict) -> sympy.Basic:
+    # (a module function, not a recursive closure: a closure that calls itself is a reference
+    # cycle, which kept every renaming's memo alive until the cyclic garbage collector ran)
+    out = memo.get(e)
+    if out is not None:
         return out
+    out = replacement(e)
+    if out is None:
+        out = _rebuilt(e, [_renamed_tree(a, replacement, memo) for a in e.args]) if e.args else e
+    memo[e] = out
+    return out
 
-    return walk(expr)
+
+def contains(expr: sympy.Basic, *items: type | sympy.Basic) -> bool:
+    """``expr.has(*items)`` for classes and atoms (symbols, numbers): whether a subtree
+    of ``expr`` is an instance of one of the classes or equals one of the atoms.  One
+    plain walk, without the cache lookup and generator traversal of sympy's ``has``
+    (which were a fifth of the BLT pass of a large model)."""
+    kinds = tuple(item for item in items if isinstance(item, type))
+    atoms = [item for item in items if not isinstance(item, type)]
+    stack = [expr]
+    while stack:
+        e = stack.pop()
+        if kinds and isinstance(e, kinds):
+            return True
+        if e.args:
+            stack.extend(e.args)
+        elif any(e is a or e == a for a in atoms):
+            return True
+    return False
+
+
+def substituted(expr: sympy.Basic, mapping: dict, memo: dict | None = None) -> sympy.Basic:
+    """``expr.xreplace(mapping)``, the same expression, about twice as fast: a sum or product
+    whose arguments changed is rebuilt by :func:`total` or :func:`product` (built directly
+    where no terms merge, by sympy otherwise), any other node by its constructor.  Unlike a
+    renaming, a substitution may make terms merge (``a + b`` with ``b -> a``).  ``memo``
+    (subtree -> result) may be shared between the expressions of one substitution."""
+    return _substituted_tree(expr, mapping, {} if memo is None else memo)
+
+
+def _substituted_tree(e: sympy.Basic, mapping: dict, memo: dict) -> sympy.Basic:
+    out = memo.get(e)
+    if out is None:
+        out = mapping.get(e)
+        if out is None:
+            out = _evaluated(e, [_substituted_tree(a, mapping, memo) for a in e.args]) if e.args else e
+        memo[e] = out
+    return out
+
+
+def _evaluated(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:
+    if all(a is b for a, b in zip(args, e.args, strict=True)):
+        return e
+    kind = type(e)
+    if kind is sympy.Add:
+        return total(*args)
+    if kind is sympy.Mul:
+        return product(*args)
+    return e.func(*args)
+
+
+def signed(sign: int, expr: sympy.Expr) -> sympy.Expr:
+    """``sign * expr`` for a sign of +1 or -1, as sympy gives it, without sympy's multiplication."""
+    return expr if sign == 1 else negative(expr)
 
 
 def _rebuilt(e: sympy.Basic, args: list[sympy.Basic]) -> sympy.Basic:
@@ -112,6 +167,8 @@ def _direct_sum(terms: list[sympy.Expr]) -> sympy.Expr | None:
 def total(*terms: sympy.Expr) -> sympy.Expr:
     """The sum of ``terms`` as sympy gives it; built directly when no term is a multiple
     of another (and at most one is a number)."""
+    if len(terms) == 1:
+        return terms[0]  # (a sum of one term is that term, as sympy's Add gives it)
     parts = [a for t in terms for a in _terms(t) if a is not sympy.S.Zero]
     if not parts:
         return sympy.S.Zero

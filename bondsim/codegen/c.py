@@ -117,13 +117,65 @@ def _array_names(plan: Plan) -> dict:
     return names
 
 
+#: A function with at least this many stores that copy one entry of an array (or write a number)
+#: writes them in loops over static tables: gcc compiles a table entry in a fraction of the time of
+#: a statement (a 1000-mass chain: 12000 of the 12020 lines of ``values``, 2000 of the 7000 of ``rhs``).
+TABLE_MIN = 64
+
+_COPY = re.compile(r"(-?)([ypzw])\[(\d+)\]")
+_NUMBER = re.compile(r"-?\d+(\.\d*)?(e[+-]?\d+)?")
+
+
+def _stores(target: str, stores: list[tuple[int, str]], sources: str = "ypzw") -> tuple[list[str], list[str]]:
+    """The C of ``target[k] = value`` for each (k, value text): (table loops, other statements).
+
+    With at least TABLE_MIN of them, the stores that copy an entry of one of the arrays
+    ``sources`` (negated or not) or write a number are written by one loop per array and
+    sign (and one for numbers) over static index tables; the values are the same bits."""
+    tables: dict[tuple[str, str], list[tuple[int, str]]] = {}
+    rest: list[str] = []
+    for k, value in stores:
+        copy = _COPY.fullmatch(value)
+        if copy is not None and copy[2] in sources:
+            tables.setdefault((copy[2], copy[1]), []).append((k, copy[3]))
+        elif _NUMBER.fullmatch(value):
+            tables.setdefault(("", ""), []).append((k, value))
+        else:
+            rest.append(f"    {target}[{k}] = {value};")
+    if sum(len(entries) for entries in tables.values()) < TABLE_MIN:
+        return [], [f"    {target}[{k}] = {value};" for k, value in stores]
+    loops = []
+    for (vec, sign), entries in tables.items():
+        kind, read = ("double", "value[k]") if not vec else ("int", f"{sign}{vec}[from[k]]")
+        loops += [
+            "    {",
+            f"        static const int to[] = {{{', '.join(str(k) for k, _ in entries)}}};",
+            f"        static const {kind} {'value' if not vec else 'from'}[] = {{{', '.join(v for _, v in entries)}}};",
+            f"        for (int k = 0; k < {len(entries)}; k++) {target}[to[k]] = {read};",
+            "    }",
+        ]
+    return loops, rest
+
+
 def _sequence(body: list, printer: CPrinter) -> list[str]:
-    """The function that computes the whole sequence into ``w`` (its temporaries stay local)."""
+    """The function that computes the whole sequence into ``w`` (its temporaries stay local).
+    Entries that copy an input (``w[3] = y[1]``) are written first, from tables."""
     lines = ["void bondsim_sequence(double t, const double *y, const double *p, const double *z, double *w)", "{"]
-    for target, expr in body:
-        name, value = printer.text(target), printer.text(expr)
-        lines.append(f"    {name} = {value};" if name.startswith("w[") else f"    const double {name} = {value};")
-    return lines + ["}", ""]
+    texts = [(printer.text(target), printer.text(expr)) for target, expr in body]
+    copies = [(int(name[2:-1]), value) for name, value in texts if name.startswith("w[") and _input_copy(value)]
+    loops, _ = _stores("w", copies, sources="ypz")
+    for name, value in texts:
+        if not name.startswith("w["):
+            lines.append(f"    const double {name} = {value};")
+        elif not (loops and _input_copy(value)):
+            lines.append(f"    {name} = {value};")
+    return lines[:2] + loops + lines[2:] + ["}", ""]
+
+
+def _input_copy(value: str) -> bool:
+    """Whether a printed value is an entry of an input array (y, p, z), negated or not."""
+    copy = _COPY.fullmatch(value)
+    return copy is not None and copy[2] != "w"
 
 
 def _calling_sequence(spec: FunctionSpec, printer: CPrinter, n_body: int, n_w: int) -> list[str]:
@@ -137,17 +189,19 @@ def _calling_sequence(spec: FunctionSpec, printer: CPrinter, n_body: int, n_w: i
         "    bondsim_sequence(t, y, p, z, w);",
     ]
     lines += [f"    const double {target.name} = {printer.text(expr)};" for target, expr in spec.body[n_body:]]
-    lines += [f"    out[{k}] = {printer.text(value)};" for k, value in enumerate(spec.results)]
-    return lines + ["    free(w);", "}", ""]
+    loops, rest = _stores("out", [(k, printer.text(value)) for k, value in enumerate(spec.results)])
+    return lines + loops + rest + ["    free(w);", "}", ""]
 
 
 def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _function(spec: FunctionSpec, printer: CPrinter) -> list[str]:
+def _function(spec: FunctionSpec, printer: CPrinter, tables: bool = False) -> list[str]:
     """``spec`` as a C function; a statement whose target is also a result is written
-    straight into its ``out`` slot (later statements read it there): one line, not two."""
+    straight into its ``out`` slot (later statements read it there): one line, not two.
+    ``tables``: results that copy an array entry or are numbers may be written from
+    tables (see :func:`_stores`)."""
     args = ", ".join(f"const double *{vec}" for vec, _, _ in spec.inputs)
     lines = [f"void {spec.name}(double t, {args}, double *out)", "{"]
     targets = {target for target, _ in spec.body}
@@ -159,8 +213,9 @@ def _function(spec: FunctionSpec, printer: CPrinter) -> list[str]:
     for target, expr in spec.body:
         name = f"out[{slots[target]}]" if target in slots else f"const double {target.name}"
         lines.append(f"    {name} = {printer.text(expr)};")
-    lines += [f"    out[{k}] = {printer.text(v)};" for k, v in enumerate(spec.results) if slots.get(v) != k]
-    return lines + ["}", ""]
+    stores = [(k, printer.text(v)) for k, v in enumerate(spec.results) if slots.get(v) != k]
+    loops, rest = _stores("out", stores) if tables else ([], [f"    out[{k}] = {v};" for k, v in stores])
+    return lines + loops + rest + ["}", ""]
 
 
 _HEAD = """/* generated by bondsim from the reduced model; do not edit */
@@ -180,7 +235,8 @@ SPLIT_LINES = 1500
 
 
 class Unit(NamedTuple):
-    """A C translation unit; ``hot``: called in the solver's inner loop (worth optimising)."""
+    """A C translation unit; ``hot``: worth the optimiser (called in the solver's inner loop, and
+    not above its size limit, counted in statements: a table entry is one)."""
 
     text: str
     hot: bool
@@ -189,30 +245,75 @@ class Unit(NamedTuple):
 def c_source(plan: Plan) -> list[Unit]:
     """C99 translation units of rhs (or residual), jacobian (compressed columns),
     indicators and values of ``plan``, with the Jacobian's pattern and the names of
-    the outputs and of the functions called back into Python: one unit, or one
-    per function for a large model (compiled in parallel; values, called once
-    per event, is not hot)."""
-    static: dict = {}
-    callbacks: list = []
-    printer = CPrinter(indexed_names(plan), static, callbacks)
-    specs, body = plan.functions(), plan.body()
-    if len(body) + len(specs[0].results) > build.OPTIMISE_LINES and len(specs[0].body) == len(body):
-        # a model this large is compiled without the optimiser: its sequence is printed
-        # once, as a function that rhs (or residual) and values call, not in each of them
-        arrays = CPrinter(_array_names(plan), static, callbacks)
-        n_w = sum(1 for name in plan.names.values() if name.startswith("w"))
-        shared = ["\n".join(_sequence(body, arrays))]
-        functions = [
-            "\n".join(_calling_sequence(spec, arrays, len(body), n_w))
-            if spec is specs[0] or spec.name == "values"
-            else "\n".join(_function(spec, printer))
-            for spec in specs
+    the outputs and of the functions called back into Python (see :class:`CSource`)."""
+    source = CSource(plan)
+    first = source.first_unit()
+    return ([first] if first is not None else []) + source.units()
+
+
+class CSource:
+    """The C translation units of one plan, printed in two stages.
+
+    A small model is one unit, or one per function above SPLIT_LINES (compiled in
+    parallel; values, called once per event, is not hot).  A large one (above the
+    optimiser's size limit, whose rhs needs the whole sequence) prints its sequence
+    once, as a function that rhs (or residual) and values call; that unit, with rhs,
+    needs no Jacobian: :meth:`first_unit` prints it before the plan's gradients are
+    computed, so the compiler can work on it meanwhile.  :meth:`units` prints the rest
+    (with the library's data: the Jacobian's pattern, the names of outputs and call-backs).
+    """
+
+    def __init__(self, plan: Plan) -> None:
+        self.plan = plan
+        self.static: dict = {}  # C name -> source of the static functions printed so far
+        self.callbacks: list = []  # (names called back into Python, shared by every unit)
+        self.printer = CPrinter(indexed_names(plan), self.static, self.callbacks)
+        first, body = plan.first(), plan.body()
+        self.large = len(body) + len(first.results) > build.OPTIMISE_LINES and len(first.body) == len(body)
+        if self.large:
+            self.arrays = CPrinter(_array_names(plan), self.static, self.callbacks)
+            self.n_w = sum(1 for name in plan.names.values() if name.startswith("w"))
+
+    def first_unit(self) -> Unit | None:
+        """A large model's unit of the sequence and rhs (not optimised: above the limit); None for a small model."""
+        if not self.large:
+            return None
+        plan, body = self.plan, self.plan.body()
+        text = "\n".join(
+            _sequence(body, self.arrays) + _calling_sequence(plan.first(), self.arrays, len(body), self.n_w)
+        )
+        return Unit(_unit(text, self.static), False)
+
+    def units(self) -> list[Unit]:
+        """The units after :meth:`first_unit` (all of a small model's)."""
+        specs, plan = self.plan.functions(), self.plan
+        if not self.large:
+            functions = ["\n".join(_function(spec, self.printer)) for spec in specs]
+            data = _data(plan, self.callbacks)
+            if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
+                return [Unit(_unit("\n".join(functions + data), self.static), True)]
+            units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), self.static), True)]
+            return units + [
+                Unit(_unit(f, self.static), s.name != "values") for f, s in zip(functions[1:], specs[1:], strict=True)
+            ]
+        texts = [
+            "\n".join(
+                _calling_sequence(spec, self.arrays, len(plan.body()), self.n_w)
+                if spec.name == "values"
+                else _function(spec, self.printer, tables=True)
+            )
+            for spec in specs[1:]
         ]
-        functions[0] = shared[0] + "\n" + functions[0]
-    else:
-        functions = ["\n".join(_function(spec, printer)) for spec in specs]
+        texts[0] += "\n" + "\n".join(_data(plan, self.callbacks))  # (after every unit's call-backs are known)
+        # statements, not lines, against the optimiser's limit: a table entry counts as one
+        hot = [spec.name != "values" and len(spec.body) + len(spec.results) <= build.OPTIMISE_LINES for spec in specs]
+        return [Unit(_unit(text, self.static), h) for text, h in zip(texts, hot[1:], strict=True)]
+
+
+def _data(plan: Plan, callbacks: list) -> list[str]:
+    """The library's data: the Jacobian's pattern, the names of the outputs and of the call-backs."""
     pattern = plan.pattern()
-    data = [
+    return [
         "bondsim_cb bondsim_cb_python = 0;",
         "void bondsim_set_callback(bondsim_cb f) { bondsim_cb_python = f; }",
         f"static const int jac_colptr[] = {{{', '.join(map(str, pattern.colptr))}}};",
@@ -225,11 +326,6 @@ def c_source(plan: Plan) -> list[Unit]:
         "static const char *cb_names[] = {" + "".join(f"{_c_string(c)}, " for c in callbacks) + "0};",
         "const char *bondsim_callback_name(int k) { return cb_names[k]; }",
     ]
-    if sum(f.count("\n") for f in functions) <= SPLIT_LINES:
-        return [Unit(_unit("\n".join(functions + data), static), True)]
-    names = [spec.name for spec in plan.functions()]
-    units = [Unit(_unit(functions[0] + "\n" + "\n".join(data), static), True)]
-    return units + [Unit(_unit(f, static), name != "values") for f, name in zip(functions[1:], names[1:], strict=True)]
 
 
 def _unit(body: str, static: dict) -> str:

@@ -115,23 +115,28 @@ def cse(exprs: list, prefix: str) -> tuple[list[Statement], list]:
         return [], list(exprs)
     statements: list[Statement] = []
     memo: dict = {}
-
-    def rebuild(e: sympy.Basic) -> sympy.Basic:
-        done = memo.get(e)
-        if done is not None:
-            return done
-        if not e.args:
-            return e
-        new = _with_args(e, [rebuild(a) for a in e.args])
-        if counts.get(e, 0) > 1 and _extractable(e):
-            sym = sympy.Symbol(f"{prefix}{len(statements)}")
-            statements.append((sym, new))
-            new = sym
-        memo[e] = new
-        return new
-
-    reduced = [rebuild(e) for e in exprs]
+    reduced = [_with_temporaries(e, counts, prefix, statements, memo) for e in exprs]
     return statements, reduced
+
+
+def _with_temporaries(
+    e: sympy.Basic, counts: dict, prefix: str, statements: list[Statement], memo: dict
+) -> sympy.Basic:
+    """``e`` with each subtree that ``counts`` saw more than once replaced by a temporary
+    (its statement appended to ``statements``, inner ones first).  (A module function, not
+    a recursive closure: that would be a reference cycle, freed only by the cyclic collector.)"""
+    done = memo.get(e)
+    if done is not None:
+        return done
+    if not e.args:
+        return e
+    new = _with_args(e, [_with_temporaries(a, counts, prefix, statements, memo) for a in e.args])
+    if counts.get(e, 0) > 1 and _extractable(e):
+        sym = sympy.Symbol(f"{prefix}{len(statements)}")
+        statements.append((sym, new))
+        new = sym
+    memo[e] = new
+    return new
 
 
 def _with_args(e: sympy.Basic, args: list) -> sympy.Basic:
@@ -150,15 +155,25 @@ def derivative(expr: sympy.Basic, s: sympy.Symbol) -> sympy.Basic:
     differentiated without building ``Derivative`` objects, each shared subtree
     once, and a Piecewise keeps its conditions as they are (sympy re-evaluates
     them, which is costly)."""
-    memo: dict = {}
+    return _Derivative(s)(expr)
 
-    def d(e: sympy.Basic) -> sympy.Basic:
-        done = memo.get(e)
+
+class _Derivative:
+    """d/ds of expressions, each shared subtree once.  (An object, not a recursive
+    closure: a closure that calls itself is a reference cycle, which kept every
+    derivative's memo alive until the cyclic garbage collector ran.)"""
+
+    __slots__ = ("memo", "s")
+
+    def __init__(self, s: sympy.Symbol) -> None:
+        self.s = s
+        self.memo: dict[sympy.Basic, sympy.Basic] = {}
+
+    def __call__(self, e: sympy.Basic) -> sympy.Basic:
+        done = self.memo.get(e)
         if done is None:
-            done = memo[e] = _rule(e, s, d)
+            done = self.memo[e] = _rule(e, self.s, self)
         return done
-
-    return d(expr)
 
 
 _ZERO, _ONE = sympy.Integer(0), sympy.Integer(1)
@@ -226,16 +241,33 @@ class Plan:
         for i, a in enumerate(self.assigns):
             temps, (value,) = cse([a.expr], f"c{i}_")
             self.statements[a.var] = [*temps, (sympy.Symbol(self.names[a.var]), value)]
-        keep = self.needed(self.derivs + self.residuals)
-        grad, self.grad_steps = self._forward_gradients(keep)
-        self.rows = [grad[d] if d in grad else _gradient(sympy.sympify(d), grad) for d in self.derivs]
-        self.rows += [_gradient(r, grad) for r in self.residuals]
         self.indicators = [(r.indicator, None) for r in reduced.relations] + [
             (e.indicator, e.active) for e in reduced.events
         ]
         self.outputs = _outputs(reduced, self.names)
+        self._jacobian: tuple[list[dict], list[Statement]] | None = None
+        self._first: FunctionSpec | None = None
         self._functions: list[FunctionSpec] | None = None
         self._pattern: Pattern | None = None
+
+    @property
+    def rows(self) -> list[dict]:
+        """The Jacobian rows {column: expression} (computed when first read)."""
+        return self._gradients()[0]
+
+    @property
+    def grad_steps(self) -> list[Statement]:
+        """The statements that compute the gradients of the sequence (computed when first read)."""
+        return self._gradients()[1]
+
+    def _gradients(self) -> tuple[list[dict], list[Statement]]:
+        """(rows, gradient steps), computed once, when first needed: the C compiler can
+        meanwhile compile what needs only the sequence (see :meth:`first`)."""
+        if self._jacobian is None:
+            grad, steps = self._forward_gradients(self.needed(self.derivs + self.residuals))
+            rows = [grad[d] if d in grad else _gradient(sympy.sympify(d), grad) for d in self.derivs]
+            self._jacobian = (rows + [_gradient(r, grad) for r in self.residuals], steps)
+        return self._jacobian
 
     def _forward_gradients(self, keep: set) -> tuple[dict, list[Statement]]:
         """Gradients {symbol: {column: symbol}} of the assigned variables in ``keep``
@@ -312,15 +344,22 @@ class Plan:
             self._functions = self._layout_functions()
         return self._functions
 
+    def first(self) -> FunctionSpec:
+        """rhs (ODE) or residual (DAE), the first of :meth:`functions`: it needs the
+        sequence only, not the Jacobian's gradients."""
+        if self._first is None:
+            f = [sympy.sympify(d) for d in self.derivs]
+            body = self.body(self.derivs + self.residuals)
+            if self.layout.tears:
+                yp = [sympy.Symbol(f"yp{k}") for k in range(self.n_states)]
+                results = [yp[k] - d for k, d in enumerate(f)] + list(self.residuals)
+                self._first = FunctionSpec("residual", self._inputs(True), body, results)
+            else:
+                self._first = FunctionSpec("rhs", self._inputs(), body, f)
+        return self._first
+
     def _layout_functions(self) -> list[FunctionSpec]:
-        f = [sympy.sympify(d) for d in self.derivs]
-        body = self.body(self.derivs + self.residuals)
-        if self.layout.tears:
-            yp = [sympy.Symbol(f"yp{k}") for k in range(self.n_states)]
-            results = [yp[k] - d for k, d in enumerate(f)] + list(self.residuals)
-            first = FunctionSpec("residual", self._inputs(True), body, results)
-        else:
-            first = FunctionSpec("rhs", self._inputs(), body, f)
+        first = self.first()
         jac = [sympy.sympify(self.rows[i].get(k, 0)) for i, k in self.pattern().entries]
         # only the part of the sequence the gradients read (none for a model linear in y)
         jacobian = FunctionSpec("jacobian", self._inputs(), self._gradient_body(jac) + self.grad_steps, jac)
