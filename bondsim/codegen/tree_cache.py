@@ -291,10 +291,15 @@ class _Fingerprint:
         return " ".join(out)
 
 
-@functools.cache
+#: class -> its ``__slots__`` names (a dict: functools.cache's typing refuses a class argument)
+_SLOTS: dict[type, tuple[str, ...]] = {}
+
+
 def _slots(kind: type) -> tuple[str, ...]:
     """The ``__slots__`` names of a class and its bases."""
-    return tuple(s for c in kind.__mro__ for s in getattr(c, "__slots__", ()))
+    if kind not in _SLOTS:
+        _SLOTS[kind] = tuple(s for c in kind.__mro__ for s in getattr(c, "__slots__", ()))
+    return _SLOTS[kind]
 
 
 def tree_key(root: Component, options: dict) -> str | None:
