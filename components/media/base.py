@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import symengine as se
 import sympy as sp
 
 from bondsim.errors import MediumRangeError, ParameterError
@@ -28,6 +29,18 @@ from .fluid import NITROGEN, Fluid, _require_positive
 #: Symbols the cached expressions are written in: temperature [K], specific volume [m^3/kg].
 #: Declared positive so sympy may simplify sqrt/log of physical states.
 T_SYM, V_SYM = sp.symbols("T v", positive=True)
+
+
+def derivative(expr: sp.Expr, wrt: sp.Symbol) -> sp.Expr:
+    """d expr / d wrt [sympy], differentiated by SymEngine's C++ core: sympy's own diff of Span's
+    36-term Helmholtz energy takes 0.2-0.5 s per derivative (its assumption queries), which every
+    cold compile of a Span model paid a dozen times; SymEngine takes about a millisecond, and the
+    conversion there and back 50 ms.  The result is written in the caller's symbols again (the
+    conversion back makes plain symbols of the same names)."""
+    symbols = {sp.Symbol(s.name): s for s in expr.free_symbols if isinstance(s, sp.Symbol)}
+    result = sp.sympify(se.sympify(expr).diff(se.Symbol(wrt.name)))
+    return result.xreplace(symbols)
+
 
 #: Reference state of the constant-c_v ideal-gas part: u = 0 and s = 0 at T_REF, P_REF.
 T_REF = 298.15  # K
@@ -156,23 +169,23 @@ class _PropertyExpressions(Mapping):
     def _derive(self, key: str) -> sp.Expr:
         T, v = T_SYM, V_SYM
         if key == "p":
-            return -sp.diff(self["a"], v)
+            return -derivative(self["a"], v)
         if key == "s":
-            return -sp.diff(self["a"], T)
+            return -derivative(self["a"], T)
         if key == "u":  # Gibbs-Helmholtz form: avoids T*ln(T) terms that only cancel numerically
             # (deep=False: an expanded exponent would split exp(-beta (tau - gamma)^2) into factors
             # that overflow below 120 K)
-            return sp.expand(-(T**2) * sp.diff(self["a"] / T, T), deep=False)
+            return sp.expand(-(T**2) * derivative(self["a"] / T, T), deep=False)
         if key == "h":
             return self["u"] + self["p"] * v
         if key == "cv":
-            return sp.diff(self["u"], T)
+            return derivative(self["u"], T)
         if key == "cp":
             return self["cv"] + T * self["dpdT_v"] ** 2 / (-self["dpdv_T"])
         if key == "dpdT_v":
-            return sp.diff(self["p"], T)
+            return derivative(self["p"], T)
         if key == "dpdv_T":
-            return sp.diff(self["p"], v)
+            return derivative(self["p"], v)
         if key == "w":
             return v * sp.sqrt(-self["cp"] / self["cv"] * self["dpdv_T"])
         raise KeyError(key)

@@ -27,13 +27,13 @@ from collections.abc import Callable, Mapping
 import numpy as np
 import sympy as sp
 
-from .base import ARGUMENT_UNITS, PROPERTY_UNITS
+from .base import ARGUMENT_UNITS, PROPERTY_UNITS, derivative
 
 #: Properties evaluated together (what the first law and the wall force need).
 CORE = ("cv", "dpdT_v", "p")
 
 #: Version of the derivation of u, s, c_v, ... from a (bump when it changes: printed C is cached by name).
-DERIVATION = "u by Gibbs-Helmholtz, expanded at the top level only (2)"
+DERIVATION = "u by Gibbs-Helmholtz, expanded at the top level only; derivatives by SymEngine (3)"
 
 #: States kept by the memo of direct evaluations (one per gas chamber sharing the EOS, with room).
 MEMO_STATES = 8
@@ -98,15 +98,24 @@ class OpaqueProperties:
         self._tag = f"{tag}_{digest}"
         self._classes: dict[tuple[str, tuple[str, ...]], type] = {}  # (key, derivative suffix) -> Function class
         self._groups: dict[tuple[tuple[str, ...], tuple[str, ...]], _Group] = {}  # compiled on first numeric call
+        self._derivatives: dict[tuple[str, tuple[str, ...]], sp.Expr] = {}  # (key, suffix) -> expression
 
     def __call__(self, key, T, v):
         return self._function(key, ())(T, v)
 
-    def expression(self, key, suffix):
-        expr = self._expressions[key]
-        for wrt in suffix:
-            expr = sp.diff(expr, self._args[0] if wrt == "T" else self._args[1])
-        return expr
+    def expression(self, key: str, suffix: tuple[str, ...]) -> sp.Expr:
+        """The property ``key`` differentiated by each of ``suffix`` ("T" or "v") in turn, derived
+        once: a code generator asks for a function's body and for its group's bodies, and a Span
+        derivative costs half a second of sympy."""
+        found = self._derivatives.get((key, suffix))
+        if found is None:
+            if suffix:
+                wrt = self._args[0] if suffix[-1] == "T" else self._args[1]
+                found = derivative(self.expression(key, suffix[:-1]), wrt)
+            else:
+                found = self._expressions[key]
+            self._derivatives[key, suffix] = found
+        return found
 
     def _function(self, key, suffix):
         if (key, suffix) not in self._classes:
