@@ -1,11 +1,15 @@
-"""The oil volumes' two state choices side by side: (p, T) against mass (hydraulic.OIL_STATE), every rig of the
-seed and naval struts (Peng-Robinson), pure oil, 0.1 % free air and stiff oil (bulk modulus 1e12 Pa).
+"""The oil volumes' state choices side by side, every rig of the seed and naval struts (Peng-Robinson), pure oil,
+0.1 % free air and stiff oil (bulk modulus 1e12 Pa): "pressure" (every oil volume by (p, T): the former default),
+"mass" (the default: OilChamber by its mass excess, hydraulic.OIL_STATE; the gas chamber's oil fill by (p, T),
+hydraulic.LIQUID_STATE) and "all-mass" (the gas chamber's oil fill by mass too: a DAE).
 
 Prints per case: the run time (warm: the second of two runs, the model compiled and cached), the oil mass's
-largest relative drift over all oil volumes, the quasi-static forces at the study's checkpoints, the drop's and
-the dynamic test's peak force and stroke, and the ratio mass/(p, T) of the run times.
+largest relative drift over the OilChambers (lower, recoil, support oil: one closed network) and over all oil
+volumes, the quasi-static forces at the study's checkpoints, the drop's and
+the dynamic test's peak force and stroke, and the ratios of the run times to the (p, T) run's.
 
-Run: ``python benchmarks/oil_state.py [--cases base,air,stiff] [--struts seed_two_stage,naval_two_stage]``
+Run: ``python benchmarks/oil_state.py [--cases base,air,stiff] [--struts seed_two_stage,naval_two_stage]
+[--states mass,all-mass]``
 (several minutes; set BONDSIM_CACHE to keep the generated code apart).
 """
 
@@ -30,18 +34,21 @@ CASES = {
     "stiff": {"oil.bulk_modulus": 1e12, "oil.expansion": 1e-9},
 }
 RIGS = {"quasi-static": quasi_static_test, "dynamic": dynamic_test, "drop": drop_test}
-OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m", "recoil.m")  # those the strut has
+CHAMBER_MASSES = ("lower.m", "support_oil.m", "recoil.m")  # the OilChambers the strut has
+OIL_MASSES = (*CHAMBER_MASSES, "primary.m_liquid")
+#: state choice -> (hydraulic.OIL_STATE, hydraulic.LIQUID_STATE)
+STATES = {"pressure": ("pressure", "pressure"), "mass": ("mass", "pressure"), "all-mass": ("mass", "mass")}
 
 
-def oil_mass_drift(res) -> float:
-    """Largest relative change of the oil mass summed over the strut's oil volumes."""
-    total = sum(res[f"strut.{name}"] for name in OIL_MASSES if f"strut.{name}" in res)
+def oil_mass_drift(res, names: tuple[str, ...] = OIL_MASSES) -> float:
+    """Largest relative change of the oil mass summed over the strut's oil volumes ``names``."""
+    total = sum(res[f"strut.{name}"] for name in names if f"strut.{name}" in res)
     return float(np.max(np.abs(total / total[0] - 1)))
 
 
 def run(strut_name: str, rig: str, overrides: dict, state: str) -> dict:
     """One rig with the oil tracked as ``state``: timings of two runs and the result's key numbers."""
-    hydraulic.OIL_STATE = state
+    hydraulic.OIL_STATE, hydraulic.LIQUID_STATE = STATES[state]
     times, res = [], None
     for _ in range(2):
         strut = load_strut(strut_name, eos="pr", overrides=overrides)
@@ -54,6 +61,7 @@ def run(strut_name: str, rig: str, overrides: dict, state: str) -> dict:
                 return {"error": f"{type(exc).__name__}: {str(exc).splitlines()[0][:140]}"}
         times.append(time.perf_counter() - t0)
     out = {"time": times[-1], "drift": oil_mass_drift(res), "F_max": float(np.max(res["force"]))}
+    out["chambers"] = oil_mass_drift(res, CHAMBER_MASSES)
     out["x_max"] = float(np.max(res["stroke"]))
     if rig == "quasi-static":
         x, f = loading_curve(res["stroke"], res["force"])
@@ -63,7 +71,7 @@ def run(strut_name: str, rig: str, overrides: dict, state: str) -> dict:
 
 
 def report(case: str, strut_name: str, rig: str, by_state: dict) -> None:
-    pressure, mass = by_state["pressure"], by_state["mass"]
+    pressure = by_state["pressure"]
     print(f"{case:5s} {strut_name:15s} {rig:12s}")
     for state, row in by_state.items():
         if "error" in row:
@@ -71,27 +79,31 @@ def report(case: str, strut_name: str, rig: str, by_state: dict) -> None:
             continue
         forces = "  ".join(f"{k} {v / 1e3:9.3f} kN" for k, v in row.items() if k.startswith("F@"))
         print(
-            f"    {state:8s} {row['time']:7.2f} s  drift {row['drift']:8.1e}  F_max {row['F_max'] / 1e3:9.3f} kN  "
+            f"    {state:8s} {row['time']:7.2f} s  drift {row['chambers']:8.1e} chambers {row['drift']:8.1e} all  "
+            f"F_max {row['F_max'] / 1e3:9.3f} kN  "
             f"x_max {row['x_max']:.5f} m  {forces}"
         )
-    if "error" not in pressure and "error" not in mass:
-        print(f"    time ratio mass/(p, T): {mass['time'] / pressure['time']:.2f}")
+    for state, row in by_state.items():
+        if state != "pressure" and "error" not in pressure and "error" not in row:
+            print(f"    time ratio {state}/(p, T): {row['time'] / pressure['time']:.2f}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", default="base,air,stiff")
     parser.add_argument("--struts", default="seed_two_stage,naval_two_stage")
+    parser.add_argument("--states", default=",".join(STATES))
     args = parser.parse_args()
-    default = hydraulic.OIL_STATE
+    states = ["pressure", *(s for s in args.states.split(",") if s != "pressure")]
+    default = hydraulic.OIL_STATE, hydraulic.LIQUID_STATE
     try:
         for case in args.cases.split(","):
             for strut_name in args.struts.split(","):
                 for rig in RIGS:
-                    by_state = {state: run(strut_name, rig, CASES[case], state) for state in ("pressure", "mass")}
+                    by_state = {state: run(strut_name, rig, CASES[case], state) for state in states}
                     report(case, strut_name, rig, by_state)
     finally:
-        hydraulic.OIL_STATE = default
+        hydraulic.OIL_STATE, hydraulic.LIQUID_STATE = default
 
 
 if __name__ == "__main__":

@@ -248,6 +248,7 @@ class Component:
         max: float | None = None,
         positive: bool = False,
         state_priority: int = 0,
+        nominal: float | None = None,
     ) -> sympy.Symbol:
         """Declare a variable (an unknown function of time) and return its symbol.
 
@@ -256,6 +257,8 @@ class Component:
         with a UnitError.  ``start`` (a number in ``unit`` or a pint Quantity) is the initial
         value or guess; it is validated here, under the name ``<name>_start``: finite, within
         ``min``/``max``, and > 0 with ``positive=True`` (which also sets the bound ``min = 0``).
+        ``nominal`` (> 0, in ``unit``): the variable's error scale; as a state its absolute tolerance
+        is rtol·nominal instead of the run's atol (bondsim.solve.segment.SolverOptions).
         """
         self._check_new(name)
         where = f"{self.name}.{name}"
@@ -269,7 +272,9 @@ class Component:
             min = 0.0 if min is None else min
         if start is not None:
             start = self.check_start(name, units.to_si(start, unit, where), unit, min=min, max=max, positive=positive)
-        info = VarInfo(name, unit, description, start, min, max, state_priority)
+        if nominal is not None:
+            nominal = ParamInfo(f"{name}_nominal", 0.0, unit, min=0.0, min_inclusive=False).check(nominal, self.name)
+        info = VarInfo(name, unit, description, start, min, max, state_priority, nominal=nominal)
         info.symbol = sympy.Dummy(name.replace(".", "_"), real=True)
         self.variables[name] = info
         return info.symbol

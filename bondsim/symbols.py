@@ -47,7 +47,8 @@ class VarInfo:
     Attributes: name (dotted, local or flat), unit, description, start (the
     default initial value or initial guess), min/max (physical bounds, checked
     during simulation), state_priority (higher = preferred as a state when
-    index reduction must choose).
+    index reduction must choose), nominal (None, or the variable's magnitude [unit]: as a
+    state its absolute tolerance is rtol·nominal in place of the run's atol).
     """
 
     name: str
@@ -58,9 +59,12 @@ class VarInfo:
     max: float | None = None
     state_priority: int = 0
     symbol: sympy.Symbol | None = field(default=None, repr=False)
+    nominal: float | None = None
 
     def renamed(self, name, symbol):
-        return VarInfo(name, self.unit, self.description, self.start, self.min, self.max, self.state_priority, symbol)
+        return VarInfo(
+            name, self.unit, self.description, self.start, self.min, self.max, self.state_priority, symbol, self.nominal
+        )
 
 
 @dataclass

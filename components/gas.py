@@ -32,7 +32,7 @@ class GasChamber(Component):
     on p0 or T0 takes effect without recompiling); its start value is the EOS density at
     the declared p0, T0 times the initial gas volume.  With ``liquid=True`` the chamber
     also holds compressible oil (the ``oil`` medium at the chamber's pressure and the oil's own
-    temperature T_liquid, eq. 15), tracked as ``liquid_state`` says (default: hydraulic.OIL_STATE):
+    temperature T_liquid, eq. 15), tracked as ``liquid_state`` says (default: hydraulic.LIQUID_STATE):
 
     * ``"pressure"``: states V_liquid and T_liquid; m_liquid = ρ(p, T_liquid)·V_liquid is
       reported and conserved to the integration tolerance.
@@ -135,7 +135,7 @@ class GasChamber(Component):
         self.has_liquid = liquid
         V_gas = self.walls.initial_volume(self.parameters["V0"].value)
         if liquid:
-            self.liquid_state = oil_state(liquid_state, name)
+            self.liquid_state = oil_state(liquid_state, name, "LIQUID_STATE")
             V_gas -= self._declare_liquid(oil, liquid_density, V_liquid0, G_gas_liquid)
             if not V_gas > 0:
                 raise ParameterError(f"{name}: V_liquid0 fills the whole chamber (gas volume {V_gas} m^3)")

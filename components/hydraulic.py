@@ -77,20 +77,43 @@ def oil_pressure_equation(oil: HydraulicOil, p: sympy.Symbol, T: sympy.Expr, rho
     )
 
 
-#: how every oil volume is tracked unless its constructor says otherwise: "pressure" (states p and T, the mass
-#: m = ρ·V conserved to the integration tolerance) or "mass" (states m and T, the mass conserved by construction).
-#: Still "pressure": with mass states the solvers' scalar rtol allows a pressure error of β·rtol (a mass state
-#: would need its own relative tolerance, rtol·p/β), so at rtol 1e-6 the stiff-oil (β = 1e12 Pa) quasi-static
-#: ramps stop on max_num_steps and the seed's support oil strays 32 Pa from the upper chamber; and the strut
-#: with an oil-filled gas chamber becomes a torn DAE, which IDA integrates through Python (2-12 times slower).
-#: benchmarks/oil_state.py measures both.
+def mass_excess(oil: HydraulicOil, p: float, T: float, m: float) -> float:
+    """The part [kg] of an oil mass m [kg] at (p [Pa], T [K]) that its pressure holds, m·p/β_T to first order
+    (p at least 1 atm; β_T that of the pure oil where free air softens it): δp = β_T·δm/m, so an error
+    rtol·(this) of the mass is a pressure error of rtol·p, the pressure state's own."""
+    beta = max(float(oil.bulk_modulus(p, T)), oil.beta_T)
+    return m * max(p, ATMOSPHERE) / beta
+
+
+def temperature_excess(oil: HydraulicOil, p: float, T: float) -> float:
+    """The temperature rise [K] that moves the pressure of oil held at its mass by p [Pa] at (p, T [K]):
+    δp = α_P·β_T·δT, so p/(α_P·β_T) (1 K for the shipped oil at 1 MPa), or T where that is smaller."""
+    sensitivity = float(oil.expansion(p, T)) * max(float(oil.bulk_modulus(p, T)), oil.beta_T)
+    return min(T, max(p, ATMOSPHERE) / sensitivity)
+
+
+#: the floor [Pa] of the pressure in mass_excess and temperature_excess
+ATMOSPHERE = 101325.0
+
+
+#: how every OilChamber is tracked unless its constructor says otherwise: "pressure" (states p and T, the mass
+#: m = ρ·V conserved to the integration tolerance) or "mass" (states dm = m − m_ref and dT = T − T_ref, the mass
+#: conserved by construction, the tolerance that of a pressure error rtol·p: mass_excess, temperature_excess).
+#: Still "pressure": with "mass" the equilibrium search's rest test and steps scale with |y|, which the small
+#: excesses make too strict (the friction strut's equilibrium strays 8e-8 m from the friction-free one), and the
+#: printed numbers of the docs' snippets move.  benchmarks/oil_state.py measures both.
 OIL_STATE = "pressure"
+#: how a GasChamber's oil fill is tracked unless its constructor says otherwise: still "pressure" (the liquid
+#: volume explicit): with "mass" the fill's volume follows from its density at the gas's pressure, one implicit
+#: pressure per chamber, and the strut becomes a torn DAE that IDA integrates through Python (2-12 times slower).
+LIQUID_STATE = "pressure"
 OIL_STATES = ("pressure", "mass")
 
 
-def oil_state(state: str | None, owner: str) -> str:
-    """The oil-state choice ``state`` (None: OIL_STATE, read now), or a ParameterError naming ``owner``."""
-    chosen = OIL_STATE if state is None else state
+def oil_state(state: str | None, owner: str, switch: str = "OIL_STATE") -> str:
+    """The oil-state choice ``state`` (None: this module's ``switch``, OIL_STATE or LIQUID_STATE, read now), or a
+    ParameterError naming ``owner``."""
+    chosen = globals()[switch] if state is None else state
     if chosen not in OIL_STATES:
         raise ParameterError(f"{owner}: oil state must be one of {OIL_STATES}, got {chosen!r}")
     return chosen
@@ -105,11 +128,15 @@ class OilChamber(Component):
     * ``"pressure"``: states p and T, seed eq. 8 and 15,
       dp/dt = β_T·[(ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt],  ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt;
       m = ρ(p, T)·V is reported and conserved to the integration tolerance.
-    * ``"mass"``: states m and T, dm/dt = ṁ_a + ṁ_b, ρ = m/V, p from the oil law ρ(p, T) = ρ (the pure
-      oil's explicit inverse; with air, whose law has none, a Newton block), and eq. 15 with eq. 8
-      substituted (oil_temperature_rate).  The oil of a network of chambers is conserved by construction;
-      the price is that p is β_T·δm/m-sensitive to the mass's integration error (1.5 kPa per 1e-6 of the
-      mass), where the pressure state's own error is rtol·p.
+    * ``"mass"``: states dm = m − m_ref and dT = T − T_ref, d(dm)/dt = ṁ_a + ṁ_b, ρ = m/V, p from the oil
+      law ρ(p, T) = ρ (the pure oil's explicit inverse; with air, whose law has none, a Newton block), and
+      eq. 15 with eq. 8 substituted (oil_temperature_rate).  A network of chambers conserves its oil by
+      construction.  p is β_T·δm/m-sensitive to the mass's integration error (1.5 kPa per 1e-6 of the mass), so the
+      state is the excess dm over m_ref, the start mass less the part its pressure holds (mass_excess):
+      dm ≈ m·p/β_T, so the solver's weight rtol·|dm| is that of a pressure error rtol·p, as the pressure
+      state's (and the nominal, mass_excess at 1 atm, sets the absolute floor).  Likewise the temperature,
+      which moves p by α_P·β_T·δT, is integrated as its excess dT over T_ref = T_start − p_start/(α_P·β_T)
+      (temperature_excess).
 
     A stream entering at another enthalpy brings its enthalpy difference through the heat port (see
     Orifice), so eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  ``p_start``,
@@ -123,16 +150,20 @@ class OilChamber(Component):
     area [m^2]: wall area (with ``area``)
     p_start [Pa]: initial pressure (``state="mass"``)
     T_start [K]: initial temperature (``state="mass"``)
+    m_ref [kg]: reference oil mass: the start mass less the part its pressure holds (``state="mass"``)
+    T_ref [K]: reference temperature: T_start less the rise worth p_start at fixed mass (``state="mass"``)
 
     States
     ------
     p [Pa]: oil pressure (``state="pressure"``)
-    m [kg]: oil mass (``state="mass"``)
-    T [K]: oil temperature
+    dm [kg]: oil mass excess m − m_ref (``state="mass"``)
+    dT [K]: oil temperature excess T − T_ref (``state="mass"``)
+    T [K]: oil temperature (``state="pressure"``)
 
     Variables
     ---------
-    m [kg]: oil mass (``state="pressure"``)
+    m [kg]: oil mass
+    T [K]: oil temperature (``state="mass"``)
     p [Pa]: oil pressure (``state="mass"``)
     V [m^3]: oil volume
     rho [kg/m^3]: oil density
@@ -178,12 +209,37 @@ class OilChamber(Component):
             self.T_start_parameter = self.parameter("T_start", self.T_start, "K", "initial temperature", positive=True)
         m_start = float(self.oil.density(self.p_start, self.T_start)) * self.walls.initial_volume(V0)
         self.p = self.variable("p", "Pa", "oil pressure", start=self.p_start, state_priority=0 if by_mass else 1)
-        self.T = self.variable("T", "K", "oil temperature", start=self.T_start, min=0.0, state_priority=1)
-        self.m = self.variable(
-            "m", "kg", "oil mass", start=m_start if by_mass else None, min=0.0, state_priority=1 if by_mass else 0
+        self.T = self.variable(
+            "T", "K", "oil temperature", start=self.T_start, min=0.0, state_priority=0 if by_mass else 1
         )
+        self.m = self.variable("m", "kg", "oil mass", start=m_start if by_mass else None, min=0.0)
+        if by_mass:
+            self._excess_states(m_start)
         self.V = self.variable("V", "m^3", "oil volume", min=0.0)
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
+
+    def _excess_states(self, m_start: float) -> None:
+        """The states dm = m − m_ref, dT = T − T_ref of ``state="mass"`` (see mass_excess, temperature_excess)."""
+        oil, p, T = self.oil, self.p_start, self.T_start
+        dm_start, dT_start = mass_excess(oil, p, T, m_start), temperature_excess(oil, p, T)
+        self.m_ref = self.parameter("m_ref", m_start - dm_start, "kg", "reference oil mass", positive=True)
+        self.T_ref = self.parameter("T_ref", T - dT_start, "K", "reference temperature", nonnegative=True)
+        self.dm = self.variable(
+            "dm",
+            "kg",
+            "oil mass excess m - m_ref",
+            start=dm_start,
+            state_priority=1,
+            nominal=mass_excess(oil, ATMOSPHERE, T, m_start),
+        )
+        self.dT = self.variable(
+            "dT",
+            "K",
+            "oil temperature excess T - T_ref",
+            start=dT_start,
+            state_priority=1,
+            nominal=temperature_excess(oil, ATMOSPHERE, T),
+        )
 
     def port_density(self, port):
         """Density [kg/m³] of the oil at a flow port: the chamber's (energy audit's flow work)."""
@@ -226,11 +282,13 @@ class OilChamber(Component):
             self.oil, self.p, self.T, self.rho, self.V, m_flow, self.walls.rate(), self.heat.Q_flow
         )
         return [
-            sympy.Eq(der(self.m), m_flow),
+            sympy.Eq(der(self.dm), m_flow),
+            sympy.Eq(self.m, self.m_ref + self.dm),
             sympy.Eq(self.rho, self.m / self.V),
             oil_pressure_equation(self.oil, self.p, self.T, self.rho),
+            sympy.Eq(self.T, self.T_ref + self.dT),
             Equation(
-                der(self.T),
+                der(self.dT),
                 dTdt,
                 "temperature dynamics (eq. 15, pressure dynamics (eq. 8) substituted)",
                 check_units=False,

@@ -61,6 +61,25 @@ def quadrature_positions(model: Any) -> tuple[int, ...]:
     return found[1]
 
 
+def nominal_positions(model: Any) -> tuple[tuple[int, float], ...]:
+    """(position in y, nominal) of the model's states and unknowns whose variables declare a
+    nominal magnitude (SolverOptions.nominals: their absolute tolerance is rtol·nominal)."""
+    found = _nominals.get(model)
+    if found is None:
+        variables = model.flat.variables
+        found = tuple(
+            (k, float(info.nominal))
+            for k, symbol in enumerate(model.layout.y)
+            if (info := variables.get(symbol.name)) is not None and info.nominal is not None
+        )
+        _nominals[model] = found
+    return found
+
+
+#: model -> the nominals of its y (nominal_positions)
+_nominals: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 #: model -> (its energy audit, the positions of the audit's states in the model's y)
 _quadratures: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -202,6 +221,7 @@ def validate(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
         max_order=None if not order else int(_number(order, "max_order", 1)),
         sparse=linear == "sparse" or (linear == "auto" and len(model.layout.y) >= SPARSE_STATES),
         quadratures=() if _flag(kwargs, "quadrature_error_control") else quadrature_positions(model),
+        nominals=nominal_positions(model),
     )
     if solver == "auto":
         solver = "ida" if model.layout.tears else "cvode"

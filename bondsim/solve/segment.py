@@ -24,7 +24,11 @@ class SolverOptions:
     max_num_steps: steps per output interval; max_order: of the BDF formula (None:
     the solver's own); sparse: factor the Jacobian as a sparse matrix (C CVODE only);
     quadratures: positions in y of states that only integrate others and feed nothing
-    back (the energy audit's), kept out of the error control (``tolerances``).
+    back (the energy audit's), kept out of the error control (``tolerances``);
+    nominals: (position in y, nominal [units of y]) of the states that declare a nominal
+    magnitude (``Component.variable(nominal=...)``): their absolute tolerance is rtol·nominal,
+    so a state whose physics is sensitive to a small part of its value (an oil mass, whose
+    pressure moves by β·δm/m) is controlled on that part.
     """
 
     rtol: float = 1e-6
@@ -34,6 +38,7 @@ class SolverOptions:
     max_order: int | None = None
     sparse: bool = False
     quadratures: tuple[int, ...] = ()
+    nominals: tuple[tuple[int, float], ...] = ()
     _vectors: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def tolerance_vector(self, n: int) -> tuple[float, np.ndarray]:
@@ -48,15 +53,19 @@ class SolverOptions:
         return found
 
     def tolerances(self, n: int) -> tuple[float, float | np.ndarray]:
-        """(rtol, atol) for a solver of the first ``n`` entries of y.  A quadrature's weight
-        vanishes (atol 1e300), and the other tolerances shrink by √(N₀/n) (N₀ of the n are not
-        quadratures), so the weighted RMS norm over n entries equals the norm over the N₀:
-        the solver takes the steps it takes without the quadratures."""
+        """(rtol, atol) for a solver of the first ``n`` entries of y.  A state with a nominal has
+        atol rtol·nominal.  A quadrature's weight vanishes (atol 1e300), and the other tolerances
+        shrink by √(N₀/n) (N₀ of the n are not quadratures), so the weighted RMS norm over n
+        entries equals the norm over the N₀: the solver takes the steps it takes without the
+        quadratures."""
         quad = [k for k in self.quadratures if k < n]
-        if not quad:
+        nominal = [(k, value) for k, value in self.nominals if k < n]
+        if not quad and not nominal:
             return self.rtol, self.atol
         scale = float(np.sqrt((n - len(quad)) / n))
         atol = np.full(n, self.atol * scale)
+        for k, value in nominal:
+            atol[k] = self.rtol * value * scale
         atol[quad] = 1e300
         return self.rtol * scale, atol
 

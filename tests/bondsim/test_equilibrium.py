@@ -201,14 +201,18 @@ def test_two_stage_strut_with_friction_at_200kN_rests_off_its_piston_seat_at_the
         assert res["tyre.f"][0] == pytest.approx(load, rel=1e-9)
 
 
-def test_a_closed_oil_chamber_alone_is_already_at_rest():
-    """Nothing can move (its pressure's rate is zero whatever the pressure), so nothing is solved
-    for and it stays at its start.  (Fuzzing equilibrium=True found the conserved-mass search
-    failing on a solve with no unknowns.)"""
+@pytest.mark.parametrize("state", ["pressure", "mass"])
+def test_a_closed_oil_chamber_alone_is_already_at_rest(state):
+    """Nothing can move (its pressure's, or its mass's, rate is zero whatever the state), so nothing
+    is solved for and it stays at its start.  (Fuzzing equilibrium=True found the conserved-mass
+    search failing on a solve with no unknowns.)  By mass the start pressure is the oil law's
+    inverse at the start mass: p_start to its round-off."""
     from bondsim.components import OilChamber
 
     system = bs.System("closed_oil")
-    system.add(OilChamber("c", V0=1e-3, p_start=2e6))
+    system.add(OilChamber("c", V0=1e-3, p_start=2e6, state=state))
     res = system.compile().simulate(0.01, equilibrium=True)
-    assert res["c.p"][0] == 2e6 and np.ptp(res["c.p"]) == 0.0
+    if state == "pressure":
+        assert res["c.p"][0] == 2e6
+    assert res["c.p"][0] == pytest.approx(2e6, rel=1e-13) and np.ptp(res["c.p"]) == 0.0
     assert np.ptp(res["c.m"]) == 0.0

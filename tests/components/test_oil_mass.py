@@ -12,6 +12,7 @@ from bondsim.components.hydraulic import MeteringPin
 from bondsim.components.media import HydraulicOil
 
 import bondsim as bs
+from bondsim.solve.segment import SolverOptions
 
 P_START, T_START = 1e6, 293.15
 
@@ -79,15 +80,12 @@ def test_adiabatic_compression_heats_the_oil_along_its_isentrope():
     assert res["oil.p"][-1] == pytest.approx(pressure_at(oil, rho_end, T_end), rel=1e-8)
 
 
-def test_throttled_flow_heats_the_receiving_oil_by_the_dissipated_energy():
-    """A piston pushes oil through an orifice into a closed 10 L volume.  With α ≈ 0 the upwind enthalpy
-    c_p·(T_u − T_d) + Δp/ρ heats the receiving oil only by the throttling loss:
-    c_p·(m·T − m0·T0) = c_p·T0·(m − m0) + E_diss, so T − T0 = E_diss/(m·c_p), with E_diss the orifice's
-    dissipation from the energy audit (∫ ṁ·Δp/ρ dt, integrated by the solver)."""
-    oil = HydraulicOil(expansion=1e-12)
+def throttle(oil: HydraulicOil, state: str = "mass"):
+    """A piston pushes oil (1 L, wall area 1e-3 m², 0.1 m/s) through an orifice (1e-6 m²) into a closed 10 L
+    volume, both adiabatic but for the orifice's enthalpy stream, with the energy audit; compiled."""
     system = bs.System("throttle", energy=True)
-    up = system.add(OilChamber("up", oil, V0=1e-3, area=1e-3, p_start=P_START, T_start=T_START, state="mass"))
-    down = system.add(OilChamber("down", oil, V0=1e-2, p_start=P_START, T_start=T_START, state="mass"))
+    up = system.add(OilChamber("up", oil, V0=1e-3, area=1e-3, p_start=P_START, T_start=T_START, state=state))
+    down = system.add(OilChamber("down", oil, V0=1e-2, p_start=P_START, T_start=T_START, state=state))
     orifice = system.add(Orifice("orifice", MeteringPin.constant(1e-6), oil=oil))
     ground, piston = system.add(Fixed("ground")), system.add(Position("piston", s=0.1 * bs.t))
     system.connect(up.housing, ground.flange)
@@ -96,7 +94,16 @@ def test_throttled_flow_heats_the_receiving_oil_by_the_dissipated_energy():
     system.connect(orifice.port_b, down.port_a)
     system.connect(up.heat, orifice.heat_a)
     system.connect(orifice.heat_b, down.heat)
-    res = system.compile().simulate(1.0, rtol=1e-9, atol=1e-12, output=11)
+    return system.compile()
+
+
+def test_throttled_flow_heats_the_receiving_oil_by_the_dissipated_energy():
+    """A piston pushes oil through an orifice into a closed 10 L volume.  With α ≈ 0 the upwind enthalpy
+    c_p·(T_u − T_d) + Δp/ρ heats the receiving oil only by the throttling loss:
+    c_p·(m·T − m0·T0) = c_p·T0·(m − m0) + E_diss, so T − T0 = E_diss/(m·c_p), with E_diss the orifice's
+    dissipation from the energy audit (∫ ṁ·Δp/ρ dt, integrated by the solver)."""
+    oil = HydraulicOil(expansion=1e-12)
+    res = throttle(oil).simulate(1.0, rtol=1e-9, atol=1e-12, output=11)
     assert np.min(res["orifice.dp"][1:]) > 1e6  # a real throttle (MPa), in one direction
     total = res["up.m"] + res["down.m"]
     assert np.max(np.abs(total / total[0] - 1)) <= 1e-12
@@ -123,3 +130,37 @@ def test_the_pure_oils_explicit_inverse_undoes_its_density_law(slope):
     densities = oil.density(p, temperature)
     np.testing.assert_allclose(inverse(densities, temperature), np.broadcast_to(p, densities.shape), rtol=0, atol=1e-3)
     assert HydraulicOil(air_fraction=1e-3).pressure_symbolic(rho, T) is None  # no closed form: a Newton block
+
+
+def test_a_mass_state_holds_the_pressure_to_the_pressure_states_tolerance():
+    """At the default rtol 1e-6 the pressure of oil tracked by mass must err as little as a pressure state's
+    own rtol·p: the states are the excesses dm ≈ m·p/β and dT over references (mass_excess, temperature_excess),
+    so the solver's weights rtol·|dm|, rtol·|dT| are pressure errors of about rtol·p.  (With the mass m and the
+    temperature T as states the weights rtol·m, rtol·T are pressure errors of rtol·β = 1.5 kPa and
+    rtol·T·α·β = 0.3 kPa: measured 54.6 kPa off at 23.6 MPa.)  Reference: the same model at rtol 1e-11."""
+    model = throttle(HydraulicOil())  # α = 7e-4 1/K: the temperature moves the pressure by 1 MPa/K
+    reference = model.simulate(1.0, rtol=1e-11, atol=1e-14, output=11)
+    res = model.simulate(1.0, output=11)
+    for name in ("up.p", "down.p"):
+        peak = np.max(reference[name])
+        assert peak > 1.5e7  # Pa: a real throttle
+        assert np.max(np.abs(res[name] - reference[name])) <= 10 * 1e-6 * peak
+    total = res["up.m"] + res["down.m"]
+    assert np.max(np.abs(total / total[0] - 1)) <= 1e-12  # conserved by construction, at any tolerance
+
+
+def test_a_states_nominal_sets_its_absolute_tolerance():
+    """SolverOptions.tolerances: a state with a nominal gets atol rtol·nominal; with a quadrature in y every
+    tolerance shrinks by √(N₀/n), the quadrature's atol is 1e300 (by hand for n = 3, N₀ = 2)."""
+    options = SolverOptions(rtol=1e-6, atol=1e-9, quadratures=(2,), nominals=((1, 2.0),))
+    rtol, atol = options.tolerances(3)
+    shrink = np.sqrt(2.0 / 3.0)
+    assert rtol == pytest.approx(1e-6 * shrink, rel=1e-15)
+    np.testing.assert_allclose(atol, [1e-9 * shrink, 2e-6 * shrink, 1e300], rtol=1e-15)
+    assert SolverOptions(rtol=1e-4, nominals=((0, 5.0),)).tolerance_vector(2)[1].tolist() == [5e-4, 1e-9]
+
+
+def test_a_nominal_must_be_positive():
+    component = bs.Component("c")
+    with pytest.raises(bs.ParameterError, match="c.x_nominal"):
+        component.variable("x", "m", nominal=0.0)

@@ -17,6 +17,7 @@ OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m", "recoil.m")  # tho
 def oil_by_mass(monkeypatch):
     """Every oil volume built in these tests is tracked by its mass (hydraulic.OIL_STATE)."""
     monkeypatch.setattr(hydraulic, "OIL_STATE", "mass")
+    monkeypatch.setattr(hydraulic, "LIQUID_STATE", "mass")
 
 
 def oil_mass_drift(res) -> float:
