@@ -4,8 +4,8 @@
 hydraulic.LIQUID_STATE) and "all-mass" (the gas chamber's oil fill by mass too: a DAE).
 
 Prints per case: the run time (warm: the second of two runs, the model compiled and cached), the oil mass's
-largest relative drift over the OilChambers (lower, recoil, support oil: one closed network) and over all oil
-volumes, the quasi-static forces at the study's checkpoints, the drop's and
+largest relative drift over all oil volumes (by mass only the gas chamber's oil fill, tracked by (p, T), can
+drift), the quasi-static forces at the study's checkpoints, the drop's and
 the dynamic test's peak force and stroke, and the ratios of the run times to the (p, T) run's.
 
 Run: ``python benchmarks/oil_state.py [--cases base,air,stiff] [--struts seed_two_stage,naval_two_stage]
@@ -34,15 +34,14 @@ CASES = {
     "stiff": {"oil.bulk_modulus": 1e12, "oil.expansion": 1e-9},
 }
 RIGS = {"quasi-static": quasi_static_test, "dynamic": dynamic_test, "drop": drop_test}
-CHAMBER_MASSES = ("lower.m", "support_oil.m", "recoil.m")  # the OilChambers the strut has
-OIL_MASSES = (*CHAMBER_MASSES, "primary.m_liquid")
+OIL_MASSES = ("lower.m", "support_oil.m", "recoil.m", "primary.m_liquid")  # those the strut has
 #: state choice -> (hydraulic.OIL_STATE, hydraulic.LIQUID_STATE)
 STATES = {"pressure": ("pressure", "pressure"), "mass": ("mass", "pressure"), "all-mass": ("mass", "mass")}
 
 
-def oil_mass_drift(res, names: tuple[str, ...] = OIL_MASSES) -> float:
-    """Largest relative change of the oil mass summed over the strut's oil volumes ``names``."""
-    total = sum(res[f"strut.{name}"] for name in names if f"strut.{name}" in res)
+def oil_mass_drift(res) -> float:
+    """Largest relative change of the oil mass summed over the strut's oil volumes."""
+    total = sum(res[f"strut.{name}"] for name in OIL_MASSES if f"strut.{name}" in res)
     return float(np.max(np.abs(total / total[0] - 1)))
 
 
@@ -61,7 +60,6 @@ def run(strut_name: str, rig: str, overrides: dict, state: str) -> dict:
                 return {"error": f"{type(exc).__name__}: {str(exc).splitlines()[0][:140]}"}
         times.append(time.perf_counter() - t0)
     out = {"time": times[-1], "drift": oil_mass_drift(res), "F_max": float(np.max(res["force"]))}
-    out["chambers"] = oil_mass_drift(res, CHAMBER_MASSES)
     out["x_max"] = float(np.max(res["stroke"]))
     if rig == "quasi-static":
         x, f = loading_curve(res["stroke"], res["force"])
@@ -79,8 +77,7 @@ def report(case: str, strut_name: str, rig: str, by_state: dict) -> None:
             continue
         forces = "  ".join(f"{k} {v / 1e3:9.3f} kN" for k, v in row.items() if k.startswith("F@"))
         print(
-            f"    {state:8s} {row['time']:7.2f} s  drift {row['chambers']:8.1e} chambers {row['drift']:8.1e} all  "
-            f"F_max {row['F_max'] / 1e3:9.3f} kN  "
+            f"    {state:8s} {row['time']:7.2f} s  drift {row['drift']:8.1e}  F_max {row['F_max'] / 1e3:9.3f} kN  "
             f"x_max {row['x_max']:.5f} m  {forces}"
         )
     for state, row in by_state.items():

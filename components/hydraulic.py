@@ -99,9 +99,12 @@ ATMOSPHERE = 101325.0
 #: how every OilChamber is tracked unless its constructor says otherwise: "pressure" (states p and T, the mass
 #: m = ρ·V conserved to the integration tolerance) or "mass" (states dm = m − m_ref and dT = T − T_ref, the mass
 #: conserved by construction, the tolerance that of a pressure error rtol·p: mass_excess, temperature_excess).
-#: Still "pressure": with "mass" the equilibrium search's rest test and steps scale with |y|, which the small
-#: excesses make too strict (the friction strut's equilibrium strays 8e-8 m from the friction-free one), and the
-#: printed numbers of the docs' snippets move.  benchmarks/oil_state.py measures both.
+#: Still "pressure": by mass the pressure is an algebraic function of the mass and the walls' positions, whose
+#: own weights rtol·|s| are pressure errors of β·rtol·|s|·A/V, so stiff oil (β = 1e12 Pa) fails where (p, T)
+#: runs (measured: CVODE max_num_steps in both quasi-static ramps and the naval dynamic test, the naval drop's
+#: peak force 691 kN against 513 kN); the equilibrium search's rest test scales with |y|, which the small
+#: excesses make too strict (a friction strut's rest strays 8e-8 m from the friction-free one); and the docs'
+#: printed numbers move.  benchmarks/oil_state.py measures both.
 OIL_STATE = "pressure"
 #: how a GasChamber's oil fill is tracked unless its constructor says otherwise: still "pressure" (the liquid
 #: volume explicit): with "mass" the fill's volume follows from its density at the gas's pressure, one implicit

@@ -1,4 +1,4 @@
-"""The strut's oil tracked by mass in every volume (hydraulic.OIL_STATE = "mass": OilChamber.m,
+"""The strut's oil tracked by mass in every volume (hydraulic.OIL_STATE = LIQUID_STATE = "mass": OilChamber.m,
 GasChamber.m_liquid): its sum is conserved by construction, at the rigs' own tolerance, pure or with free air
 (the (p, T) states keep it only to the tolerance: measured 6e-7 in the seed drop, 2.5e-5 with air, 1.9e-4 in
 the naval quasi-static run)."""
@@ -15,7 +15,7 @@ OIL_MASSES = ("lower.m", "primary.m_liquid", "support_oil.m", "recoil.m")  # tho
 
 @pytest.fixture(autouse=True)
 def oil_by_mass(monkeypatch):
-    """Every oil volume built in these tests is tracked by its mass (hydraulic.OIL_STATE)."""
+    """Every oil volume built in these tests is tracked by its mass (hydraulic.OIL_STATE, LIQUID_STATE)."""
     monkeypatch.setattr(hydraulic, "OIL_STATE", "mass")
     monkeypatch.setattr(hydraulic, "LIQUID_STATE", "mass")
 
