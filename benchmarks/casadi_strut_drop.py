@@ -2,7 +2,8 @@
 
 Issue 11, goal 5: bondsim <= 1.5x CasADi on the strut's drop test.  The CasADi model is the
 same equations written by hand from the component laws (ideal-gas nitrogen, compressible oil
-with temperature, orifice with stroke-dependent area and recoil valve, seals in Coulomb-Stribeck
+with temperature, metering-pin orifice with stroke-dependent area, recoil annulus refilled from the
+lower chamber through its check valve and emptied through the recoil holes, seals in Coulomb-Stribeck
 slip, floating piston pressed on its seat by the penalty stop, heat transfer to the wall); see
 ``strut_ode``.  CasADi's integrator has no event location, so both run the compression stroke
 from touchdown up to DURATION, before the floating piston leaves its seat (the first event
@@ -55,6 +56,8 @@ STATES = (
     "strut.piston_friction.v",
     "strut.lower.p",
     "strut.lower.T",
+    "strut.recoil.p",
+    "strut.recoil.T",
     "strut.primary.V_liquid",
     "strut.primary.T_liquid",
     "strut.primary.T",
@@ -67,10 +70,38 @@ def oil_density(oil: dict, p, T, exp):
     return oil["density"] * exp((p - OIL_P0) / oil["bulk_modulus"] - oil["expansion"] * (T - OIL_T0))
 
 
+def check_valve_weight(ca, dp, dp_t):
+    """Smooth 0..1 weight of the flow direction, 1/2 (1 + dp / sqrt(dp^2 + dp_t^2))."""
+    return dp / (2 * ca.sqrt(dp**2 + dp_t**2)) + 0.5
+
+
+def orifice_flow(ca, oil: dict, area, Cd, dp_t, a: tuple, b: tuple) -> tuple:
+    """(mass flow a -> b [kg/s], the flow's enthalpy drop [W], upstream weight w) of a regularised
+    turbulent orifice between the oil states a = (p, T) and b; w of the heat goes downstream."""
+    (p_a, T_a), (p_b, T_b), alpha, cp = a, b, oil["expansion"], oil["specific_heat"]
+    dp = p_a - p_b
+    w = check_valve_weight(ca, dp, dp_t)
+    rho_a, rho_b = oil_density(oil, p_a, T_a, ca.exp), oil_density(oil, p_b, T_b, ca.exp)
+    rho_up = w * rho_a + (1 - w) * rho_b
+    m_flow = np.sqrt(2) * area * Cd * dp * ca.sqrt(rho_up) / (dp**2 + dp_t**2) ** 0.25
+    H = m_flow * (cp * (T_a - T_b) + (w * (1 - alpha * T_a) / rho_a + (1 - w) * (1 - alpha * T_b) / rho_b) * dp)
+    return m_flow, H, w
+
+
+def oil_rates(oil: dict, p, T, V, dV, m_in, Q, exp) -> tuple:
+    """(dp/dt, dT/dt) of an oil volume V [m^3] changing at dV [m^3/s], mass inflow m_in [kg/s], heat
+    in Q [W]: the mass and energy balances (seed eq. 8 and 15) solved for the two rates."""
+    beta, alpha, cp = oil["bulk_modulus"], oil["expansion"], oil["specific_heat"]
+    rho = oil_density(oil, p, T, exp)
+    rate = beta * (m_in - rho * dV) / (V * rho)
+    dT = (alpha * T * V * rate + Q) / (cp * V * rho - alpha * T * V * alpha * beta)
+    return rate + alpha * beta * dT, dT
+
+
 def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
     """(state vector, right-hand side) of the strut segment; par: bondsim's parameter values."""
     x = ca.SX.sym("x", len(STATES))
-    s_b, v_b, s_p, v_rel, p_l, T_l, V_liq, T_liq, T1, T2 = (x[k] for k in range(len(STATES)))
+    s_b, v_b, s_p, v_rel, p_l, T_l, p_r, T_r, V_liq, T_liq, T1, T2 = (x[k] for k in range(len(STATES)))
     beta, alpha, cp = oil["bulk_modulus"], oil["expansion"], oil["specific_heat"]
     T_w, v_p = par["strut.wall.T"], v_b + v_rel
     # stroke and orifice (flow from the lower chamber to the primary chamber's oil when dp > 0)
@@ -80,29 +111,31 @@ def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
     )
     V1 = par["strut.primary.V0"] - V_liq + par["strut.primary.area_float"] * (s_p - s_b)
     p1 = m1 * R_N2 * T1 / V1
-    dp = p_l - p1
-    w = dp / (2 * ca.sqrt(dp**2 + par["strut.orifice.dp_transition"] ** 2)) + 0.5  # upstream weight
-    rho_l, rho_1 = oil_density(oil, p_l, T_l, ca.exp), oil_density(oil, p1, T_liq, ca.exp)
-    A_flow = par["strut.orifice.recoil_area"] + (A_or - par["strut.orifice.recoil_area"]) * (
-        dp / (2 * ca.sqrt(dp**2 + par["strut.orifice.valve_dp"] ** 2)) + 0.5
+    m_flow, H, w = orifice_flow(
+        ca, oil, A_or, par["strut.orifice.Cd"], par["strut.orifice.dp_transition"], (p_l, T_l), (p1, T_liq)
     )
-    rho_up = w * rho_l + (1 - w) * rho_1
-    m_flow = np.sqrt(2) * A_flow * par["strut.orifice.Cd"] * dp * ca.sqrt(rho_up)
-    m_flow /= (dp**2 + par["strut.orifice.dp_transition"] ** 2) ** 0.25
-    # the flow's enthalpy drop, delivered as heat: w of it downstream, 1 - w upstream
-    H = m_flow * (cp * (T_l - T_liq) + (w * (1 - alpha * T_l) / rho_l + (1 - w) * (1 - alpha * T_liq) / rho_1) * dp)
-    # lower oil chamber: mass and energy balances solved for (dp_l/dt, dT_l/dt)
-    V_l = par["strut.lower.V0"] - par["strut.lower.area"] * stroke
-    Q_l = -(par["strut.lower_heat.G"] * (T_l - T_w) + (w - 1) * H)
-    rate_l = beta * (-par["strut.lower.area"] * rho_l * v_b - m_flow) / (V_l * rho_l)
-    dT_l = (alpha * T_l * V_l * rate_l + Q_l) / (cp * V_l * rho_l - alpha * T_l * V_l * alpha * beta)
-    dp_l = rate_l + alpha * beta * dT_l
+    # recoil valve (lower chamber -> recoil annulus): the refill valve's area forward, the holes' in reverse
+    dp_r, hole = p_l - p_r, par["strut.recoil_valve.recoil_area"]
+    A_rv = hole + (par["strut.recoil_valve.A0"] - hole) * check_valve_weight(
+        ca, dp_r, par["strut.recoil_valve.valve_dp"]
+    )
+    m_rv, H_rv, w_rv = orifice_flow(
+        ca, oil, A_rv, par["strut.recoil_valve.Cd"], par["strut.recoil_valve.dp_transition"], (p_l, T_l), (p_r, T_r)
+    )
+    # lower oil chamber (V = V0 - A stroke) and recoil annulus (V = V0 + A stroke): (dp/dt, dT/dt)
+    area_l, area_r = par["strut.lower.area"], par["strut.recoil.area"]
+    V_l = par["strut.lower.V0"] - area_l * stroke
+    Q_l = -par["strut.lower_heat.G"] * (T_l - T_w) + (1 - w) * H + (1 - w_rv) * H_rv
+    dp_l, dT_l = oil_rates(oil, p_l, T_l, V_l, area_l * v_b, -m_flow - m_rv, Q_l, ca.exp)
+    V_r = par["strut.recoil.V0"] + area_r * stroke
+    Q_r = -par["strut.recoil_heat.G"] * (T_r - T_w) + w_rv * H_rv
+    dp_r_dt, dT_r = oil_rates(oil, p_r, T_r, V_r, -area_r * v_b, m_rv, Q_r, ca.exp)
     # primary chamber: gas over oil; unknowns (dT1, dV_liq, dT_liq, dp1), linear
     Q_gl = par["strut.primary.G_gas_liquid"] * (T1 - T_liq)
     Q_1 = -par["strut.primary_heat.G"] * (T1 - T_w)
     Q_hl = w * H - par["strut.primary_oil_heat.G"] * (T_liq - T_w)
     dV1_piston = par["strut.primary.area_float"] * (v_p - v_b)
-    m_liq = V_liq * rho_1
+    m_liq = V_liq * oil_density(oil, p1, T_liq, ca.exp)
     # gas energy m1 cv dT1 = -p1 dV1 - Q_gl + Q_1 with dV1 = dV1_piston - dV_liq; gas pressure
     # dp1 = p1 (dT1/T1 - dV1/V1); oil energy m_liq cp dT_liq = a T_liq V_liq dp1 + Q_gl + Q_hl; oil
     # volume dV_liq = m_flow/rho - V_liq (dp1/beta - a dT_liq): eliminated down to dV_liq
@@ -110,6 +143,7 @@ def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
     c0 = p1 * b_gas / (T1 * m1 * CV_N2) - p1 * dV1_piston / V1  # dp1 = c0 + c1 dV_liq
     c1 = p1**2 / (T1 * m1 * CV_N2) + p1 / V1
     d0, d1 = (b_oil + alpha * T_liq * V_liq * c0) / (m_liq * cp), alpha * T_liq * V_liq * c1 / (m_liq * cp)
+    rho_1 = oil_density(oil, p1, T_liq, ca.exp)
     dV_liq = (m_flow / rho_1 + alpha * V_liq * d0 - V_liq * c0 / beta) / (1 - alpha * V_liq * d1 + V_liq * c1 / beta)
     dT1 = (b_gas + p1 * dV_liq) / (m1 * CV_N2)
     dT_liq = d0 + d1 * dV_liq
@@ -131,9 +165,9 @@ def strut_ode(ca, par: dict, oil: dict, m1: float, m2: float):
     inside = par["strut.stops.x_min"] - stroke
     f_top = par["strut.stops.Db"] * (1 - ca.exp(-inside / par["strut.stops.Pd"])) * v_b + par["strut.stops.Kb"] * inside
     f_top = ca.if_else(inside > 0, ca.fmax(f_top, 0), 0)
-    housing = -par["strut.lower.area"] * p_l + f_stop + A_f * p1 - f_seal - A_f * p2 + f_top
+    housing = -area_l * p_l + area_r * p_r + f_stop + A_f * p1 - f_seal - A_f * p2 + f_top
     a_b = (par["lift.F_value"] - par["body.m"] * par["body.g"] - housing) / par["body.m"]
-    rhs = ca.vertcat(v_b, a_b, v_p, a_p - a_b, dp_l, dT_l, dV_liq, dT_liq, dT1, dT2)
+    rhs = ca.vertcat(v_b, a_b, v_p, a_p - a_b, dp_l, dT_l, dp_r_dt, dT_r, dV_liq, dT_liq, dT1, dT2)
     return x, rhs
 
 
