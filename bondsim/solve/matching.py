@@ -84,9 +84,14 @@ class InitialEquations:
             )
         self.candidates = frozenset().union(*self.depends)  # the states any equation could free
         # every side of every equation in one function of the symbols they use, [lhs0, rhs0, lhs1, ...]
+        # (arguments: an instant's values first, then t and the parameters, so that a call at fixed t
+        # and p passes the values picked from an array as one list)
         symbols = set().union(*(side.free_symbols for side in sides))
-        self._arguments = self._sources(model, symbols)
-        self._sides = sympy.lambdify(sorted(symbols, key=lambda s: s.name), sides, modules="math")
+        sources = self._sources(model, symbols)
+        order = sorted(range(len(sources)), key=lambda k: sources[k][0] != "v")  # (stable: by name within)
+        by_name = sorted(symbols, key=lambda s: s.name)
+        self._arguments = [sources[k] for k in order]
+        self._sides = sympy.lambdify([by_name[k] for k in order], sides, modules="math")
         self._matchings: dict[frozenset[str], tuple] = {}  # given candidates -> (freed, unmatched)
 
     @staticmethod
@@ -137,16 +142,12 @@ class InitialEquations:
         """The sides of every initial equation, [lhs0, rhs0, lhs1, ...], at a fixed time and
         parameter vector as a function of an instant's values as an array (``index``: variable
         name -> position in it)."""
-        template = [t_now if kind == "t" else p[key] if kind == "p" else None for kind, key in self._arguments]
-        slots = [k for k, (kind, _) in enumerate(self._arguments) if kind == "v"]
+        fixed = [t_now if kind == "t" else p[key] for kind, key in self._arguments if kind != "v"]
         positions = np.array([index[key] for kind, key in self._arguments if kind == "v"], dtype=np.intp)
         evaluate = self._sides
 
         def sides(values: np.ndarray) -> list:
-            args = template.copy()
-            for k, value in zip(slots, values[positions].tolist(), strict=True):  # (as Python floats)
-                args[k] = value
-            return evaluate(*args)
+            return evaluate(*values[positions].tolist(), *fixed)  # (as Python floats)
 
         return sides
 

@@ -136,8 +136,11 @@ class Run:
             z, y = initial_modes(self, t, y, {**chosen, **mode_overrides})  # what the user asked for wins
         component_modes = {n: z[k] for k, n in model.component_modes}
         if model.flat.initial_equations:
-            y = solve_initial_equations(self, t, y, z, given)
-            z, y = initial_modes(self, t, y, component_modes)
+            before, y = y, solve_initial_equations(self, t, y, z, given)
+            # modes again where the solve moved a state; where it left every state as it was (bit for
+            # bit) and there is no torn unknown, they are what the last pass gave: the same inputs
+            if self.n_tears or y.tobytes() != before.tobytes():
+                z, y = initial_modes(self, t, y, component_modes)
         if self.options.equilibrium:
             y, z = equilibrium(self, t, y, z, self.options.equilibrium, component_modes)
         if not np.isfinite(y).all():

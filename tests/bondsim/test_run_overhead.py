@@ -212,3 +212,44 @@ def test_a_model_that_calls_python_solves_its_start_in_every_run():
         res = model.simulate(1.0, inputs={} if load is None else {"load": load}, rtol=1e-10, atol=1e-12)
         assert res["m.s"][-1] == pytest.approx(0.0 if load is None else load / (2 * 2.0), abs=1e-12, rel=1e-8)
     assert model not in solve_run._starts
+
+
+def test_the_sides_from_an_array_equal_the_sides_by_name_and_the_gas_law(strut_drop):
+    """The initial equations' sides from an instant's values picked out of an array (the Newton
+    solve's path: the values passed first, time and parameters after) are the sides evaluated
+    by name, bit for bit, and hold p = m R T / V of the ideal gas (by hand) at the start."""
+    from bondsim.solve.assemble import InstantReader
+
+    model, touchdown = strut_drop
+    y, z, p = model.initial_vector(touchdown), model.initial_mode_vector(), model.parameter_vector({})
+    eqs, reader = prepared(model), InstantReader(model, p, z)
+    by_name = eqs.side_table(0.0, reader(0.0, y), p).ravel().tolist()
+    from_array = eqs.side_function(0.0, p, reader.index)(reader.bound(0.0, y)())
+    assert from_array == by_name
+    values = reader(0.0, y)
+    k = next(k for k in range(len(eqs.equations)) if str(eqs.equations[k].lhs) == "strut.primary.p")
+    by_hand = values["strut.primary.m"] * R_N2 * values["strut.primary.T"] / values["strut.primary.V"]
+    assert by_name[2 * k] == pytest.approx(by_hand, rel=1e-12)
+    assert by_name[2 * k + 1] == model.parameter_values()["strut.primary.p0"]
+
+
+def test_a_start_the_initial_equations_leave_unchanged_skips_the_last_modes_pass(strut_drop, monkeypatch):
+    """Where the initial equations move no state (every state given at a consistent start), the
+    modes are not computed a third time, and the run is the solved run bit for bit; the gas masses
+    given hold the ideal gas law at p0 and T0."""
+    from bondsim.solve import run as solve_run
+
+    model, touchdown = strut_drop
+    monkeypatch.setattr(solve_run, "MAX_STARTS", 0)
+    solved = model.simulate(2e-3, initial=touchdown, output=5)
+    given = {name: float(solved[name][0]) for name in model.states}
+    passes = []
+    modes = solve_run.initial_modes
+    monkeypatch.setattr(solve_run, "initial_modes", lambda *args: passes.append(1) or modes(*args))
+    again = model.simulate(2e-3, initial=given, output=5)
+    assert len(passes) == 2  # (before and after the start rules; none after the initial equations)
+    assert _same_run(solved, again)
+    par = again.info["params"]
+    for chamber in ("primary", "secondary"):
+        p0, T0 = par[f"strut.{chamber}.p0"], par[f"strut.{chamber}.T0"]
+        assert given[f"strut.{chamber}.m"] == pytest.approx(_gas_mass(again, chamber, p0, T0), rel=1e-12)
