@@ -13,6 +13,7 @@ from .codegen import Layout, generate
 from .errors import ParameterError
 from .signals import MAX_ORDER, derivative_name, implementations
 from .structure import ReducedModel, TornBlock
+from .symbols import t as time_symbol
 
 if TYPE_CHECKING:
     from .energy import EnergyAudit
@@ -288,6 +289,29 @@ class CompiledModel:
     def _repr_latex_(self) -> str:
         """Notebook view: the reduced equations."""
         return self.latex()
+
+    @functools.cached_property
+    def mode_free(self) -> frozenset[str]:
+        """Names of the states and variables whose value at an instant depends on no mode: computed
+        from states, parameters and time alone (through the evaluation sequence), so that setting a
+        mode leaves them as they were (an event affect reads them without evaluating the model
+        again).  A torn unknown, and whatever a torn block with a mode in it computes, is not."""
+        modes, fixed = set(self.layout.modes), set(self.layout.params) | {time_symbol}
+        depends: dict = {s: False for s in self.layout.states}
+
+        def moded(expr: Any) -> bool:
+            return any(s in modes or depends.get(s, s not in fixed) for s in expr.free_symbols)
+
+        for item in self.reduced.sequence:
+            if isinstance(item, TornBlock):
+                block = any(moded(e) for e in [a.expr for a in item.assigns] + list(item.residuals))
+                for v in list(item.tears) + [a.var for a in item.assigns]:
+                    depends[v] = True if v in item.tears else block
+            else:
+                depends[item.var] = moded(item.expr)
+        for v, e in self.reduced.observables.items():  # (one pass: an observable of one not yet seen counts as moded)
+            depends[v] = moded(e)
+        return frozenset(v.name for v, moded_value in depends.items() if not moded_value)
 
     @functools.cached_property
     def symbol_names(self) -> dict:

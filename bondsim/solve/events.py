@@ -40,6 +40,7 @@ class EventContext:
         self.t, self.y, self.z = t, np.array(y, dtype=float), np.array(z, dtype=float)
         self.symbol_map: dict = {}
         self._values: Mapping[str, float] | None = None
+        self._modes_set = False  # a mode set since the values were read: only the mode-free ones hold
         self._now: Callable[[], Mapping[str, float]] | None = None  # (bound to self.y and self.z, changed in place)
         self._with: tuple[np.ndarray, Callable[[], Mapping[str, float]]] | None = None  # (its modes, values)
 
@@ -55,10 +56,10 @@ class EventContext:
         k = m.param_index.get(sym)
         if k is not None:
             return float(self.run.p[k])
-        if self._values is None:
+        if self._values is None or (self._modes_set and sym.name not in m.mode_free):
             if self._now is None:
                 self._now = InstantReader(m, self.run.p, self.z).instant(self.t, self.y)
-            self._values = self._now()
+            self._values, self._modes_set = self._now(), False
         return float(self._values[sym.name])
 
     def value_with(self, sym: Any, modes: dict) -> float:
@@ -74,9 +75,9 @@ class EventContext:
 
     def set_mode(self, sym: Any, value: float) -> None:
         k = self.model.mode_index[self._flat(sym)]
-        if self.z[k] != value:  # (the values seen so far hold on if the mode stays)
+        if self.z[k] != value:  # (the values seen so far hold on if the mode stays; the mode-free ones always)
             self.z[k] = value
-            self._values = None
+            self._modes_set = True
 
     def set_state(self, sym: Any, value: float) -> None:
         """Reset a state; a no-op if index reduction made ``sym`` algebraic."""

@@ -253,3 +253,56 @@ def test_a_start_the_initial_equations_leave_unchanged_skips_the_last_modes_pass
     for chamber in ("primary", "secondary"):
         p0, T0 = par[f"strut.{chamber}.p0"], par[f"strut.{chamber}.T0"]
         assert given[f"strut.{chamber}.m"] == pytest.approx(_gas_mass(again, chamber, p0, T0), rel=1e-12)
+
+
+def test_mode_free_values_are_those_no_mode_changes(strut_drop):
+    """``CompiledModel.mode_free``: the stop's stroke (a difference of positions) is mode-free, its
+    contact force, switched by the modes, is not; no mode-free value changes when any one mode flips."""
+    from bondsim.solve.assemble import InstantReader
+
+    model, touchdown = strut_drop
+    free = model.mode_free
+    assert {"strut.stops.x", "body.s", "body.v"} <= free
+    assert "strut.stops.f" not in free and "strut.stops.lower_law" not in free
+    y, p = model.initial_vector(touchdown), model.parameter_vector({})
+    z = model.initial_mode_vector()
+    reference, moved = InstantReader(model, p, z)(0.0, y), set()
+    for k in range(len(z)):  # (each mode flipped alone: no mode-free value changes)
+        flipped = z.copy()
+        flipped[k] = 1.0 - flipped[k] if flipped[k] in (0.0, 1.0) else -flipped[k]
+        now = InstantReader(model, p, flipped)(0.0, y)
+        changed = {name for name in now if now[name] != reference[name]}  # (NaN never equal: changed)
+        assert not changed & free, (model.mode_names[k], changed & free)
+        moved |= changed
+    assert "strut.stops.E_stored" in moved  # (the stop's stored energy follows its pressed mode)
+
+
+def test_an_affect_reads_mode_free_values_without_evaluating_again(strut_drop, monkeypatch):
+    """After an affect sets a mode, reading a mode-free value does not evaluate the model again, a
+    value that depends on the mode does; the run equals, bit for bit, one that evaluates after every
+    mode set (mode_free empty)."""
+    from bondsim.solve import events
+    from bondsim.solve import run as solve_run
+
+    model, touchdown = strut_drop
+    monkeypatch.setattr(solve_run, "MAX_STARTS", 0)
+    evaluations = []
+
+    class Counting(events.InstantReader):
+        def instant(self, t, y):
+            values = super().instant(t, y)
+            return lambda: evaluations.append(1) or values()
+
+    with monkeypatch.context() as patch:
+        patch.setattr(events, "InstantReader", Counting)
+        run = solve_run.Run(model, 2e-3, {"initial": touchdown})
+        ctx = events.EventContext(run, 0.0, model.initial_vector(touchdown), model.initial_mode_vector())
+        x, force = (model.flat.variables[f"strut.stops.{name}"].symbol for name in ("x", "f"))
+        before = ctx[x], ctx[force]
+        ctx.set_mode(model.layout.modes[model.mode_position["strut.stops.lower_inside"]], 1.0)
+        assert ctx[x] == before[0] and len(evaluations) == 1  # (mode-free: no evaluation)
+        ctx[force]
+        assert len(evaluations) == 2  # (moded: evaluated again)
+    fast = model.simulate(2e-3, initial=touchdown, output=5)
+    monkeypatch.setattr(model, "mode_free", frozenset())
+    assert _same_run(fast, model.simulate(2e-3, initial=touchdown, output=5))
