@@ -212,3 +212,97 @@ def test_a_model_that_calls_python_solves_its_start_in_every_run():
         res = model.simulate(1.0, inputs={} if load is None else {"load": load}, rtol=1e-10, atol=1e-12)
         assert res["m.s"][-1] == pytest.approx(0.0 if load is None else load / (2 * 2.0), abs=1e-12, rel=1e-8)
     assert model not in solve_run._starts
+
+
+def test_the_sides_from_an_array_equal_the_sides_by_name_and_the_gas_law(strut_drop):
+    """The initial equations' sides from an instant's values picked out of an array (the Newton
+    solve's path: the values passed first, time and parameters after) are the sides evaluated
+    by name, bit for bit, and hold p = m R T / V of the ideal gas (by hand) at the start."""
+    from bondsim.solve.assemble import InstantReader
+
+    model, touchdown = strut_drop
+    y, z, p = model.initial_vector(touchdown), model.initial_mode_vector(), model.parameter_vector({})
+    eqs, reader = prepared(model), InstantReader(model, p, z)
+    by_name = eqs.side_table(0.0, reader(0.0, y), p).ravel().tolist()
+    from_array = eqs.side_function(0.0, p, reader.index)(reader.bound(0.0, y)())
+    assert from_array == by_name
+    values = reader(0.0, y)
+    k = next(k for k in range(len(eqs.equations)) if str(eqs.equations[k].lhs) == "strut.primary.p")
+    by_hand = values["strut.primary.m"] * R_N2 * values["strut.primary.T"] / values["strut.primary.V"]
+    assert by_name[2 * k] == pytest.approx(by_hand, rel=1e-12)
+    assert by_name[2 * k + 1] == model.parameter_values()["strut.primary.p0"]
+
+
+def test_a_start_the_initial_equations_leave_unchanged_skips_the_last_modes_pass(strut_drop, monkeypatch):
+    """Where the initial equations move no state (every state given at a consistent start), the
+    modes are not computed a third time, and the run is the solved run bit for bit; the gas masses
+    given hold the ideal gas law at p0 and T0."""
+    from bondsim.solve import run as solve_run
+
+    model, touchdown = strut_drop
+    monkeypatch.setattr(solve_run, "MAX_STARTS", 0)
+    solved = model.simulate(2e-3, initial=touchdown, output=5)
+    given = {name: float(solved[name][0]) for name in model.states}
+    passes = []
+    modes = solve_run.initial_modes
+    monkeypatch.setattr(solve_run, "initial_modes", lambda *args: passes.append(1) or modes(*args))
+    again = model.simulate(2e-3, initial=given, output=5)
+    assert len(passes) == 2  # (before and after the start rules; none after the initial equations)
+    assert _same_run(solved, again)
+    par = again.info["params"]
+    for chamber in ("primary", "secondary"):
+        p0, T0 = par[f"strut.{chamber}.p0"], par[f"strut.{chamber}.T0"]
+        assert given[f"strut.{chamber}.m"] == pytest.approx(_gas_mass(again, chamber, p0, T0), rel=1e-12)
+
+
+def test_mode_free_values_are_those_no_mode_changes(strut_drop):
+    """``CompiledModel.mode_free``: the stop's stroke (a difference of positions) is mode-free, its
+    contact force, switched by the modes, is not; no mode-free value changes when any one mode flips."""
+    from bondsim.solve.assemble import InstantReader
+
+    model, touchdown = strut_drop
+    free = model.mode_free
+    assert {"strut.stops.x", "body.s", "body.v"} <= free
+    assert "strut.stops.f" not in free and "strut.stops.lower_law" not in free
+    y, p = model.initial_vector(touchdown), model.parameter_vector({})
+    z = model.initial_mode_vector()
+    reference, moved = InstantReader(model, p, z)(0.0, y), set()
+    for k in range(len(z)):  # (each mode flipped alone: no mode-free value changes)
+        flipped = z.copy()
+        flipped[k] = 1.0 - flipped[k] if flipped[k] in (0.0, 1.0) else -flipped[k]
+        now = InstantReader(model, p, flipped)(0.0, y)
+        changed = {name for name in now if now[name] != reference[name]}  # (NaN never equal: changed)
+        assert not changed & free, (model.mode_names[k], changed & free)
+        moved |= changed
+    assert "strut.stops.E_stored" in moved  # (the stop's stored energy follows its pressed mode)
+
+
+def test_an_affect_reads_mode_free_values_without_evaluating_again(strut_drop, monkeypatch):
+    """After an affect sets a mode, reading a mode-free value does not evaluate the model again, a
+    value that depends on the mode does; the run equals, bit for bit, one that evaluates after every
+    mode set (mode_free empty)."""
+    from bondsim.solve import events
+    from bondsim.solve import run as solve_run
+
+    model, touchdown = strut_drop
+    monkeypatch.setattr(solve_run, "MAX_STARTS", 0)
+    evaluations = []
+
+    class Counting(events.InstantReader):
+        def instant(self, t, y):
+            values = super().instant(t, y)
+            return lambda: evaluations.append(1) or values()
+
+    with monkeypatch.context() as patch:
+        patch.setattr(events, "InstantReader", Counting)
+        run = solve_run.Run(model, 2e-3, {"initial": touchdown})
+        ctx = events.EventContext(run, 0.0, model.initial_vector(touchdown), model.initial_mode_vector())
+        x, force = (model.flat.variables[f"strut.stops.{name}"].symbol for name in ("x", "f"))
+        before = ctx[x], ctx[force]
+        ctx.set_mode(model.layout.modes[model.mode_position["strut.stops.lower_inside"]], 1.0)
+        assert ctx[x] == before[0] and len(evaluations) == 1  # (mode-free: no evaluation)
+        ctx[force]
+        assert len(evaluations) == 2  # (moded: evaluated again)
+    fast = model.simulate(2e-3, initial=touchdown, output=5)
+    monkeypatch.setattr(model, "mode_free", frozenset())
+    assert _same_run(fast, model.simulate(2e-3, initial=touchdown, output=5))
