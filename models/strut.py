@@ -39,7 +39,7 @@ from bondsim.components.mechanical import Mass
 from bondsim.components.thermal import FixedTemperature, HeatTransfer
 from bondsim.components.volumes import WallSpec
 
-from bondsim import Component, Translational
+from bondsim import Component, Port, Translational
 
 from .params import oil_medium, setting
 
@@ -162,35 +162,49 @@ class _Strut(Component):
         orifice support, which carries the primary unit: on the cylinder the support's travel
         would pump oil into the annulus and put p_L·A_r on the support's balance).  Its own heat
         link to the housing wall."""
-        rc, prim = p["recoil"], p["primary"]
-        self.recoil = self.add(
+        rc = p["recoil"]
+        self.recoil_valve = Orifice(
+            "recoil_valve",
+            MeteringPin.constant(rc["refill_area"]),
+            Cd=p["orifice"]["discharge_coefficient"],
+            recoil_area=rc["hole_area"],
+            oil=self.oil,
+            valve_dp=RECOIL_VALVE_DP,
+        )
+        self.recoil = self._add_piston_oil_volume(
+            p, "recoil", rc["volume"], rc["annulus_area"], self.recoil_valve, self.lower.port_b, self.lower.heat
+        )
+
+    def _add_piston_oil_volume(
+        self, p: dict, name: str, V0: float, area: float, valve: Orifice, source: Port, source_heat: Port
+    ) -> OilChamber:
+        """An oil volume ``name`` [V0 m³ at full extension] that a ring of the piston (``area`` [m²])
+        enlarges as the strut compresses (direction −1), on ``self.housing``; it fills from and
+        empties into the oil at the hydraulic port ``source`` (its heat port ``source_heat``)
+        through the Orifice ``valve`` (port_a on the source side: upstream density, enthalpy
+        upwind, so the valve's loss heats the receiving oil), and has its own heat link to the
+        housing wall.  Returns the OilChamber; the valve is added after it."""
+        prim = p["primary"]
+        chamber = self.add(
             OilChamber(
-                "recoil",
+                name,
                 self.oil,
-                V0=rc["volume"],
-                area=rc["annulus_area"],
+                V0=V0,
+                area=area,
                 direction=-1,  # the compression stroke enlarges it
                 p_start=prim["pressure"],
                 T_start=prim["temperature"],
             )
         )
-        self.recoil_valve = self.add(
-            Orifice(
-                "recoil_valve",
-                MeteringPin.constant(rc["refill_area"]),
-                Cd=p["orifice"]["discharge_coefficient"],
-                recoil_area=rc["hole_area"],
-                oil=self.oil,
-                valve_dp=RECOIL_VALVE_DP,
-            )
-        )
-        self.connect(self.housing, self.recoil.housing)
-        self.connect(self.flange_b, self.recoil.wall)
-        self.connect(self.lower.port_b, self.recoil_valve.port_a)
-        self.connect(self.recoil_valve.port_b, self.recoil.port_a)
-        self.connect(self.lower.heat, self.recoil_valve.heat_a)
-        self.connect(self.recoil_valve.heat_b, self.recoil.heat)
-        self._oil_to_wall("recoil_heat", self.recoil.heat, setting(p, "thermal.oil_conductance"))
+        self.add(valve)
+        self.connect(self.housing, chamber.housing)
+        self.connect(self.flange_b, chamber.wall)
+        self.connect(source, valve.port_a)
+        self.connect(valve.port_b, chamber.port_a)
+        self.connect(source_heat, valve.heat_a)
+        self.connect(valve.heat_b, chamber.heat)
+        self._oil_to_wall(f"{name}_heat", chamber.heat, setting(p, "thermal.oil_conductance"))
+        return chamber
 
     def _add_primary(self, p: dict, eos, x0: float | None) -> None:
         """Primary gas over its oil; walls: an annulus if A_p > A_h, the metering pin (A_mp) and the
@@ -239,33 +253,23 @@ class _Strut(Component):
         fills from and empties into the upper chamber's oil through the support's holes, a
         constant-area orifice (upstream density, enthalpy upwind; the holes' loss heats the
         receiving oil).  Its own heat link to the housing wall."""
-        sup, prim = p["support"], p["primary"]
-        self.support_oil = self.add(
-            OilChamber(
-                "support_oil",
-                self.oil,
-                V0=sup["oil_volume"],
-                area=sup["oil_area"],
-                direction=-1,  # the piston's compression stroke enlarges it
-                p_start=prim["pressure"],
-                T_start=prim["temperature"],
-            )
+        sup = p["support"]
+        self.support_holes = Orifice(
+            "support_holes",
+            MeteringPin.constant(sup["hole_area"]),
+            Cd=p["orifice"]["discharge_coefficient"],
+            oil=self.oil,
         )
-        self.support_holes = self.add(
-            Orifice(
-                "support_holes",
-                MeteringPin.constant(sup["hole_area"]),
-                Cd=p["orifice"]["discharge_coefficient"],
-                oil=self.oil,
-            )
+        # the primary's liquid port sums this flow and the orifice's
+        self.support_oil = self._add_piston_oil_volume(
+            p,
+            "support_oil",
+            sup["oil_volume"],
+            sup["oil_area"],
+            self.support_holes,
+            self.primary.liquid,
+            self.primary.heat_liquid,
         )
-        self.connect(self.housing, self.support_oil.housing)
-        self.connect(self.flange_b, self.support_oil.wall)
-        self.connect(self.primary.liquid, self.support_holes.port_a)  # the liquid port sums both flows
-        self.connect(self.support_holes.port_b, self.support_oil.port_a)
-        self.connect(self.primary.heat_liquid, self.support_holes.heat_a)
-        self.connect(self.support_holes.heat_b, self.support_oil.heat)
-        self._oil_to_wall("support_oil_heat", self.support_oil.heat, setting(p, "thermal.oil_conductance"))
 
     def _add_seals(self, p):
         seals = p["friction"]["seals"]
