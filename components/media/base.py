@@ -7,7 +7,8 @@ thermodynamically consistent by construction:
     c_v = (du/dT)_v,  c_p = c_v + T (dp/dT)_v^2 / (-(dp/dv)_T),
     w = v sqrt(-(c_p/c_v) (dp/dv)_T).
 
-sympy derives the expressions once per instance; numpy evaluates them.
+The expressions are derived once per instance (sympy, the derivatives by SymEngine:
+``derivative``); numpy evaluates them.
 """
 
 from __future__ import annotations
