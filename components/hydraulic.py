@@ -85,6 +85,14 @@ def mass_excess(oil: HydraulicOil, p: float, T: float, m: float) -> float:
     return m * max(p, ATMOSPHERE) / beta
 
 
+def reference_density(oil: HydraulicOil, p: float, T: float) -> float:
+    """ρ_ref [kg/m³]: the density ρ(p, T) at (p [Pa], T [K]) less the part its pressure holds (mass_excess of
+    one cubic metre), about the oil's density at zero pressure.  An oil volume V at density ρ then holds the
+    mass excess m − ρ_ref·V ≈ m·p/β_T, whose error weight rtol·|m − ρ_ref·V| is a pressure error rtol·p."""
+    rho = float(oil.density(p, T))
+    return rho - mass_excess(oil, p, T, rho)
+
+
 def temperature_excess(oil: HydraulicOil, p: float, T: float) -> float:
     """The temperature rise [K] that moves the pressure of oil held at its mass by p [Pa] at (p, T [K]):
     δp = α_P·β_T·δT, so p/(α_P·β_T) (1 K for the shipped oil at 1 MPa), or T where that is smaller."""
@@ -105,7 +113,7 @@ ATMOSPHERE = 101325.0
 #: peak force 691 kN against 513 kN); the equilibrium search's rest test scales with |y|, which the small
 #: excesses make too strict (a friction strut's rest strays 8e-8 m from the friction-free one); and the docs'
 #: printed numbers move.  benchmarks/oil_state.py measures both.
-OIL_STATE = "pressure"
+OIL_STATE = "mass"
 #: how a GasChamber's oil fill is tracked unless its constructor says otherwise: still "pressure" (the liquid
 #: volume explicit): with "mass" the fill's volume follows from its density at the gas's pressure, one implicit
 #: pressure per chamber, and the strut becomes a torn DAE that IDA integrates through Python (2-12 times slower).
@@ -131,15 +139,19 @@ class OilChamber(Component):
     * ``"pressure"``: states p and T, seed eq. 8 and 15,
       dp/dt = β_T·[(ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt],  ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt;
       m = ρ(p, T)·V is reported and conserved to the integration tolerance.
-    * ``"mass"``: states dm = m − m_ref and dT = T − T_ref, d(dm)/dt = ṁ_a + ṁ_b, ρ = m/V, p from the oil
-      law ρ(p, T) = ρ (the pure oil's explicit inverse; with air, whose law has none, a Newton block), and
-      eq. 15 with eq. 8 substituted (oil_temperature_rate).  A network of chambers conserves its oil by
-      construction.  p is β_T·δm/m-sensitive to the mass's integration error (1.5 kPa per 1e-6 of the mass), so the
-      state is the excess dm over m_ref, the start mass less the part its pressure holds (mass_excess):
-      dm ≈ m·p/β_T, so the solver's weight rtol·|dm| is that of a pressure error rtol·p, as the pressure
-      state's (and the nominal, mass_excess at 1 atm, sets the absolute floor).  Likewise the temperature,
-      which moves p by α_P·β_T·δT, is integrated as its excess dT over T_ref = T_start − p_start/(α_P·β_T)
-      (temperature_excess).
+    * ``"mass"``: states dm = m − ρ_ref·V and dT = T − T_ref: the mass in excess of the volume's present
+      content at a constant reference density ρ_ref, d(dm)/dt = ṁ_a + ṁ_b − ρ_ref·dV/dt, m = dm + ρ_ref·V,
+      ρ = ρ_ref + dm/V, p from the oil law ρ(p, T) = ρ (the pure oil's explicit inverse; with air, whose law
+      has none, a Newton block), and eq. 15 with eq. 8 substituted (oil_temperature_rate).  The mass m is an
+      affine function of the states (V is linear in the walls' positions) whose rate is the port flows, so a
+      network of chambers conserves its oil by construction (a linear invariant, which the BDF's Newton
+      iteration keeps to round-off).  Scaled so that the solver's error weights are pressure errors: ρ_ref
+      is the start density less the part the start pressure holds (reference_density), so dm ≈ m·p/β_T and
+      rtol·|dm| is a pressure error rtol·p, as the pressure state's (the nominal, mass_excess at 1 atm, sets
+      the absolute floor); and, since dm is referenced to the present volume, a wall's position error δs
+      moves p by only p·A·δs/V, not β_T·A·δs/V as with the total mass as the state (which made stiff oil,
+      β_T = 1e12 Pa, fail).  Likewise the temperature, which moves p by α_P·β_T·δT, is integrated as its
+      excess dT over T_ref = T_start − p_start/(α_P·β_T) (temperature_excess).
 
     A stream entering at another enthalpy brings its enthalpy difference through the heat port (see
     Orifice), so eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  ``p_start``,
@@ -153,13 +165,13 @@ class OilChamber(Component):
     area [m^2]: wall area (with ``area``)
     p_start [Pa]: initial pressure (``state="mass"``)
     T_start [K]: initial temperature (``state="mass"``)
-    m_ref [kg]: reference oil mass: the start mass less the part its pressure holds (``state="mass"``)
+    rho_ref [kg/m^3]: reference density: the start density less the part its pressure holds (``state="mass"``)
     T_ref [K]: reference temperature: T_start less the rise worth p_start at fixed mass (``state="mass"``)
 
     States
     ------
     p [Pa]: oil pressure (``state="pressure"``)
-    dm [kg]: oil mass excess m − m_ref (``state="mass"``)
+    dm [kg]: oil mass excess m − rho_ref·V (``state="mass"``)
     dT [K]: oil temperature excess T − T_ref (``state="mass"``)
     T [K]: oil temperature (``state="pressure"``)
 
@@ -210,28 +222,30 @@ class OilChamber(Component):
         if by_mass:
             self.p_start_parameter = self.parameter("p_start", self.p_start, "Pa", "initial pressure", nonnegative=True)
             self.T_start_parameter = self.parameter("T_start", self.T_start, "K", "initial temperature", positive=True)
-        m_start = float(self.oil.density(self.p_start, self.T_start)) * self.walls.initial_volume(V0)
+        V_start = self.walls.initial_volume(V0)
+        m_start = float(self.oil.density(self.p_start, self.T_start)) * V_start
         self.p = self.variable("p", "Pa", "oil pressure", start=self.p_start, state_priority=0 if by_mass else 1)
         self.T = self.variable(
             "T", "K", "oil temperature", start=self.T_start, min=0.0, state_priority=0 if by_mass else 1
         )
         self.m = self.variable("m", "kg", "oil mass", start=m_start if by_mass else None, min=0.0)
-        if by_mass:
-            self._excess_states(m_start)
         self.V = self.variable("V", "m^3", "oil volume", min=0.0)
+        if by_mass:
+            self._excess_states(m_start, V_start)
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
 
-    def _excess_states(self, m_start: float) -> None:
-        """The states dm = m − m_ref, dT = T − T_ref of ``state="mass"`` (see mass_excess, temperature_excess)."""
+    def _excess_states(self, m_start: float, V_start: float) -> None:
+        """The states dm = m − ρ_ref·V, dT = T − T_ref of ``state="mass"`` (see reference_density,
+        temperature_excess)."""
         oil, p, T = self.oil, self.p_start, self.T_start
-        dm_start, dT_start = mass_excess(oil, p, T, m_start), temperature_excess(oil, p, T)
-        self.m_ref = self.parameter("m_ref", m_start - dm_start, "kg", "reference oil mass", positive=True)
+        rho_ref, dT_start = reference_density(oil, p, T), temperature_excess(oil, p, T)
+        self.rho_ref = self.parameter("rho_ref", rho_ref, "kg/m^3", "reference density", positive=True)
         self.T_ref = self.parameter("T_ref", T - dT_start, "K", "reference temperature", nonnegative=True)
         self.dm = self.variable(
             "dm",
             "kg",
-            "oil mass excess m - m_ref",
-            start=dm_start,
+            "oil mass excess m - rho_ref V",
+            start=m_start - rho_ref * V_start,
             state_priority=1,
             nominal=mass_excess(oil, ATMOSPHERE, T, m_start),
         )
@@ -280,14 +294,13 @@ class OilChamber(Component):
         ]
 
     def _mass_equations(self, m_flow: sympy.Expr) -> list:
-        """States (m, T): the mass balance, the oil law solved for p, eq. 15 with eq. 8 substituted."""
-        dTdt = oil_temperature_rate(
-            self.oil, self.p, self.T, self.rho, self.V, m_flow, self.walls.rate(), self.heat.Q_flow
-        )
+        """States (dm, dT): the mass balance, the oil law solved for p, eq. 15 with eq. 8 substituted."""
+        dVdt = self.walls.rate()
+        dTdt = oil_temperature_rate(self.oil, self.p, self.T, self.rho, self.V, m_flow, dVdt, self.heat.Q_flow)
         return [
-            sympy.Eq(der(self.dm), m_flow),
-            sympy.Eq(self.m, self.m_ref + self.dm),
-            sympy.Eq(self.rho, self.m / self.V),
+            Equation(der(self.dm), m_flow - self.rho_ref * dVdt, "mass balance, in excess of rho_ref V"),
+            sympy.Eq(self.m, self.dm + self.rho_ref * self.V),
+            sympy.Eq(self.rho, self.rho_ref + self.dm / self.V),
             oil_pressure_equation(self.oil, self.p, self.T, self.rho),
             sympy.Eq(self.T, self.T_ref + self.dT),
             Equation(

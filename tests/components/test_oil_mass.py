@@ -50,7 +50,8 @@ def test_closed_chamber_squeezed_follows_the_oil_law(oil, stroke):
     res = squeezed_chamber(oil, stroke)
     m = res["oil.m"]
     assert m[0] == pytest.approx(oil.density(P_START, T_START) * 1e-3, rel=1e-12)
-    assert np.all(m == m[0])  # the state has no source: exact
+    # m = dm + ρ_ref·V(s), an affine function of the states whose rate is the (zero) port flow: kept to round-off
+    assert np.max(np.abs(m / m[0] - 1)) <= 8 * np.finfo(float).eps
     assert res["oil.V"][-1] == pytest.approx((1 - stroke) * 1e-3, rel=1e-12)
     expected = [pressure_at(oil, m[0] / V, T) for V, T in zip(res["oil.V"], res["oil.T"], strict=True)]
     np.testing.assert_allclose(res["oil.p"], expected, rtol=1e-9)
