@@ -104,15 +104,14 @@ def temperature_excess(oil: HydraulicOil, p: float, T: float) -> float:
 ATMOSPHERE = 101325.0
 
 
-#: how every OilChamber is tracked unless its constructor says otherwise: "pressure" (states p and T, the mass
-#: m = ρ·V conserved to the integration tolerance) or "mass" (states dm = m − m_ref and dT = T − T_ref, the mass
-#: conserved by construction, the tolerance that of a pressure error rtol·p: mass_excess, temperature_excess).
-#: Still "pressure": by mass the pressure is an algebraic function of the mass and the walls' positions, whose
-#: own weights rtol·|s| are pressure errors of β·rtol·|s|·A/V, so stiff oil (β = 1e12 Pa) fails where (p, T)
-#: runs (measured: CVODE max_num_steps in both quasi-static ramps and the naval dynamic test, the naval drop's
-#: peak force 691 kN against 513 kN); the equilibrium search's rest test scales with |y|, which the small
-#: excesses make too strict (a friction strut's rest strays 8e-8 m from the friction-free one); and the docs'
-#: printed numbers move.  benchmarks/oil_state.py measures both.
+#: how every OilChamber is tracked unless its constructor says otherwise: "mass" (the default: states
+#: q = (m − ρ_ref·V)/V_ref and dT = T − T_ref, the mass conserved by construction, the solver's weights those of a
+#: pressure error rtol·p; see OilChamber) or "pressure" (states p and T, seed eq. 8 and 15 as written, the mass
+#: m = ρ·V conserved to the integration tolerance only: 1.9e-4 in the naval quasi-static ramp).  Stiff oil
+#: (β_T = 1e12 Pa) runs by mass because the excess is referred to the present volume: with the total mass as
+#: the state the pressure followed the walls' positions with β_T·A/V, their weights rtol·|s| became pressure
+#: errors of β_T·rtol·|s|·A/V, and CVODE stopped (max_num_steps) or drifted (naval drop 691 kN against 513 kN).
+#: benchmarks/oil_state.py measures both.
 OIL_STATE = "mass"
 #: how a GasChamber's oil fill is tracked unless its constructor says otherwise: still "pressure" (the liquid
 #: volume explicit): with "mass" the fill's volume follows from its density at the gas's pressure, one implicit
@@ -139,19 +138,21 @@ class OilChamber(Component):
     * ``"pressure"``: states p and T, seed eq. 8 and 15,
       dp/dt = β_T·[(ṁ − ρ·dV/dt)/(ρ·V) + α_P·dT/dt],  ρ·V·c_p·dT/dt = Q̇ + α_P·T·V·dp/dt;
       m = ρ(p, T)·V is reported and conserved to the integration tolerance.
-    * ``"mass"``: states dm = m − ρ_ref·V and dT = T − T_ref: the mass in excess of the volume's present
-      content at a constant reference density ρ_ref, d(dm)/dt = ṁ_a + ṁ_b − ρ_ref·dV/dt, m = dm + ρ_ref·V,
-      ρ = ρ_ref + dm/V, p from the oil law ρ(p, T) = ρ (the pure oil's explicit inverse; with air, whose law
-      has none, a Newton block), and eq. 15 with eq. 8 substituted (oil_temperature_rate).  The mass m is an
-      affine function of the states (V is linear in the walls' positions) whose rate is the port flows, so a
-      network of chambers conserves its oil by construction (a linear invariant, which the BDF's Newton
-      iteration keeps to round-off).  Scaled so that the solver's error weights are pressure errors: ρ_ref
-      is the start density less the part the start pressure holds (reference_density), so dm ≈ m·p/β_T and
-      rtol·|dm| is a pressure error rtol·p, as the pressure state's (the nominal, mass_excess at 1 atm, sets
-      the absolute floor); and, since dm is referenced to the present volume, a wall's position error δs
-      moves p by only p·A·δs/V, not β_T·A·δs/V as with the total mass as the state (which made stiff oil,
-      β_T = 1e12 Pa, fail).  Likewise the temperature, which moves p by α_P·β_T·δT, is integrated as its
-      excess dT over T_ref = T_start − p_start/(α_P·β_T) (temperature_excess).
+    * ``"mass"``: states q = (m − ρ_ref·V)/V_ref and dT = T − T_ref: the mass in excess of the volume's
+      present content at a constant reference density ρ_ref, per reference volume V_ref (the start volume),
+      V_ref·dq/dt = ṁ_a + ṁ_b − ρ_ref·dV/dt, m = V_ref·q + ρ_ref·V, ρ = ρ_ref + V_ref·q/V, p from the oil law
+      ρ(p, T) = ρ (the pure oil's explicit inverse; with air, whose law has none, a Newton block), and eq. 15
+      with eq. 8 substituted (oil_temperature_rate).  The mass m is an affine function of the states (V is
+      linear in the walls' positions) whose rate is the port flows, so a network of chambers conserves its
+      oil by construction: a linear invariant, which the BDF's Newton iteration keeps to round-off.
+      Scaled so that the solver's error weights are pressure errors: ρ_ref is the start density less the
+      part the start pressure holds (reference_density), so q ≈ ρ·p/β_T and rtol·|q| is a pressure error
+      rtol·p, as the pressure state's (the nominal, ρ₀·1 atm/β_T, sets the absolute floor; a property of
+      the oil alone, so a study's ``params=`` on V0 or p_start gives what a fresh build gives); and, with the
+      excess referred to the present volume, a wall's position error δs moves p by p·A·δs/V only, not by
+      β_T·A·δs/V as with the total mass as the state (which failed with stiff oil, β_T = 1e12 Pa).  Likewise
+      the temperature, which moves p by α_P·β_T·δT, is integrated as its excess dT over
+      T_ref = T_start − p_start/(α_P·β_T) (temperature_excess).
 
     A stream entering at another enthalpy brings its enthalpy difference through the heat port (see
     Orifice), so eq. 15's inflow term is ṁ_in·(h_in − h) with the upwind enthalpy.  ``p_start``,
@@ -166,12 +167,13 @@ class OilChamber(Component):
     p_start [Pa]: initial pressure (``state="mass"``)
     T_start [K]: initial temperature (``state="mass"``)
     rho_ref [kg/m^3]: reference density: the start density less the part its pressure holds (``state="mass"``)
+    V_ref [m^3]: the volume the mass excess is referred to: the start volume (``state="mass"``)
     T_ref [K]: reference temperature: T_start less the rise worth p_start at fixed mass (``state="mass"``)
 
     States
     ------
     p [Pa]: oil pressure (``state="pressure"``)
-    dm [kg]: oil mass excess m − rho_ref·V (``state="mass"``)
+    q [kg/m^3]: oil mass excess per reference volume, (m − rho_ref·V)/V_ref (``state="mass"``)
     dT [K]: oil temperature excess T − T_ref (``state="mass"``)
     T [K]: oil temperature (``state="pressure"``)
 
@@ -235,19 +237,20 @@ class OilChamber(Component):
         self.rho = self.variable("rho", "kg/m^3", "oil density", min=0.0)
 
     def _excess_states(self, m_start: float, V_start: float) -> None:
-        """The states dm = m − ρ_ref·V, dT = T − T_ref of ``state="mass"`` (see reference_density,
-        temperature_excess)."""
+        """The states q = (m − ρ_ref·V)/V_ref, dT = T − T_ref of ``state="mass"`` (see reference_density,
+        temperature_excess); their nominals are the oil's alone (at 1 atm and its T0)."""
         oil, p, T = self.oil, self.p_start, self.T_start
         rho_ref, dT_start = reference_density(oil, p, T), temperature_excess(oil, p, T)
         self.rho_ref = self.parameter("rho_ref", rho_ref, "kg/m^3", "reference density", positive=True)
+        self.V_ref = self.parameter("V_ref", V_start, "m^3", "volume the mass excess is referred to", positive=True)
         self.T_ref = self.parameter("T_ref", T - dT_start, "K", "reference temperature", nonnegative=True)
-        self.dm = self.variable(
-            "dm",
-            "kg",
-            "oil mass excess m - rho_ref V",
-            start=m_start - rho_ref * V_start,
+        self.q = self.variable(
+            "q",
+            "kg/m^3",
+            "oil mass excess per reference volume (m - rho_ref V)/V_ref",
+            start=(m_start - rho_ref * V_start) / V_start,
             state_priority=1,
-            nominal=mass_excess(oil, ATMOSPHERE, T, m_start),
+            nominal=mass_excess(oil, ATMOSPHERE, oil.T0, float(oil.density(ATMOSPHERE, oil.T0))),
         )
         self.dT = self.variable(
             "dT",
@@ -255,7 +258,7 @@ class OilChamber(Component):
             "oil temperature excess T - T_ref",
             start=dT_start,
             state_priority=1,
-            nominal=temperature_excess(oil, ATMOSPHERE, T),
+            nominal=temperature_excess(oil, ATMOSPHERE, oil.T0),
         )
 
     def port_density(self, port):
@@ -294,13 +297,13 @@ class OilChamber(Component):
         ]
 
     def _mass_equations(self, m_flow: sympy.Expr) -> list:
-        """States (dm, dT): the mass balance, the oil law solved for p, eq. 15 with eq. 8 substituted."""
+        """States (q, dT): the mass balance, the oil law solved for p, eq. 15 with eq. 8 substituted."""
         dVdt = self.walls.rate()
         dTdt = oil_temperature_rate(self.oil, self.p, self.T, self.rho, self.V, m_flow, dVdt, self.heat.Q_flow)
         return [
-            Equation(der(self.dm), m_flow - self.rho_ref * dVdt, "mass balance, in excess of rho_ref V"),
-            sympy.Eq(self.m, self.dm + self.rho_ref * self.V),
-            sympy.Eq(self.rho, self.rho_ref + self.dm / self.V),
+            Equation(self.V_ref * der(self.q), m_flow - self.rho_ref * dVdt, "mass balance, in excess of rho_ref V"),
+            sympy.Eq(self.m, self.V_ref * self.q + self.rho_ref * self.V),
+            sympy.Eq(self.rho, self.rho_ref + self.V_ref * self.q / self.V),
             oil_pressure_equation(self.oil, self.p, self.T, self.rho),
             sympy.Eq(self.T, self.T_ref + self.dT),
             Equation(
