@@ -63,9 +63,11 @@ FIRST_STEP = 1e-4  # [s] first pseudo-time step
 LONGEST_STEP = 1e12  # [s] a step this long is a Newton step
 SETTLE_FIRST, SETTLE_ROUNDS = 0.05, 12  # [s] first span of settling; spans (each twice the last)
 MASS_UNIT = "kg"  # the unit of the variables whose conserved sums the equilibrium keeps
-MASS_STEP = 1e-7  # relative step of the mass gradient's central differences
+#: step of the mass gradient's central differences, relative to |y| + 1 (SI): a step relative to |y| alone
+#: is round-off sized for a state near zero (a wall at s = 6e-4 m: 6e-11 m, an error 3e-5 of ∂m/∂s)
+MASS_STEP = 1e-7
 MASS_SCATTER, MASS_SAMPLES = 1e-2, 3  # relative scatter of the sample points; samples beyond one per mass
-CONSERVED_TOL = 1e-6  # a singular value this far below the largest marks a conserved sum
+CONSERVED_TOL = 1e-6  # mass rates this far below the largest (and the terms they sum) mark a conserved sum
 RUNAWAY = 1e12  # a state this many times its start scale (|start| + 1 in SI) is no rest position
 KEPT_TOL = 1e-6  # relative to the masses summed: an equilibrium keeps each conserved sum this well
 SNAP = 1e-4  # a coefficient of a conserved sum this close to a whole number is that number
@@ -371,6 +373,7 @@ class ConservedMasses:
         variables = model.flat.variables.items()
         self.names = [n for n, v in variables if getattr(v, "unit", "") == MASS_UNIT and v.nominal is None]
         self.samples: list[np.ndarray] = []
+        self.gross: list[np.ndarray] = []  # per sample, Σ_k |∂m/∂x_k·ẋ_k|: the terms each mass rate sums
         self.modes_seen: list[np.ndarray] = []
         self.start: np.ndarray | None = None
 
@@ -383,7 +386,7 @@ class ConservedMasses:
         """∂m/∂y by central differences (masses × len(y))."""
         grad = np.zeros((len(self.names), len(y)))
         for k in range(len(y)):
-            h = MASS_STEP * (abs(y[k]) + MASS_STEP)
+            h = MASS_STEP * (abs(y[k]) + 1.0)
             up, down = y.copy(), y.copy()
             up[k] += h
             down[k] -= h
@@ -412,6 +415,7 @@ class ConservedMasses:
             rate = dm_dx @ f[:ns]
             if np.all(np.isfinite(rate)):
                 self.samples.append(rate)
+                self.gross.append(np.abs(dm_dx) @ np.abs(f[:ns]))
 
     def not_kept(self, y: np.ndarray, z: np.ndarray) -> str:
         """The conserved sums that (y, z) does not keep at their start values (to KEPT_TOL of the
@@ -437,12 +441,14 @@ class ConservedMasses:
             self.modes_seen.append(np.array(z, dtype=float))
         if not self.samples:
             return np.zeros((0, len(self.names)))
-        rates = np.array(self.samples)
-        scale = np.max(np.abs(rates), axis=0)
+        rates, gross = np.array(self.samples), np.array(self.gross)
+        # each mass's rate relative to the terms it sums (not to its own size: a mass conserved by
+        # construction, m = V_ref·q + ρ_ref·V(s), has rates of round-off only)
+        scale = np.max(gross, axis=0)
         scale[scale == 0.0] = 1.0
         _, sv, vt = np.linalg.svd(rates / scale)
-        rank = int(np.sum(sv > CONSERVED_TOL * sv[0])) if sv.size and sv[0] > 0 else 0
-        return _whole_sums(vt[rank:] / scale, rates)
+        rank = int(np.sum(sv > CONSERVED_TOL * max(sv[0], 1.0))) if sv.size else 0
+        return _whole_sums(vt[rank:] / scale, rates, gross)
 
     def constraints(self, y: np.ndarray, z: np.ndarray, unknown: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
         """(c, c·m at the start) for the conserved sums that the unknowns can change, independent
@@ -513,7 +519,7 @@ def _sum_text(c: np.ndarray, names: list[str]) -> str:
     return " + ".join(terms).replace("+ -", "- ")
 
 
-def _whole_sums(basis: np.ndarray, rates: np.ndarray) -> np.ndarray:
+def _whole_sums(basis: np.ndarray, rates: np.ndarray, gross: np.ndarray) -> np.ndarray:
     """The conserved combinations as plain sums where they are: the null-space basis in reduced
     row-echelon form (a separate network's total on each row), each coefficient within SNAP of a
     whole number rounded to it if the row stays conserved — a network's total mass is the plain
@@ -533,12 +539,13 @@ def _whole_sums(basis: np.ndarray, rates: np.ndarray) -> np.ndarray:
         row += 1
     for k in range(len(a)):
         whole = np.round(a[k])
-        if np.all(np.abs(a[k] - whole) <= SNAP) and _conserved(rates, whole):
+        if np.all(np.abs(a[k] - whole) <= SNAP) and _conserved(rates, gross, whole):
             a[k] = whole
     return a
 
 
-def _conserved(rates: np.ndarray, c: np.ndarray) -> bool:
-    """Whether the sampled mass rates cancel in the combination c (to the samples' round-off)."""
-    size = np.abs(rates) @ np.abs(c)
+def _conserved(rates: np.ndarray, gross: np.ndarray, c: np.ndarray) -> bool:
+    """Whether the sampled mass rates cancel in the combination c (to the round-off of the terms
+    they sum, ``gross``)."""
+    size = gross @ np.abs(c)
     return bool(np.all(np.abs(rates @ c) <= CONSERVED_TOL * np.max(size, initial=0.0) + 1e-300))

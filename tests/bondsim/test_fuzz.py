@@ -6,11 +6,14 @@ error — never another exception, never a NaN. ``BONDSIM_FUZZ_EXAMPLES`` sets t
 from __future__ import annotations
 
 import os
+import random
 import sys
 from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+import pytest
 
 sys.path.append(str(Path(__file__).resolve().parents[1]))  # tests/bondsim must not shadow bondsim
 import fuzz_networks  # noqa: E402
@@ -45,9 +48,23 @@ def test_fuzz_seed_1706_a_non_finite_jacobian_under_scipy_radau_is_a_simulation_
     assert fuzz_networks.example(1706) == ("typed", "SimulationError")
 
 
-def test_fuzz_seed_694_an_equilibrium_search_that_ran_away_is_refused():
+def test_fuzz_seed_694_an_equilibrium_search_that_ran_away_is_refused(monkeypatch):
     """Seed 694 with equilibrium=True (friction, a mass and a closed oil chamber on scipy-lsoda) came back
     "ok" from a search that ran away to where every rate passes a test scaled by the state: m0.s = -2.2e31 m,
-    the oil mass 8.6e29 kg (0.33 kg at the start). Now a typed error naming the runaway state."""
+    the oil mass 8.6e29 kg (0.33 kg at the start). With the oil by (p, T) it is a typed error naming the
+    runaway state.  By mass (the default) the oil mass is conserved by construction, the search keeps it and
+    finds the equilibrium that exists: nothing but the oil pushes the 2.9 kg mass (g = 0, the friction at rest
+    holds zero force), so the oil rests at p = 0 with its start mass."""
+    from bondsim.components import hydraulic
+
+    monkeypatch.setattr(hydraulic, "OIL_STATE", "pressure")
     record = fuzz_networks.outcome(694, equilibrium=True)
     assert record["error"] == "SimulationError" and "ran away (m0.s = " in record["message"], record
+    monkeypatch.setattr(hydraulic, "OIL_STATE", "mass")
+    assert fuzz_networks.outcome(694, equilibrium=True)["outcome"] == "ok"
+    case = fuzz_networks.random_case(random.Random(694))
+    model = case.system.compile()
+    start, rest = model.simulate(0.01, **case.options), model.simulate(0.01, **case.options, equilibrium=True)
+    assert start["oil0.p"][0] > 1e5  # Pa: the chamber starts charged
+    assert abs(rest["oil0.p"][0]) <= 1e-3  # Pa
+    assert rest["oil0.m"][0] == pytest.approx(start["oil0.m"][0], rel=1e-12)
