@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.optimize
-from bondsim.components import Fixed, OilChamber, Orifice, Position
+from bondsim.components import Fixed, Force, Mass, OilChamber, Orifice, Position
 from bondsim.components.hydraulic import MeteringPin
 from bondsim.components.media import HydraulicOil
 
@@ -165,3 +165,35 @@ def test_a_nominal_must_be_positive():
     component = bs.Component("c")
     with pytest.raises(bs.ParameterError, match="c.x_nominal"):
         component.variable("x", "m", nominal=0.0)
+
+
+def test_stiff_oil_spring_rings_at_its_closed_form_amplitude_with_its_mass_kept():
+    """A 10 kg mass on a closed 1 L chamber of stiff oil (β_T = 1e12 Pa, α_P = 1e-9 1/K: isothermal to 0.04 Pa),
+    wall 10 cm² at s = 0.4 m (as a strut's), loaded at rest by 100 kN: it rings between its start and the stroke
+    x_max where the oil's work equals the load's, ∫₀^x_max (p(x)·A − F) dx = 0 with p(x) = p_start +
+    β_T·ln(V/(V − A·x)) (constant β: by hand, solved here by a root search), at ω = √(β_T·A²/(V·M)) = 1e4 rad/s.
+    With the wall's position a state the chamber's mass V_ref·q + ρ_ref·V(s) is affine in the states: kept to
+    round-off (the (p, T) states keep it to the tolerance only)."""
+    oil = HydraulicOil(bulk_modulus=1e12, expansion=1e-9)
+    M, A, V0, F, s0 = 10.0, 1e-3, 1e-3, 1e5, 0.4  # V0: the volume at the start position s0
+    system = bs.System("stiff_spring")
+    chamber = system.add(OilChamber("oil", oil, V0=V0 + A * s0, area=A, p_start=P_START, T_start=T_START))
+    ground, load = system.add(Fixed("ground")), system.add(Force("load", F))
+    body = system.add(Mass("body", m=M, s_start=s0))
+    system.connect(chamber.housing, ground.flange)
+    system.connect(chamber.wall, body.flange, load.flange)
+    period = 2 * np.pi / np.sqrt(1e12 * A**2 / (V0 * M))
+    res = system.compile().simulate(3 * period, output=3001)  # default rtol 1e-6
+
+    def work(s: float) -> float:
+        log_term = (V0 - A * s) * np.log((V0 - A * s) / V0) + A * s  # ∫₀^s ln(V0/(V0 − A·s')) ds'·A
+        return P_START * A * s + 1e12 * log_term - F * s
+
+    s_max = scipy.optimize.brentq(work, 1e-6, 1e-3, xtol=1e-16, rtol=1e-14)
+    assert s_max == pytest.approx(2 * (F / A - P_START) * V0 / (1e12 * A), rel=1e-3)  # the linear spring's 2·s_eq
+    assert np.max(res["body.s"]) - s0 == pytest.approx(s_max, rel=1e-4)
+    p_max = P_START + 1e12 * np.log(V0 / (V0 - A * s_max))
+    assert np.max(res["oil.p"]) == pytest.approx(p_max, rel=1e-4)
+    assert abs(np.min(res["body.s"]) - s0) <= 1e-4 * s_max
+    m = res["oil.m"]
+    assert np.max(np.abs(m / m[0] - 1)) <= 1e-13
