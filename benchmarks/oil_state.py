@@ -1,14 +1,17 @@
 """The oil volumes' state choices side by side, every rig of the seed and naval struts (Peng-Robinson), pure oil,
-0.1 % free air and stiff oil (bulk modulus 1e12 Pa): "pressure" (every oil volume by (p, T): the former default),
-"mass" (the default: OilChamber by its mass excess, hydraulic.OIL_STATE; the gas chamber's oil fill by (p, T),
-hydraulic.LIQUID_STATE) and "all-mass" (the gas chamber's oil fill by mass too: a DAE).
+0.1 % free air, stiff oil (bulk modulus 1e12 Pa, expansion 1e-9 1/K) and stiff oil with 0.1 % air: "pressure"
+(every oil volume by (p, T): the former default), "mass" (the default: OilChamber by its mass excess over the
+present volume's content at a reference density, q = (m - rho_ref*V)/V_ref, hydraulic.OIL_STATE; the gas
+chamber's oil fill by (p, T), hydraulic.LIQUID_STATE) and "all-mass" (the gas chamber's oil fill by mass too: a
+DAE).
 
 Prints per case: the run time (warm: the second of two runs, the model compiled and cached), the oil mass's
-largest relative drift over all oil volumes (by mass only the gas chamber's oil fill, tracked by (p, T), can
-drift), the quasi-static forces at the study's checkpoints, the drop's and
-the dynamic test's peak force and stroke, and the ratios of the run times to the (p, T) run's.
+largest relative drift summed over all oil volumes (by "mass" the gas chamber's oil fill, tracked by (p, T), can
+drift, and where the stroke is prescribed (quasi-static) the chambers' excesses integrate the known volume rate
+to the solver's tolerance), the quasi-static forces at the study's checkpoints, the drop's and the dynamic
+test's peak force and stroke, and the ratios of the run times to the (p, T) run's.
 
-Run: ``python benchmarks/oil_state.py [--cases base,air,stiff] [--struts seed_two_stage,naval_two_stage]
+Run: ``python benchmarks/oil_state.py [--cases base,air,stiff,stiff-air] [--struts seed_two_stage,naval_two_stage]
 [--states mass,all-mass]``
 (several minutes; set BONDSIM_CACHE to keep the generated code apart).
 """
@@ -32,6 +35,7 @@ CASES = {
     "base": {},
     "air": {"oil.air_fraction": 1e-3},
     "stiff": {"oil.bulk_modulus": 1e12, "oil.expansion": 1e-9},
+    "stiff-air": {"oil.bulk_modulus": 1e12, "oil.expansion": 1e-9, "oil.air_fraction": 1e-3},
 }
 RIGS = {"quasi-static": quasi_static_test, "dynamic": dynamic_test, "drop": drop_test}
 OIL_MASSES = ("lower.m", "support_oil.m", "recoil.m", "primary.m_liquid")  # those the strut has
@@ -87,7 +91,7 @@ def report(case: str, strut_name: str, rig: str, by_state: dict) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cases", default="base,air,stiff")
+    parser.add_argument("--cases", default=",".join(CASES))
     parser.add_argument("--struts", default="seed_two_stage,naval_two_stage")
     parser.add_argument("--states", default=",".join(STATES))
     args = parser.parse_args()
