@@ -142,15 +142,18 @@ class OilChamber(Component):
       present content at a constant reference density ρ_ref, per reference volume V_ref (the start volume),
       V_ref·dq/dt = ṁ_a + ṁ_b − ρ_ref·dV/dt, m = V_ref·q + ρ_ref·V, ρ = ρ_ref + V_ref·q/V, p from the oil law
       ρ(p, T) = ρ (the pure oil's explicit inverse; with air, whose law has none, a Newton block), and eq. 15
-      with eq. 8 substituted (oil_temperature_rate).  The mass m is an affine function of the states (V is
-      linear in the walls' positions) whose rate is the port flows, so a network of chambers conserves its
-      oil by construction: a linear invariant, which the BDF's Newton iteration keeps to round-off.
-      Scaled so that the solver's error weights are pressure errors: ρ_ref is the start density less the
-      part the start pressure holds (reference_density), so q ≈ ρ·p/β_T and rtol·|q| is a pressure error
-      rtol·p, as the pressure state's (the nominal, ρ₀·1 atm/β_T, sets the absolute floor; a property of
-      the oil alone, so a study's ``params=`` on V0 or p_start gives what a fresh build gives); and, with the
-      excess referred to the present volume, a wall's position error δs moves p by p·A·δs/V only, not by
-      β_T·A·δs/V as with the total mass as the state (which failed with stiff oil, β_T = 1e12 Pa).  Likewise
+      with eq. 8 substituted (oil_temperature_rate).  Where the walls' positions are states the mass m is an
+      affine function of the states (V is linear in them) whose rate is the port flows, so a network of
+      chambers conserves its oil by construction: a linear invariant, which BDF with Newton keeps to
+      round-off.  (A prescribed wall motion enters as the known source −ρ_ref·dV/dt, integrated to the
+      solver's tolerance.)  Scaled so that the solver's error weights are pressure errors: ρ_ref is the start
+      density less the part the start pressure holds (reference_density), so q ≈ ρ·p/β_T and rtol·|q| is a
+      pressure error rtol·p, as the pressure state's (the nominal, ρ₀·1 atm/β_T, sets the absolute floor; a
+      property of the oil alone, so a study's ``params=`` on V0 or p_start gives what a fresh build gives).
+      At fixed q a wall's position moves p by p·A·δs/V only, and the invariant ties a position error to
+      an error V_ref·δq = ρ_ref·A·δs, so the error test on q bounds the pressure error the position makes;
+      with the total mass (or its excess over a constant reference) as the state the test saw that error
+      only as rtol·|s|, a pressure error β_T·rtol·|s|·A/V, and stiff oil (β_T = 1e12 Pa) failed.  Likewise
       the temperature, which moves p by α_P·β_T·δT, is integrated as its excess dT over
       T_ref = T_start − p_start/(α_P·β_T) (temperature_excess).
 

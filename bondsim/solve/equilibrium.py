@@ -369,7 +369,7 @@ class ConservedMasses:
     def __init__(self, run: Any, t: float, y: np.ndarray) -> None:
         model = run.model
         self.run, self.t, self.y0 = run, t, np.array(y, dtype=float)
-        # (not a mass with a nominal: an excess over a reference mass, OilChamber's dm, whose own mass m counts)
+        # (not a mass with a nominal: an excess over a reference, whose own mass counts)
         variables = model.flat.variables.items()
         self.names = [n for n, v in variables if getattr(v, "unit", "") == MASS_UNIT and v.nominal is None]
         self.samples: list[np.ndarray] = []
