@@ -157,19 +157,38 @@ def _stores(target: str, stores: list[tuple[int, str]], sources: str = "ypzw") -
     return loops, rest
 
 
+#: A large model's sequence is printed as functions of at least this many statements (each ends
+#: with an assignment: the cse temporaries of one never cross into the next function), which
+#: ``bondsim_sequence`` calls in order: gcc's register allocation, even at -O0, grows faster than
+#: linearly with the length of one function (the 12000-statement sequence of a 3000-mass chain:
+#: 1.50 s CPU as one function, 1.18 s in pieces of 500; 1000 masses: 0.46 -> 0.39 s).
+SEQUENCE_PIECE = 500
+
+_SEQUENCE_ARGS = "double t, const double *y, const double *p, const double *z, double *w"
+
+
 def _sequence(body: list, printer: CPrinter) -> list[str]:
-    """The function that computes the whole sequence into ``w`` (its temporaries stay local).
+    """The function that computes the whole sequence into ``w`` (its temporaries stay local),
+    in pieces of about SEQUENCE_PIECE statements, each a static function it calls.
     Entries that copy an input (``w[3] = y[1]``) are written first, from tables."""
-    lines = ["void bondsim_sequence(double t, const double *y, const double *p, const double *z, double *w)", "{"]
     texts = [(printer.text(target), printer.text(expr)) for target, expr in body]
     copies = [(int(name[2:-1]), value) for name, value in texts if name.startswith("w[") and _input_copy(value)]
     loops, _ = _stores("w", copies, sources="ypz")
+    pieces: list[list[str]] = [[]]
     for name, value in texts:
         if not name.startswith("w["):
-            lines.append(f"    const double {name} = {value};")
-        elif not (loops and _input_copy(value)):
-            lines.append(f"    {name} = {value};")
-    return lines[:2] + loops + lines[2:] + ["}", ""]
+            pieces[-1].append(f"    const double {name} = {value};")
+            continue
+        if not (loops and _input_copy(value)):
+            pieces[-1].append(f"    {name} = {value};")
+        if len(pieces[-1]) >= SEQUENCE_PIECE:  # (after an assignment: its temporaries are all before it)
+            pieces.append([])
+    pieces = [piece for piece in pieces if piece]
+    lines = []
+    for k, piece in enumerate(pieces):
+        lines += [f"static void bondsim_sequence_{k}({_SEQUENCE_ARGS})", "{", *piece, "}", ""]
+    calls = [f"    bondsim_sequence_{k}(t, y, p, z, w);" for k in range(len(pieces))]
+    return lines + [f"void bondsim_sequence({_SEQUENCE_ARGS})", "{", *loops, *calls, "}", ""]
 
 
 def _input_copy(value: str) -> bool:

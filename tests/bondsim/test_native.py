@@ -111,6 +111,47 @@ def test_shared_sequence_of_a_large_model_equals_python_code(monkeypatch):
     assert _compare(model, states) <= 1e-11
 
 
+def _pushed_chain(name):
+    """Three springs and masses under a sinusoidal push (every assignment feeds the rhs)."""
+    sys = bs.System(name)
+    prev = sys.add(Fixed("ground")).flange
+    for i in range(3):
+        spring, mass = sys.add(Spring(f"k{i}", k=1e4 * (i + 1))), sys.add(Mass(f"m{i}", m=1.0 + i, g=9.81))
+        sys.connect(prev, spring.flange_a)
+        sys.connect(spring.flange_b, mass.flange)
+        prev = mass.flange
+    sys.connect(prev, sys.add(Force("push", F=800.0 * sympy.sin(3 * bs.t))).flange)
+    return sys.compile()
+
+
+def test_sequence_in_pieces_gives_the_same_bits(monkeypatch):
+    """A large model's sequence printed as several functions (one statement each, forced by
+    SEQUENCE_PIECE = 1) computes the same bits as the same statements in one function, and
+    agrees with the generated Python code."""
+    monkeypatch.setenv("BONDSIM_CACHE", "off")
+    monkeypatch.setattr(native, "OPTIMISE_LINES", 0)
+    monkeypatch.setattr(c_module, "SEQUENCE_PIECE", 10**9)
+    whole = _pushed_chain("whole_sequence")
+    assert "bondsim_sequence_1(" not in c_source(Plan(whole.reduced, whole.layout))[0].text
+    monkeypatch.setattr(c_module, "SEQUENCE_PIECE", 1)
+    split = _pushed_chain("split_sequence")
+    text = c_source(Plan(split.reduced, split.layout))[0].text
+    n_assigns = len(Plan(split.reduced, split.layout).assigns)
+    assert n_assigns > 5 and f"bondsim_sequence_{n_assigns - 1}(t, y, p, z, w);" in text  # one per assignment
+    rng = np.random.default_rng(3)
+    y0 = split.initial_vector({})
+    states = [y0 * (1 + 0.05 * rng.standard_normal(len(y0))) + 0.01 * rng.standard_normal(len(y0)) for _ in range(4)]
+    for y in states:
+        outs = []
+        for model in (whole, split):
+            fns, out = model.code.native.bind(model._p, model.initial_mode_vector()), np.zeros(len(y0))
+            fns["rhs"](0.3, y, out)
+            outs.append((out, model.code.native.values(0.3, y, model._p, model.initial_mode_vector())))
+        assert np.array_equal(outs[0][0], outs[1][0])
+        assert outs[0][1] == outs[1][1]
+    assert _compare(split, states) <= 1e-11
+
+
 def test_table_stores_of_a_large_model_equal_python_code(monkeypatch):
     """Above TABLE_MIN stores, the C of a large model writes copies of array entries and
     numbers from static tables (forced here on a small model by zero limits): the
