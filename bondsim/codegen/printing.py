@@ -137,7 +137,10 @@ class NamedPrinting:
                     den.append(sympy.Integer(a.q))
                     continue
             elif a.is_Pow and a.exp.is_Rational and a.exp.is_negative:
-                den.append(sympy.Pow(a.base, -a.exp))
+                # (x**-1: the divisor is x, which sympy's Pow(x, 1) gives too; not built: each
+                # distinct Pow built is an entry in sympy's bounded cache, which a large model's
+                # thousands of divisors overflow, so every later one is built anew)
+                den.append(a.base if a.exp is sympy.S.NegativeOne else sympy.Pow(a.base, -a.exp))
                 continue
             num.append(self.parenthesize(a, prec, strict=True))
         text = "*".join(num) or self.int_literal(1)
