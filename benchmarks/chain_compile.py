@@ -14,7 +14,12 @@ values and ratios:
   N = 1000 cold compile <= 4 s;  N = 10 <= 0.2 s;  growth exponent <= 1.1 over
   N = 100 -> 1000 -> 3000;  N = 3000 peak RSS <= 2 GiB.
 
-Run: python benchmarks/chain_compile.py [N ...]   (default 10 100 1000 3000)
+Run: python benchmarks/chain_compile.py [--repeat R] [N ...]   (default 10 100 1000 3000)
+
+With ``--repeat R`` each size is compiled R times, each in a fresh process, one size after
+the other, and the fastest run is the one reported (its stages, totals and exponents; the
+others' totals are listed after it): on a shared machine other jobs only ever add time,
+and a single run's growth exponent moves by +-0.1 with the load.
 """
 
 from __future__ import annotations
@@ -86,19 +91,29 @@ def _row(label, r):
     print(f"{label:>6} {cells} {r['total']:9.3f} {r['cpu']:9.3f} {r['rss'] / 2**20:9.0f}  {r['states']}")
 
 
-def main(sizes):
+def _fastest(n, repeat):
+    """The fastest of ``repeat`` compiles of the N-chain, each in a fresh process; the others' totals after it."""
+    runs = sorted((_child(n) for _ in range(repeat)), key=lambda r: r["total"])
+    _row(str(n), runs[0])
+    if repeat > 1:
+        print(f"{'':>6} (the {repeat} runs: " + ", ".join(f"{r['total']:.3f} [{r['cpu']:.3f}]" for r in runs) + " s)")
+    return runs[0]
+
+
+def main(sizes, repeat=1):
     head = " ".join(f"{k.split()[0]:>9}" for k in STAGES)
     print(f"{'N':>6} {head} {'total':>9} {'cpu':>9} {'peak RSS':>9}  states   [s, MiB]")
-    runs = {}
-    for n in sizes:
-        _row(str(n), runs.setdefault(n, _child(n)))
+    load = os.getloadavg()[0]
+    runs = {n: _fastest(n, repeat) for n in sizes}
     empty = None
     if 1000 in runs:  # the same compile into an empty code cache: keys computed, entries written
         with tempfile.TemporaryDirectory(prefix="bondsim-bench-cache-") as folder:
             empty = _child(1000, folder)
         _row("1000e", empty)
     print("(1000e: N = 1000 into an empty code cache; the other rows with the cache off)")
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (wall times grow with it)")
+    print(f"load average {load:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (wall times grow with it)")
+    if repeat > 1:
+        print(f"(each size: the fastest of {repeat} runs)")
     print("goals (issue 11), measured in this run (wall; CPU of process + compiler in brackets):")
     t = {n: r["total"] for n, r in runs.items()}
     c = {n: r["cpu"] for n, r in runs.items()}
@@ -123,4 +138,7 @@ if __name__ == "__main__":
     if sys.argv[1:2] == ["--child"]:
         print(json.dumps(measure(int(sys.argv[2]))))
     else:
-        main([int(a) for a in sys.argv[1:]] or [10, 100, 1000, 3000])
+        args = sys.argv[1:]
+        repeat = int(args.pop(args.index("--repeat") + 1)) if "--repeat" in args else 1
+        args = [a for a in args if a != "--repeat"]
+        main([int(a) for a in args] or [10, 100, 1000, 3000], repeat)
