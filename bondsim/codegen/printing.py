@@ -40,6 +40,22 @@ def _method_name(printer: type, cls: type) -> Any:
     return next((f"_print_{c.__name__}" for c in classes if hasattr(printer, f"_print_{c.__name__}")), _DEFER)
 
 
+def _precedence_mul(item: sympy.Mul) -> int:
+    """sympy's ``precedence_Mul`` without building ``-item`` (a new product, one per printed
+    product): a product led by a negative number prints negated, at the precedence of a sum,
+    unless a factor is a function that binds less tightly than a product.  (sympy also
+    compares ``item`` with ``-item``, which are equal only for a coefficient such as zoo,
+    which is not negative.)"""
+    mul = PRECEDENCE["Mul"]
+    if any(isinstance(a, sympy.Function) and getattr(a, "precedence", mul) < mul for a in item.args):
+        return mul
+    c = item.args[0]
+    return PRECEDENCE["Add"] if c.is_Number and c.is_extended_negative else mul
+
+
+_OWN_RULES = {"Mul": _precedence_mul}
+
+
 def precedence(item: object) -> int:
     """sympy's ``precedence(item)``, with what it finds along the class's MRO kept per class."""
     kind = type(item)
@@ -51,7 +67,7 @@ def precedence(item: object) -> int:
         else:
             for c in kind.__mro__:
                 if c.__name__ in PRECEDENCE_FUNCTIONS:
-                    rule = PRECEDENCE_FUNCTIONS[c.__name__]
+                    rule = _OWN_RULES.get(c.__name__, PRECEDENCE_FUNCTIONS[c.__name__])
                     break
                 if c.__name__ in PRECEDENCE_VALUES:
                     rule = PRECEDENCE_VALUES[c.__name__]
