@@ -65,6 +65,15 @@ class Dimension(tuple):
     def __pow__(self, k: Any) -> Dimension:
         return _power_of(self, Fraction(k))
 
+    def __hash__(self) -> int:
+        # computed once per object: a model has few distinct dimensions (products and powers are
+        # memoised) but looks them up hundreds of thousands of times, and the hash of a tuple of
+        # Fractions costs a modular inverse per Fraction
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = self.__dict__["_hash"] = tuple.__hash__(self)
+        return h
+
     @property
     def dimensionless(self) -> bool:
         return all(e == 0 for e in self)
