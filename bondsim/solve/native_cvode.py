@@ -3,6 +3,12 @@ segment of an ODE model with SUNDIALS CVODE on the model's native functions
 (bondsim.codegen), so no Python runs per right-hand side, Jacobian or
 indicator evaluation — only once per segment, i.e. per event.
 
+A torn DAE runs there too, in its states: the driver solves the torn unknowns
+inside every evaluation by Newton's method on the library's residual and
+Jacobian, as :class:`bondsim.solve.torn.TornODE` does in Python (the same
+iteration limit and tolerance, passed in), and returns the whole solver vector,
+torn unknowns filled, at every output and event.
+
 The driver is compiled once per machine (into the code cache) against the
 SUNDIALS libraries that scikit-sundae ships: they are found among the
 libraries the process has loaded after importing scikit-sundae, and the
@@ -25,14 +31,15 @@ import numpy as np
 from ..codegen.build import compiler, load_library
 from ..codegen.build import ffi as ffi_
 from .segment import Segment, SegmentFailed, SegmentTask
+from .torn import NEWTON_ITERATIONS, NEWTON_TOLERANCE
 
 _DRIVER_CDEF = """
-int bondsim_cvode_segment(int n, void *rhs, void *jac, void *ind, int n_roots, const int *directions,
-                          const double *p, const double *z, double t0, const double *y0, int n_out,
-                          const double *t_out, double rtol, const double *atol, double max_step, long max_steps,
-                          int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
-                          double *t_res, double *y_res, int *n_res, double *t_root,
-                          double *y_root, int *roots_found, long *stats);
+int bondsim_cvode_segment(int n, int n_states, void *rhs, void *residual, void *jac, void *ind, int n_roots,
+                          const int *directions, const double *p, const double *z, double t0, const double *y0,
+                          int n_out, const double *t_out, double rtol, const double *atol, double max_step,
+                          long max_steps, int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
+                          int newton_iterations, double newton_tolerance, double *t_res, double *y_res, int *n_res,
+                          double *t_root, double *y_root, int *roots_found, long *stats);
 void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
                          const double *z, int z_stride, double *out, int width);
 """
@@ -137,13 +144,15 @@ def _build_driver():
 _static_args: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _model_arguments(ffi, native) -> tuple:
-    """(rhs, jacobian, indicators, nnz, colptr, rowind) of a compiled library as the driver takes them;
-    built once per library, not once per segment (a stick-slip run has thousands of segments)."""
+def _model_arguments(ffi, native, torn: bool) -> tuple:
+    """(rhs or residual, jacobian, indicators, nnz, colptr, rowind) of a compiled library as the driver
+    takes them (an ODE's library has rhs, a torn DAE's residual); built once per library, not once per
+    segment (a stick-slip run has thousands of segments)."""
     args = _static_args.get(native)
     if args is None:
         lib, fb = native.lib, ffi.from_buffer
-        casts = (ffi.cast("void *", lib.rhs), ffi.cast("void *", lib.jacobian), ffi.cast("void *", lib.indicators))
+        first = lib.residual if torn else lib.rhs
+        casts = (ffi.cast("void *", first), ffi.cast("void *", lib.jacobian), ffi.cast("void *", lib.indicators))
         pattern = (ffi.cast("int *", fb(native.colptr)), ffi.cast("int *", fb(native.rowind)))
         args = _static_args[native] = (*casts, len(native.rowind), *pattern)
     return args
@@ -189,23 +198,27 @@ def _directions(ffi, directions: list[int]):
 
 
 def segment(task: SegmentTask) -> Segment | None:
-    """One CVODE segment of an ODE in C (cvode_driver.c); None when the driver is unavailable or
-    refuses the input (scikit-sundae's interface runs it then); SegmentFailed where CVODE fails."""
+    """One CVODE segment in C (cvode_driver.c) of an ODE, or of a torn DAE in its states (whole
+    vectors returned); None when the driver is unavailable or refuses the input (scikit-sundae's
+    interface runs it then); SegmentFailed where CVODE fails."""
     driver = cvode_driver()
-    if driver is None or task.native is None:
+    if driver is None or task.native is None or task.n_states == 0:
         return None
     ffi, drv = driver
     fb, D = ffi.from_buffer, ffi.typeof("double[]")
-    n, m, nr = task.n, len(task.t_out), task.n_indicators
+    n, ns, m, nr = task.n, task.n_states, len(task.t_out), task.n_indicators
+    first, jac, ind, nnz, colptr, rowind = _model_arguments(ffi, task.native, ns < n)
+    rhs, residual = (ffi.NULL, first) if ns < n else (first, ffi.NULL)
     t_res, y_res, y_root = np.empty(m), np.empty((m, n)), np.empty(n)
     roots, n_res = ffi.new("int[]", max(nr, 1)), ffi.new("int *")  # (zeroed)
     t_root, stats = ffi.new("double *"), ffi.new("long[5]")
-    native, opt = task.native, task.options
-    rtol, atol = opt.tolerance_vector(n)
-    rhs, jac, ind, nnz, colptr, rowind = _model_arguments(ffi, native)
+    opt = task.options
+    rtol, atol = opt.tolerance_vector(ns)
     flag = drv.bondsim_cvode_segment(
         n,
+        ns,
         rhs,
+        residual,
         jac,
         ind,
         nr,
@@ -225,6 +238,8 @@ def segment(task: SegmentTask) -> Segment | None:
         colptr,
         rowind,
         int(opt.sparse),
+        NEWTON_ITERATIONS,
+        NEWTON_TOLERANCE,
         fb(D, t_res),
         fb(D, y_res),
         n_res,
@@ -233,17 +248,23 @@ def segment(task: SegmentTask) -> Segment | None:
         roots,
         stats,
     )
-    native.raise_pending()
-    k, stats = n_res[0], list(stats)
-    counts = {"nfev": stats[0], "nsteps": stats[1], "njev": stats[2], "netfails": stats[3], "nncfails": stats[4]}
+    task.native.raise_pending()
+    return _segment(flag, n_res[0], t_res, y_res, float(t_root[0]), y_root, [roots[i] for i in range(nr)], stats)
+
+
+def _segment(
+    flag: int, k: int, t_res: np.ndarray, y_res: np.ndarray, t_root: float, y_root: np.ndarray, roots: list, stats
+) -> Segment | None:
+    """The driver's answer as a Segment: ``k`` outputs reached, the root (or where CVODE failed:
+    SegmentFailed); None for a flag that refuses the input."""
+    counts = dict(zip(("nfev", "nsteps", "njev", "netfails", "nncfails"), list(stats), strict=True))
     counts["c_segments"] = 1
     if flag in _FAILURES:  # the integration itself failed: no point in repeating it elsewhere
-        t_stop = float(t_root[0])
-        message = f"CVODE failed at t = {t_stop:.9g} s: {_FAILURES[flag]} (flag {flag})"
-        raise SegmentFailed(message, t_stop, y_root, Segment(t_res[:k], y_res[:k], stats=counts))
+        message = f"CVODE failed at t = {t_root:.9g} s: {_FAILURES[flag]} (flag {flag})"
+        raise SegmentFailed(message, t_root, y_root, Segment(t_res[:k], y_res[:k], stats=counts))
     if flag < 0:
         return None
     if flag == 2:
-        fired = [(i, 1 if root > 0 else -1) for i, root in enumerate(roots[0:nr]) if root]
-        return Segment(t_res[:k], y_res[:k], fired, float(t_root[0]), y_root, counts)
+        fired = [(i, 1 if root > 0 else -1) for i, root in enumerate(roots) if root]
+        return Segment(t_res[:k], y_res[:k], fired, t_root, y_root, counts)
     return Segment(t_res[:k], y_res[:k], stats=counts)

@@ -41,16 +41,21 @@ _starts: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def integrate_segment(task: SegmentTask, solver: str) -> Segment:
-    """One segment with the chosen backend; ODE-only backends see a torn DAE in its states."""
+    """One segment with the chosen backend; ODE-only backends see a torn DAE in its states (the C
+    CVODE driver solves its torn unknowns itself, the Python ones through bondsim.solve.torn)."""
     if task.n == 0:  # purely algebraic (e.g. everything prescribed): nothing to integrate
         return Segment(task.t_out.copy(), np.zeros((len(task.t_out), 0)))
     if solver == "ida":
         return sundae.ida(task)
+    if solver == "cvode":
+        in_c = native_cvode.segment(task)
+        if in_c is not None:
+            return in_c
     if task.n > task.n_states:
         reduced, ode = torn.state_task(task)
         return torn.expand(integrate_segment(reduced, solver), ode)
     if solver == "cvode":
-        return native_cvode.segment(task) or sundae.cvode(task)
+        return sundae.cvode(task)
     return scipy.integrate(task, solver)
 
 
