@@ -84,14 +84,18 @@ typedef void (*residual_fn)(double, const double *, const double *, const double
 typedef struct {
     int n, ns, nw;      /* whole vector, states, torn unknowns */
     int iterations;     /* Newton's limit */
-    double tolerance;   /* relative step at which w is converged */
+    double tolerance;   /* relative error of w at which it is converged */
+    double contraction; /* a rate of successive steps above which g_w is evaluated again */
+    int factored;       /* whether lu holds g_w from an earlier evaluation */
+    long evaluations[2]; /* residuals and full Jacobians Newton's method evaluated */
     residual_fn residual;
-    double *y, *saved;  /* the last solution; a copy while an output is solved */
+    double *y, *saved;  /* the last solution; a copy of it and of lu while an output is solved */
     double *res, *zero; /* the residual (yp - f, g) and the yp = 0 it is evaluated at */
     double *start, *b;  /* w before a Newton solve; one right-hand side of g_w */
     double *dense;      /* the full Jacobian, column-major n x n */
     double *lu, **lu_cols;
-    sunindextype *pivots; /* g_w factored in place (column-major nw x nw) */
+    sunindextype *pivots, *saved_pivots; /* g_w factored in place (column-major nw x nw) */
+    int saved_factored;
 } torn_t;
 
 typedef struct {
@@ -162,28 +166,31 @@ static void torn_free(torn_t *w)
     free(w->y);
     free(w->lu_cols);
     free(w->pivots);
+    free(w->saved_pivots);
     free(w);
 }
 
 /* The work space of a torn DAE of n unknowns, ns of them states, starting from y0 (NULL when out of memory). */
-static torn_t *torn_new(int n, int ns, void *residual, int iterations, double tolerance, const double *y0)
+static torn_t *torn_new(int n, int ns, void *residual, const double *newton, const double *y0)
 {
     torn_t *w = calloc(1, sizeof(torn_t));
     if (!w)
         return NULL;
     int nw = n - ns;
-    size_t doubles = 3 * (size_t)n + (size_t)ns + 2 * (size_t)nw + (size_t)n * n + (size_t)nw * nw;
-    w->n = n, w->ns = ns, w->nw = nw, w->iterations = iterations, w->tolerance = tolerance;
+    size_t doubles = 3 * (size_t)n + (size_t)ns + 2 * (size_t)nw + (size_t)n * n + 2 * (size_t)nw * nw;
+    w->n = n, w->ns = ns, w->nw = nw;
+    w->iterations = (int)newton[0], w->tolerance = newton[1], w->contraction = newton[2];
     w->residual = (residual_fn)residual;
     w->y = calloc(doubles, sizeof(double));
     w->lu_cols = malloc(sizeof(double *) * (size_t)nw);
     w->pivots = malloc(sizeof(sunindextype) * (size_t)nw);
-    if (!w->y || !w->lu_cols || !w->pivots) {
+    w->saved_pivots = malloc(sizeof(sunindextype) * (size_t)nw);
+    if (!w->y || !w->lu_cols || !w->pivots || !w->saved_pivots) {
         torn_free(w);
         return NULL;
     }
-    w->saved = w->y + n;
-    w->res = w->saved + n;
+    w->saved = w->y + n; /* (n + nw·nw: y and lu) */
+    w->res = w->saved + n + (size_t)nw * nw;
     w->zero = w->res + n;
     w->start = w->zero + ns;
     w->b = w->start + nw;
@@ -219,35 +226,57 @@ static int factor_tears(torn_t *w)
     return SUNDlsMat_denseGETRF(w->lu_cols, w->nw, w->nw, w->pivots) == 0;
 }
 
+/* g_w at the current iterate, evaluated and factored; 0 where it is singular or not finite. */
+static int refactor(model_t *m, double t)
+{
+    m->torn->evaluations[1]++;
+    full_jacobian(m, t);
+    return m->torn->factored = factor_tears(m->torn);
+}
+
 /* The torn unknowns consistent with the states x, by Newton's method on g from the last solution
- * (into torn->y, as TornODE.solve in bondsim/solve/torn.py); 1 when converged, else 0 with the last
- * solution kept. */
+ * (into torn->y, as TornODE.solve in bondsim/solve/torn.py).  The steps solve with the last factored
+ * g_w: the Jacobian is evaluated only where there is none, where a step was not finite, or where
+ * successive steps shrank by a rate above the contraction.  Converged where the error left, the step
+ * size (relative to 1 + |w|, largest entry) times rate/(1 - rate) (the step itself for a first step
+ * or a rate above 1/2), is within the tolerance.  1 when converged, else 0 with the last solution
+ * kept and g_w forgotten. */
 static int solve_tears(model_t *m, double t, const double *x)
 {
     torn_t *w = m->torn;
-    int ns = w->ns, nw = w->nw;
-    double *tears = w->y + ns, *step = w->res + ns;
+    int ns = w->ns, nw = w->nw, refresh = !w->factored;
+    double *tears = w->y + ns, *step = w->res + ns, previous = INFINITY;
     memcpy(w->start, tears, sizeof(double) * (size_t)nw);
     memcpy(w->y, x, sizeof(double) * (size_t)ns);
     for (int iteration = 0; iteration < w->iterations; iteration++) {
+        int fresh = refresh;
+        w->evaluations[0]++;
         w->residual(t, w->y, w->zero, m->p, m->z, w->res);
-        full_jacobian(m, t);
-        if (!factor_tears(w))
+        if (fresh && !refactor(m, t))
             break;
         for (int i = 0; i < nw; i++)
             step[i] = -step[i];
         SUNDlsMat_denseGETRS(w->lu_cols, nw, w->pivots, step);
-        if (!all_finite(step, nw))
+        refresh = !all_finite(step, nw);
+        if (refresh && fresh)
             break;
-        int converged = 1;
+        if (refresh) /* (the step is not taken) */
+            continue;
+        double size = 0.0, rate;
         for (int i = 0; i < nw; i++) {
             tears[i] += step[i];
-            converged &= fabs(step[i]) <= w->tolerance * (1.0 + fabs(tears[i]));
+            size = fmax(size, fabs(step[i]) / (1.0 + fabs(tears[i])));
         }
-        if (converged)
+        if (fresh)
+            previous = INFINITY; /* (a rate only between steps on one g_w; 0 for a first step) */
+        rate = size / previous;
+        if (size * (rate > 0.0 && rate < 0.5 ? rate / (1.0 - rate) : 1.0) <= w->tolerance)
             return 1;
+        refresh = rate > w->contraction;
+        previous = size;
     }
     memcpy(tears, w->start, sizeof(double) * (size_t)nw);
+    w->factored = 0; /* (g_w of an iterate that led nowhere: it could lead the next solve to another root) */
     return 0;
 }
 
@@ -275,8 +304,8 @@ static int torn_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *d
     double *col_major = SUNDenseMatrix_Data(J);
     if (!solve_tears(m, t, N_VGetArrayPointer(y)))
         return 1;
-    full_jacobian(m, t);
-    if (!factor_tears(w))
+    full_jacobian(m, t); /* (its g_w factored is the freshest for the next Newton solves) */
+    if (!(w->factored = factor_tears(w)))
         return 1;
     for (size_t k = 0; k < ns; k++) {
         for (size_t i = 0; i < nw; i++) /* g_w^-1 g_x, column k */
@@ -300,9 +329,23 @@ static int torn_root(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
     return 0;
 }
 
+/* Keep (0) or restore (1) the last solution and the factored g_w. */
+static void keep(torn_t *w, int restore)
+{
+    size_t n = (size_t)w->n, lu = (size_t)w->nw * w->nw, pivots = sizeof(sunindextype) * (size_t)w->nw;
+    double *from = restore ? w->saved : w->y, *to = restore ? w->y : w->saved;
+    memcpy(to, from, sizeof(double) * n);
+    memcpy(restore ? w->lu : w->saved + n, restore ? w->saved + n : w->lu, sizeof(double) * lu);
+    memcpy(restore ? w->pivots : w->saved_pivots, restore ? w->saved_pivots : w->pivots, pivots);
+    if (restore)
+        w->factored = w->saved_factored;
+    else
+        w->saved_factored = w->factored;
+}
+
 /* The whole solver vector at (t, x) into out: x itself for an ODE; for a torn DAE x and its torn
- * unknowns, solved from the last solution, which is kept for the integration (its evaluations do
- * not depend on the output times). */
+ * unknowns, solved from the last solution, which is kept for the integration with its g_w (so its
+ * evaluations do not depend on the output times). */
 static void whole_vector(model_t *m, double t, N_Vector x, double *out)
 {
     torn_t *w = m->torn;
@@ -310,10 +353,10 @@ static void whole_vector(model_t *m, double t, N_Vector x, double *out)
         memcpy(out, N_VGetArrayPointer(x), sizeof(double) * (size_t)m->n);
         return;
     }
-    memcpy(w->saved, w->y, sizeof(double) * (size_t)w->n);
+    keep(w, 0);
     solve_tears(m, t, N_VGetArrayPointer(x));
     memcpy(out, w->y, sizeof(double) * (size_t)w->n);
-    memcpy(w->y, w->saved, sizeof(double) * (size_t)w->n);
+    keep(w, 1);
 }
 
 /* ---- one segment ---- */
@@ -366,19 +409,19 @@ static int output_loop(void *mem, model_t *m, N_Vector x, int n_full, int n_out,
 /* Integrate from t0 over the output times t_out[0..n_out) (all > t0, the last
  * one t_end) until t_end or the first root.  y has n entries, the first n_states
  * of them states; with n_states < n the model is a torn DAE (its library's
- * residual instead of rhs; newton_iterations and newton_tolerance those of
- * bondsim/solve/torn.py) and CVODE integrates its states alone, with a dense
- * Jacobian.  Outputs reached before a root go to t_res/y_res (n_res of them,
+ * residual instead of rhs; newton: the iteration limit, tolerance and
+ * contraction of bondsim/solve/torn.py) and CVODE integrates its states alone,
+ * with a dense Jacobian.  Outputs reached before a root go to t_res/y_res (n_res of them,
  * whole vectors).  Returns 0 at t_end, 2 at a root (t_root, y_root,
  * roots_found[k] = +1/-1 for the indicators that crossed), or the negative
  * CVODE flag (t_root, y_root: where CVODE stopped).  atol: n_states entries.
  * stats: right-hand sides, steps, Jacobians, error-test failures, nonlinear
- * convergence failures. */
+ * convergence failures, and a torn DAE's residuals and full Jacobians in Newton's method. */
 int bondsim_cvode_segment(int n, int n_states, void *rhs, void *residual, void *jac, void *ind, int n_roots,
                           const int *directions, const double *p, const double *z, double t0, const double *y0,
                           int n_out, const double *t_out, double rtol, const double *atol, double max_step,
                           long max_steps, int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
-                          int newton_iterations, double newton_tolerance, double *t_res, double *y_res, int *n_res,
+                          const double *newton, double *t_res, double *y_res, int *n_res,
                           double *t_root, double *y_root, int *roots_found, long *stats)
 {
     SUNContext ctx = NULL;
@@ -393,7 +436,7 @@ int bondsim_cvode_segment(int n, int n_states, void *rhs, void *residual, void *
 
     *n_res = 0;
     m.jbuf = malloc(sizeof(double) * (size_t)(nnz > 0 ? nnz : 1));
-    m.torn = torn ? torn_new(n, n_states, residual, newton_iterations, newton_tolerance, y0) : NULL;
+    m.torn = torn ? torn_new(n, n_states, residual, newton, y0) : NULL;
     if (!dirs || !m.jbuf || (torn && !m.torn) || SUNContext_Create(0, &ctx) != 0)
         goto done;
     memcpy(dirs, directions, sizeof(int) * (size_t)(n_roots > 0 ? n_roots : 0));
@@ -419,6 +462,8 @@ int bondsim_cvode_segment(int n, int n_states, void *rhs, void *residual, void *
     CVodeGetNumJacEvals(mem, &stats[2]);
     CVodeGetNumErrTestFails(mem, &stats[3]);
     CVodeGetNumNonlinSolvConvFails(mem, &stats[4]);
+    if (m.torn)
+        memcpy(stats + 5, m.torn->evaluations, sizeof(long) * 2);
 done:
     if (mem)
         CVodeFree(&mem);

@@ -31,15 +31,15 @@ import numpy as np
 from ..codegen.build import compiler, load_library
 from ..codegen.build import ffi as ffi_
 from .segment import Segment, SegmentFailed, SegmentTask
-from .torn import NEWTON_ITERATIONS, NEWTON_TOLERANCE
+from .torn import NEWTON_CONTRACTION, NEWTON_ITERATIONS, NEWTON_TOLERANCE
 
 _DRIVER_CDEF = """
 int bondsim_cvode_segment(int n, int n_states, void *rhs, void *residual, void *jac, void *ind, int n_roots,
                           const int *directions, const double *p, const double *z, double t0, const double *y0,
                           int n_out, const double *t_out, double rtol, const double *atol, double max_step,
                           long max_steps, int max_order, int nnz, const int *colptr, const int *rowind, int sparse,
-                          int newton_iterations, double newton_tolerance, double *t_res, double *y_res, int *n_res,
-                          double *t_root, double *y_root, int *roots_found, long *stats);
+                          const double *newton, double *t_res, double *y_res, int *n_res, double *t_root,
+                          double *y_root, int *roots_found, long *stats);
 void bondsim_values_rows(void *values, int n_rows, const double *t, const double *y, int n, const double *p,
                          const double *z, int z_stride, double *out, int width);
 """
@@ -64,6 +64,8 @@ _FAILURES = {
     -8: "the right-hand side failed",
     -10: "repeated recoverable right-hand side errors (non-finite values)",
 }
+#: the driver's first five statistics (then a torn DAE's Newton residuals and Jacobians)
+_CVODE_STATS = ("nfev", "nsteps", "njev", "netfails", "nncfails")
 _driver = None  # (ffi, lib) once built, False if it cannot be
 _build_lock = threading.Lock()  # one build, even when the first simulations start in several threads
 
@@ -140,6 +142,12 @@ def _build_driver():
     return _driver
 
 
+def runs_in_c(model) -> bool:
+    """Whether the CVODE segments of a compiled model run in C: it has a native library and the
+    driver is available."""
+    return getattr(model.code, "native", None) is not None and cvode_driver() is not None
+
+
 # compiled library -> its function pointers and Jacobian pattern as C arguments (forgotten with the library)
 _static_args: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -184,6 +192,16 @@ def values_rows(native, t: np.ndarray, y: np.ndarray, p: np.ndarray, z: np.ndarr
     return True
 
 
+_newton_args: list = []  # [the C array of torn.py's Newton constants], made once
+
+
+def _newton(ffi):
+    """torn.py's Newton iteration limit, tolerance and contraction as the driver's ``const double *``."""
+    if not _newton_args:
+        _newton_args.append(ffi.new("double[3]", [NEWTON_ITERATIONS, NEWTON_TOLERANCE, NEWTON_CONTRACTION]))
+    return _newton_args[0]
+
+
 _direction_args: dict[tuple[int, ...], tuple] = {}  # watched directions -> (C array, its int pointer)
 
 
@@ -211,7 +229,7 @@ def segment(task: SegmentTask) -> Segment | None:
     rhs, residual = (ffi.NULL, first) if ns < n else (first, ffi.NULL)
     t_res, y_res, y_root = np.empty(m), np.empty((m, n)), np.empty(n)
     roots, n_res = ffi.new("int[]", max(nr, 1)), ffi.new("int *")  # (zeroed)
-    t_root, stats = ffi.new("double *"), ffi.new("long[5]")
+    t_root, stats = ffi.new("double *"), ffi.new("long[7]")
     opt = task.options
     rtol, atol = opt.tolerance_vector(ns)
     flag = drv.bondsim_cvode_segment(
@@ -238,8 +256,7 @@ def segment(task: SegmentTask) -> Segment | None:
         colptr,
         rowind,
         int(opt.sparse),
-        NEWTON_ITERATIONS,
-        NEWTON_TOLERANCE,
+        _newton(ffi),
         fb(D, t_res),
         fb(D, y_res),
         n_res,
@@ -257,7 +274,9 @@ def _segment(
 ) -> Segment | None:
     """The driver's answer as a Segment: ``k`` outputs reached, the root (or where CVODE failed:
     SegmentFailed); None for a flag that refuses the input."""
-    counts = dict(zip(("nfev", "nsteps", "njev", "netfails", "nncfails"), list(stats), strict=True))
+    counts = dict(zip(_CVODE_STATS, list(stats), strict=False))
+    if stats[5]:  # a torn DAE's Newton solves
+        counts.update(newton_residuals=stats[5], newton_jacobians=stats[6])
     counts["c_segments"] = 1
     if flag in _FAILURES:  # the integration itself failed: no point in repeating it elsewhere
         message = f"CVODE failed at t = {t_root:.9g} s: {_FAILURES[flag]} (flag {flag})"

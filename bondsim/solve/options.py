@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, did_you_mean
+from . import native_cvode
 from .segment import SolverOptions
 
 SOLVERS = ("auto", "cvode", "ida", "scipy-radau", "scipy-bdf", "scipy-lsoda")
@@ -223,8 +224,8 @@ def validate(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
         quadratures=() if _flag(kwargs, "quadrature_error_control") else quadrature_positions(model),
         nominals=nominal_positions(model),
     )
-    if solver == "auto":
-        solver = "ida" if model.layout.tears else "cvode"
+    if solver == "auto":  # (a torn DAE runs in C CVODE where it can: 1.2-5x faster than IDA, which calls Python)
+        solver = "cvode" if not model.layout.tears or native_cvode.runs_in_c(model) else "ida"
     return RunOptions(
         solver,
         t_start,

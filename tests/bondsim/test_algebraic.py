@@ -13,6 +13,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 import bondsim as bs
+from bondsim.solve.native_cvode import runs_in_c
 from bondsim.structure import TornBlock
 
 sys.path.append(str(Path(__file__).resolve().parents[1]))  # tests/bondsim must not shadow bondsim
@@ -23,20 +24,23 @@ def _x_ref(tt, w=3.0):
     return brentq(lambda x: x + np.exp(x) - 2 - np.sin(w * tt), -10, 10, xtol=1e-15, rtol=1e-15)
 
 
-def test_implicit_equation_is_torn_and_solved_by_ida():
+def test_implicit_equation_is_torn_and_solved_by_cvode_in_c_and_by_ida():
     sys = bs.System("imp")
     sys.add(Implicit("c"))
     model = sys.compile()
     torn = [item for item in model.reduced.sequence if isinstance(item, TornBlock)]
     assert len(torn) == 1 and [s.name for s in torn[0].tears] == ["c.x"]
     assert model.states == ["c.q"]
-    res = model.simulate(2.0, rtol=1e-10, atol=1e-12)
-    assert res.info["solver"] == "ida"
-    ref = np.array([_x_ref(tt) for tt in res.t])
-    assert np.max(np.abs(res["c.x"] - ref)) <= 1e-8
-    # the state integrates the torn unknown
-    q_ref = quad(_x_ref, 0.0, 2.0, epsabs=1e-13, epsrel=1e-13)[0]
-    assert abs(res["c.q"][-1] - q_ref) <= 1e-8
+    # the default: CVODE in C around the torn unknowns where the driver is there, else IDA; IDA by choice
+    default = "cvode" if runs_in_c(model) else "ida"
+    for solver in ("auto", "ida"):
+        res = model.simulate(2.0, rtol=1e-10, atol=1e-12, solver=solver)
+        assert res.info["solver"] == (default if solver == "auto" else solver)
+        ref = np.array([_x_ref(tt) for tt in res.t])
+        assert np.max(np.abs(res["c.x"] - ref)) <= 1e-8
+        # the state integrates the torn unknown
+        q_ref = quad(_x_ref, 0.0, 2.0, epsabs=1e-13, epsrel=1e-13)[0]
+        assert abs(res["c.q"][-1] - q_ref) <= 1e-8
     # every solver solves every model kind (issue 10): the ODE backends see the DAE in its state
     for solver in ("cvode", "scipy-radau"):
         other = model.simulate(2.0, rtol=1e-10, atol=1e-12, solver=solver)
@@ -71,7 +75,7 @@ def test_nonlinear_loop_between_components():
     node_v = "der(cubic.flange_b.s)" if "der(cubic.flange_b.s)" in model.algebraics else "der(lin.flange_a.s)"
     init = {n: 0.0 for n in model.states if n not in ("body.v",)}
     res = model.simulate(1.0, initial=init, rtol=1e-10, atol=1e-12)
-    assert res.info["solver"] == "ida"
+    assert res.info["solver"] == ("cvode" if runs_in_c(model) else "ida")  # (a torn DAE: C CVODE where it can)
     vn = res[node_v]
     ref = np.array([brentq(lambda x, vm=vm: d * (vm - x) - c * x**3, -10, 10, xtol=1e-15) for vm in res["body.v"]])
     assert np.max(np.abs(vn - ref)) <= 1e-8
