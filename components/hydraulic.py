@@ -106,10 +106,11 @@ ATMOSPHERE = 101325.0
 #: excesses make too strict (a friction strut's rest strays 8e-8 m from the friction-free one); and the docs'
 #: printed numbers move.  benchmarks/oil_state.py measures both.
 OIL_STATE = "pressure"
-#: how a GasChamber's oil fill is tracked unless its constructor says otherwise: still "pressure" (the liquid
-#: volume explicit): with "mass" the fill's volume follows from its density at the gas's pressure, one implicit
-#: pressure per chamber, and the strut becomes a torn DAE that IDA integrates through Python (2-12 times slower).
-LIQUID_STATE = "pressure"
+#: how a GasChamber's oil fill is tracked unless its constructor says otherwise: "mass" (the fill's mass a state,
+#: conserved by construction; its volume follows from its density at the gas's pressure, one implicit pressure per
+#: chamber, so the strut is a torn DAE, which CVODE integrates in C with the pressure solved inside) or "pressure"
+#: (the liquid volume a state, an ODE).
+LIQUID_STATE = "mass"
 OIL_STATES = ("pressure", "mass")
 
 

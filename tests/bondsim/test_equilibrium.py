@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bondsim.components import Damper, Fixed, Force, Mass, Spring
+from bondsim.components import Damper, Fixed, Force, Mass, Spring, hydraulic
 
 import bondsim as bs
 
@@ -177,7 +177,9 @@ def test_two_stage_strut_with_friction_at_200kN_rests_off_its_piston_seat_at_the
     load, area, travel = 200e3, 0.0100, 0.20  # [N], pneumatic area and piston travel [m^2, m]
     build = _static_strut if rig == "ode" else _tyred_strut
     model, strut = build(load)
-    assert bool(model.layout.tears) == (rig == "dae")
+    # the strut's own torn unknown: the primary chamber's pressure where its oil fill is tracked by mass
+    own = ["strut.primary.p"] if hydraulic.LIQUID_STATE == "mass" else []
+    assert sorted(s.name for s in model.layout.tears) == sorted(own + (["tyre.f"] if rig == "dae" else []))
     res = model.simulate(0.5, equilibrium=True)
     p1, p2 = res["strut.primary.p"][0], res["strut.secondary.p"][0]
     assert p1 * area == pytest.approx(load, rel=1e-9)  # p·A = load

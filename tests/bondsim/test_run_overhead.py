@@ -233,13 +233,28 @@ def test_the_sides_from_an_array_equal_the_sides_by_name_and_the_gas_law(strut_d
     assert by_name[2 * k + 1] == model.parameter_values()["strut.primary.p0"]
 
 
-def test_a_start_the_initial_equations_leave_unchanged_skips_the_last_modes_pass(strut_drop, monkeypatch):
-    """Where the initial equations move no state (every state given at a consistent start), the
-    modes are not computed a third time, and the run is the solved run bit for bit; the gas masses
-    given hold the ideal gas law at p0 and T0."""
+@pytest.fixture(scope="module")
+def ode_strut_drop():
+    """The naval strut's drop model (ideal gas) as an ODE, with the gas chamber's oil fill tracked by (p, T)
+    (hydraulic.LIQUID_STATE; by mass its pressure is a torn unknown), and its touchdown velocities."""
+    from bondsim.components import hydraulic
+    from bondsim.models import drop_test, load_strut
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(hydraulic, "LIQUID_STATE", "pressure")
+        res = drop_test(load_strut("naval_two_stage", eos="ideal"), duration=2e-3, output=5)
+    assert not res.model.layout.tears
+    touchdown = {name: float(res[name][0]) for name in res.model.states if name.endswith(".v")}
+    return res.model, touchdown
+
+
+def test_a_start_the_initial_equations_leave_unchanged_skips_the_last_modes_pass(ode_strut_drop, monkeypatch):
+    """Where the initial equations move no state (every state given at a consistent start) and the model
+    has no torn unknown, the modes are not computed a third time, and the run is the solved run bit for
+    bit; the gas masses given hold the ideal gas law at p0 and T0."""
     from bondsim.solve import run as solve_run
 
-    model, touchdown = strut_drop
+    model, touchdown = ode_strut_drop
     monkeypatch.setattr(solve_run, "MAX_STARTS", 0)
     solved = model.simulate(2e-3, initial=touchdown, output=5)
     given = {name: float(solved[name][0]) for name in model.states}
