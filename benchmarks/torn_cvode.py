@@ -5,8 +5,8 @@ switched off), against the same drop with the fill tracked by (p, T) (an ODE, CV
 
 Prints per strut and EOS the simulate time (compile excluded; best of REPEAT, the solvers interleaved so they see
 the same machine load), the ratios to C-torn, the Newton residuals and Jacobians per right-hand side, and the
-largest relative drift of the primary chamber's oil-fill mass (by mass: zero by construction; by (p, T): the
-integration tolerance's).
+largest relative drift of the strut's total oil mass (the fill by mass adds nothing to it; by (p, T) its share
+drifts with the integration tolerance; the other oil volumes follow hydraulic.OIL_STATE).
 
 Run: python benchmarks/torn_cvode.py [--struts seed_two_stage,naval_two_stage] [--eos ideal,pr,span]
 (BONDSIM_CACHE is honoured; default: a fresh cache)
@@ -30,6 +30,7 @@ from bondsim.compiled import CompiledModel  # noqa: E402
 from bondsim.solve import native_cvode  # noqa: E402
 
 REPEAT = 5
+OIL_MASSES = ("lower.m", "support_oil.m", "recoil.m", "primary.m_liquid")  # those the strut has
 #: label -> (LIQUID_STATE, solver, C driver on)
 PATHS = {
     "C-torn": ("mass", "cvode", True),
@@ -70,10 +71,11 @@ def run(model: CompiledModel, t_end: float, kwargs: dict, solver: str, in_c: boo
         native_cvode.cvode_driver = driver
 
 
-def fill_drift(res) -> float:
-    """Largest relative change of the primary chamber's oil-fill mass."""
-    m = res["strut.primary.m_liquid"]
-    return float(np.max(np.abs(m / m[0] - 1)))
+def oil_drift(res) -> float:
+    """Largest relative change of the oil mass summed over the strut's oil volumes (the fill by mass
+    conserves its share by construction; the other volumes follow hydraulic.OIL_STATE)."""
+    total = sum(res[f"strut.{name}"] for name in OIL_MASSES if f"strut.{name}" in res)
+    return float(np.max(np.abs(total / total[0] - 1)))
 
 
 def main() -> None:
@@ -100,7 +102,7 @@ def main() -> None:
                 force = res["strut.flange_b.f"].max()
                 print(
                     f"    {label:10s} {best[label] * 1e3:8.1f} ms  x{best[label] / best['C-torn']:5.2f} of C-torn"
-                    f"  fill mass drift {fill_drift(res):8.1e}  max force {force / 1e3:9.3f} kN{newton}"
+                    f"  oil mass drift {oil_drift(res):8.1e}  max force {force / 1e3:9.3f} kN{newton}"
                 )
 
 

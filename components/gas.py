@@ -35,12 +35,13 @@ class GasChamber(Component):
     temperature T_liquid, eq. 15), tracked as ``liquid_state`` says (default: hydraulic.LIQUID_STATE):
 
     * ``"pressure"``: states V_liquid and T_liquid; m_liquid = ρ(p, T_liquid)·V_liquid is
-      reported and conserved to the integration tolerance.
+      reported and conserved to the integration tolerance (an ODE).
     * ``"mass"``: states m_liquid and T_liquid; the liquid port's mass flow fills it,
       dm_liquid/dt = ṁ_liquid, so the oil is conserved by construction, and its volume follows
       from the oil law, V_liquid = m_liquid/ρ(p, T_liquid).  Gas and oil share the pressure:
       p = p_EOS(T, V/m) with V = V_walls − m_liquid/ρ(p, T_liquid) is one implicit equation in p,
-      a Newton block (the model becomes a DAE, which IDA integrates).
+      a Newton block (the model becomes a torn DAE; CVODE integrates it in C, solving p inside every
+      evaluation, see docs/solvers.md "Torn DAEs in C").  The default.
 
     Their volume rates split by their stiffnesses: with K_s the gas's adiabatic modulus
     −v·((∂p/∂v)_T − T·(∂p/∂T)_v²/c_v) and β_s the oil's,
