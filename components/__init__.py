@@ -6,7 +6,7 @@ from .gas import GasChamber, PolytropicGasChamber
 from .hydraulic import MeteringPin, OilChamber, Orifice
 from .interfaces import PartialCompliant, PartialTwoFlanges
 from .mechanical import Damper, Fixed, Mass, RigidLink, Spring
-from .sources import Force, Position
+from .sources import Force, Position, Velocity
 from .thermal import FixedTemperature, HeatCapacitor, HeatTransfer
 
 __all__ = [
@@ -27,6 +27,7 @@ __all__ = [
     "Spring",
     "Force",
     "Position",
+    "Velocity",
     "FixedTemperature",
     "HeatCapacitor",
     "HeatTransfer",

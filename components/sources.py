@@ -1,4 +1,4 @@
-"""Prescribed force and position sources (rig actuators, inputs).
+"""Prescribed force, position and velocity sources (rig actuators, inputs).
 
 The value may be a number, a sympy expression of ``bondsim.t``, a Python
 callable of time, or a measured ``(times, values)`` table (cubic spline whose
@@ -7,10 +7,12 @@ derivatives index reduction can use).
 
 from __future__ import annotations
 
+import numpy as np
 import sympy
 
-from bondsim import Component, Equation, Translational
+from bondsim import Component, Equation, ParameterError, Translational, der
 from bondsim.signals import as_signal
+from bondsim.symbols import t
 
 
 def prescribed(comp: Component, value: object, pname: str, unit: str, description: str) -> sympy.Expr:
@@ -97,5 +99,71 @@ class Position(Component):
         return [
             value_equation(self.s_ref, self.s_value, "prescribed position"),
             Equation(self.flange.s, self.s_ref, "the flange follows the prescribed position"),
+            Equation(self.flange.f, -self.F, "force of the source on the flange"),
+        ]
+
+
+class Velocity(Component):
+    """Velocity source: the flange moves at v(t) from ``s_start``; its position is a state.
+
+    der(s) = v_ref(t).  Unlike a Position source, whose position is an algebraic input that
+    index reduction differentiates, the flange's position here is integrated by the solver: a
+    volume swept by the flange is then an affine function of the states, so a mass tracked as
+    V_ref·q + ρ_ref·V(s) is conserved to round-off.  :meth:`tracking` builds one that follows
+    a stroke history s(t) (its exact derivative and its start value).
+
+    ``v`` is a number (then the tunable parameter ``v_value``), a sympy expression of
+    ``bondsim.t``, a callable of time or a ``(times, values)`` table, in m/s.
+
+    Parameters
+    ----------
+    v_value [m/s]: constant prescribed velocity (when v is a number)
+
+    States
+    ------
+    s [m]: position of the driven flange (start value ``s_start``)
+
+    Variables
+    ---------
+    v_ref [m/s]: prescribed velocity
+    F [N]: force the source exerts on the flange
+
+    Ports
+    -----
+    flange (Translational): the driven flange (flange.s = s, der(s) = v_ref)
+    """
+
+    bond_graph = ("Sf", "node")  # a flow source, like a Position (bondsim.bondgraph)
+
+    def __init__(self, name: str, v: object = 0.0, s_start: float = 0.0):
+        super().__init__(name)
+        self.flange = self.port("flange", Translational)
+        self.s = self.variable("s", "m", "position of the driven flange", start=float(s_start), state_priority=2)
+        self.v_ref = self.variable("v_ref", "m/s", "prescribed velocity")
+        self.F = self.variable("F", "N", "force the source exerts on the flange")
+        self.v_value = prescribed(self, v, "v_value", "m/s", "constant prescribed velocity")
+
+    @classmethod
+    def tracking(cls, name: str, s: object) -> Velocity:
+        """A velocity source whose position follows the stroke history ``s`` [m]: v = ds/dt exactly
+        (sympy.diff of an expression of ``bondsim.t``; a table's spline derivative) and s_start = s(0).
+        A number holds that position.  A bare callable has no exact derivative: use Position."""
+        if isinstance(s, (int, float)) and not isinstance(s, bool):
+            return cls(name, v=0.0, s_start=float(s))
+        if callable(s) and not isinstance(s, sympy.Expr):
+            raise ParameterError(
+                f"{name}: a Python callable stroke history has no exact derivative: drive it with Position"
+            )
+        history = as_signal(s, "m", f"{name}_s")
+        start = sympy.lambdify(t, history, modules="numpy")(0.0)
+        if not np.isfinite(start):
+            raise ParameterError(f"{name}: the stroke history's start value s(0) = {start} is not finite")
+        return cls(name, v=sympy.diff(history, t), s_start=float(start))
+
+    def equations(self) -> list:
+        return [
+            value_equation(self.v_ref, self.v_value, "prescribed velocity"),
+            Equation(der(self.s), self.v_ref, "the position integrates the prescribed velocity"),
+            Equation(self.flange.s, self.s, "the flange is at the source's position"),
             Equation(self.flange.f, -self.F, "force of the source on the flange"),
         ]

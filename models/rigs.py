@@ -14,7 +14,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import sympy
-from bondsim.components import Fixed, Force, Mass, Position, Tyre
+from bondsim.components import Fixed, Force, Mass, Position, Tyre, Velocity
 
 import bondsim as bs
 from bondsim import Component, ParameterError
@@ -144,10 +144,37 @@ def loading_curve(stroke, force, resolution=1e-9):
     return stroke[keep], force[keep]
 
 
+def stroke_drive(name: str, stroke: object) -> Component:
+    """The quasi-static rig's actuator for a stroke history: a Velocity source tracking it (the stroke is
+    a state, integrating the history's exact derivative from its start value, so every volume the strut's
+    walls sweep is affine in the states and the oil mass, V_ref·q + ρ_ref·V, is conserved to round-off),
+    or for a bare Python callable, which has no exact derivative, a Position source (index reduction
+    differentiates it numerically; the oil mass then holds only to the solver's tolerance)."""
+    if callable(stroke) and not isinstance(stroke, sympy.Expr):
+        return Position(name, s=stroke)
+    return Velocity.tracking(name, stroke)
+
+
+#: BDF order of the quasi-static rig: the A-stable (indeed L-stable) orders 1-2 (see quasi_static_test)
+QUASI_STATIC_MAX_ORDER = 2
+#: steps per output interval: the floating piston's ringing after lift-off is resolved for ~20 s (~1e5 steps)
+QUASI_STATIC_MAX_STEPS = 1_000_000
+
+
 def quasi_static_test(
-    strut, stroke=None, duration=6000.0, output=400, rtol=1e-6, atol=1e-9, max_events=200000, compiler=None
+    strut,
+    stroke=None,
+    duration=6000.0,
+    output=400,
+    rtol=1e-6,
+    atol=1e-9,
+    max_events=200000,
+    compiler=None,
+    max_order=QUASI_STATIC_MAX_ORDER,
 ):
-    """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s).
+    """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s), driven by a
+    Velocity source whose position is a state (see stroke_drive: the oil mass is then conserved to
+    round-off; a bare callable history is driven by a Position source instead).
 
     Slow enough means the gas stays near wall temperature, i.e. the duration is
     long against the thermal time constants m·c_v/G of the chambers — with the
@@ -165,19 +192,36 @@ def quasi_static_test(
     callable, or a (times, strokes) table.
     ``compiler``: every rig takes it: a callable System -> CompiledModel used instead of
     ``system.compile()`` (bondsim.sweep passes one that reuses a model compiled for the same structure).
+
+    ``max_order`` (BDF order limit, default 2): after the floating piston lifts off its seat it is a mass
+    between two gas springs, a mode at 260-300 Hz (naval strut) whose damping (the gases' heat exchange)
+    is light: eigenvalues about −0.3 ± 1700i 1/s.  The lift-off excites it (the equilibrium velocity of
+    the piston jumps from 3e-7 to 6e-5 m/s); physically the ringing decays below 1e-8 m/s within ~20 s
+    (measured at rtol 1e-8).  BDF orders 3-5 are stable only in a sector about the negative real axis
+    (A(α) with α = 86°, 73°, 52°), so for such eigenvalues the step stays bound by stability to about 1/24
+    of the period for the rest of the ramp whatever the tolerance (13 million steps with all friction off,
+    at rtol 1e-6 and 1e-8 alike, and the ringing held at the tolerance's level by the solver itself).
+    Orders 1-2 are A-stable: the step grows once the ringing has decayed (124 000 steps in all).
     """
     system = bs.System("quasi_static", energy=True)
     mount(system, strut)
     ground = system.add(Fixed("ground"))
     if stroke is None or isinstance(stroke, (int, float)):  # a target: the default smooth ramp
         stroke = ramp_stroke(0.44 if stroke is None else stroke, duration)
-    value = stroke
-    drive = system.add(Position("drive", s=value))
+    drive = system.add(stroke_drive("drive", stroke))
     system.connect(ground.flange, strut.flange_a)
     system.connect(drive.flange, strut.flange_b)
     model = system.compile() if compiler is None else compiler(system)
     # (the seals' initial-mode rule starts them slipping: a kinematically driven strut cannot stick)
-    res = model.simulate(duration, output=output, rtol=rtol, atol=atol, max_events=max_events)
+    res = model.simulate(
+        duration,
+        output=output,
+        rtol=rtol,
+        atol=atol,
+        max_events=max_events,
+        max_order=max_order,
+        max_num_steps=QUASI_STATIC_MAX_STEPS,
+    )
     res = _channels(res, strut)
     res.add_channel("force", res["drive.F"], "N")
     res.model = model
