@@ -144,15 +144,20 @@ def loading_curve(stroke, force, resolution=1e-9):
     return stroke[keep], force[keep]
 
 
-def stroke_drive(name: str, stroke: object) -> Component:
+#: the stroke's correction time towards the history, as a fraction of the run's duration (Velocity.tracking)
+TRACKING_FRACTION = 1e-3
+
+
+def stroke_drive(name: str, stroke: object, duration: float) -> Component:
     """The quasi-static rig's actuator for a stroke history: a Velocity source tracking it (the stroke is
-    a state, integrating the history's exact derivative from its start value, so every volume the strut's
-    walls sweep is affine in the states and the oil mass, V_ref·q + ρ_ref·V, is conserved to round-off),
-    or for a bare Python callable, which has no exact derivative, a Position source (index reduction
-    differentiates it numerically; the oil mass then holds only to the solver's tolerance)."""
+    a state, integrating the history's exact derivative from its start value with a correction towards it
+    over TRACKING_FRACTION of the ``duration`` [s], so every volume the strut's walls sweep is affine in the
+    states and the oil mass, V_ref·q + ρ_ref·V, is conserved to round-off), or for a bare Python callable,
+    which has no exact derivative, a Position source (index reduction differentiates it numerically; the
+    oil mass then holds only to the solver's tolerance)."""
     if callable(stroke) and not isinstance(stroke, sympy.Expr):
         return Position(name, s=stroke)
-    return Velocity.tracking(name, stroke)
+    return Velocity.tracking(name, stroke, tracking_time=TRACKING_FRACTION * duration)
 
 
 #: BDF order of the quasi-static rig: the A-stable (indeed L-stable) orders 1-2 (see quasi_static_test)
@@ -208,7 +213,7 @@ def quasi_static_test(
     ground = system.add(Fixed("ground"))
     if stroke is None or isinstance(stroke, (int, float)):  # a target: the default smooth ramp
         stroke = ramp_stroke(0.44 if stroke is None else stroke, duration)
-    drive = system.add(stroke_drive("drive", stroke))
+    drive = system.add(stroke_drive("drive", stroke, duration))
     system.connect(ground.flange, strut.flange_a)
     system.connect(drive.flange, strut.flange_b)
     model = system.compile() if compiler is None else compiler(system)

@@ -41,6 +41,7 @@ CONFIGURATIONS = {
     "KarnoppFriction": [dict(free_range=(0.0, 0.1))],
     "Force": [dict(F=100.0 * bs.t)],
     "Position": [dict(s=0.01 * bs.t)],
+    "Velocity": [dict(v=0.01, s_ref=0.01 * bs.t)],
     "OilChamber": [dict(area=1e-3), dict(area=1e-3, state="pressure")],
     "Orifice": [dict(pin=MeteringPin.linear(1e-4, 1e-5, 0.4), oil=HydraulicOil(), recoil_area=1e-5)],
 }

@@ -40,18 +40,29 @@ def test_naval_fast_ramp_with_air_runs_to_its_end_after_a_dynamic_run():
     """The 60 s quasi-static ramp with 0.1 % free air (once stopped by CVODE at t = 31 s), on a strut object
     that served a dynamic run before.  In the dynamic run the walls' positions are states, so each volume's
     mass V_ref·q + ρ_ref·V(s) is an affine function of the states and the total is conserved like the drop's.
-    In the ramp the stroke is prescribed: each chamber's excess q then integrates the known volume rate
-    −ρ_ref·dV/dt as a source, to the solver's tolerance, and so does the total oil mass (measured 4.7e-5 at
-    rtol 1e-6, 1.1e-6 at rtol 1e-8: it scales with the tolerance; the (p, T) states drift 5.9e-5 here)."""
+    The quasi-static rig drives the stroke by a Velocity source whose position is a state, so the same holds
+    there (with a Position source, s(t) algebraic, each excess q integrated −ρ_ref·dV/dt as a source: the
+    total drifted 4.7e-5 at rtol 1e-6, 1.1e-6 at rtol 1e-8; the (p, T) states drift 5.9e-5 here).  The
+    stroke is integrated too: it reaches 0.44 m to the solver's tolerance."""
     from bondsim.models import dynamic_test
 
     strut = load_strut("naval_two_stage", overrides={"oil.air_fraction": 1e-3})
     assert oil_mass_drift(dynamic_test(strut)) <= 1e-9
     res = quasi_static_test(strut, duration=60.0)
     assert res.t[-1] == pytest.approx(60.0)
-    assert res["stroke"][-1] == pytest.approx(0.44, rel=1e-9)
-    assert oil_mass_drift(res) <= 1e-4
+    assert res["stroke"][-1] == pytest.approx(0.44, rel=1e-6)
+    assert oil_mass_drift(res) <= 1e-9
     assert np.max(res["force"]) > 3e5  # N: the fast ramp compresses the hot gas hard
+
+
+@pytest.mark.parametrize("name", ["seed_two_stage", "naval_two_stage"])
+def test_default_quasi_static_ramp_conserves_the_oil_mass(name):
+    """The default 6000 s ramp to 0.44 m (rtol 1e-6): the oil mass is kept to round-off (with the stroke
+    prescribed as a Position it drifted 6.2e-7 on the seed strut and 1.6e-5 on the naval strut)."""
+    res = quasi_static_test(load_strut(name, eos="pr"))
+    assert res["stroke"][-1] == pytest.approx(0.44, rel=1e-6)
+    assert oil_mass_drift(res) <= 1e-9
+    assert np.max(res["force"]) > 2e5  # N: the oil was pushed through the orifice into the compressed gas
 
 
 def test_naval_drop_with_stiff_oil_by_mass_holds_its_peak_force_at_the_default_tolerance():

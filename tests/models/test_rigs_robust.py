@@ -1,6 +1,7 @@
 """Every rig with stiff oil (bulk modulus 1e12 Pa) and every rig with all friction set to zero,
 each checked against an independent number: the isothermal equilibrium force (quasi-static),
-the applied force's impulse (dynamic) and the energy balance (drop).  Shortened runs."""
+the applied force's impulse (dynamic) and the energy balance (drop).  Shortened runs, and the full default
+quasi-static ramp with all friction zero."""
 
 from __future__ import annotations
 
@@ -36,6 +37,38 @@ def test_quasi_static(case):
     x, F = loading_curve(res["stroke"], res["force"])
     expected = isothermal_force(strut.params, "pr", 0.25, 0.0, ramp_speed(0.25, 0.30, 300.0))
     assert np.interp(0.25, x, F) == pytest.approx(expected, rel=1.5e-3)
+
+
+#: each strut's friction parts (the seed's orifice support seal F_mu3 is its "support")
+FRICTION_PARTS = {"naval_two_stage": ("seals", "floating_piston"), "seed_two_stage": ("seals", "support")}
+
+
+def frictionless(name: str) -> dict:
+    return {f"friction.{part}.{kind}": 0.0 for part in FRICTION_PARTS[name] for kind in KINDS}
+
+
+@pytest.mark.parametrize("name", FRICTION_PARTS)
+def test_quasi_static_full_ramp_frictionless(name):
+    """The default 6000 s ramp to 0.44 m with all friction zero (once CVODE max_num_steps at t = 4300-5600 s:
+    the frictionless floating piston's 280 Hz mode held BDF3-5's steps by stability, see quasi_static_test).
+    The stroke follows the closed-form ramp to 1e-6 of 0.44 m (measured 3e-8 m); on the naval strut
+    (isothermal walls) the force from 0.25 m to 0.44 m, the floating piston seated and then floating, is
+    the isothermal equilibrium's (measured within 1.1e-4)."""
+    overrides = {**frictionless(name), **(ISOTHERMAL if name == "naval_two_stage" else {})}
+    strut = load_strut(name, eos="pr", overrides=overrides)
+    res = quasi_static_test(strut)
+    assert res.t[-1] == pytest.approx(6000.0)
+    tau = np.minimum(res.t / 6000.0, 1.0)
+    np.testing.assert_allclose(res["stroke"], 0.44 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5), rtol=0, atol=4.4e-7)
+    energy = res.energy()
+    assert energy.loc["drive", "supplied"] > 1e4  # J: the ramp did its work ...
+    assert energy.attrs["relative_closure"] <= 1e-4  # ... and it is all stored or dissipated
+    if name == "naval_two_stage":
+        x, F = loading_curve(res["stroke"], res["force"])
+        assert res["strut.floating_piston.s"][-1] > 0.05  # m: the piston floats
+        for x_check in (0.25, 0.30, 0.35, 0.40, 0.44):
+            expected = isothermal_force(strut.params, "pr", x_check, 0.0, ramp_speed(x_check, 0.44, 6000.0))
+            assert np.interp(x_check, x, F) == pytest.approx(expected, rel=1.5e-3), x_check
 
 
 @pytest.mark.parametrize("case", CASES)
