@@ -144,8 +144,11 @@ def loading_curve(stroke, force, resolution=1e-9):
     return stroke[keep], force[keep]
 
 
-#: the stroke's correction time towards the history, as a fraction of the run's duration (Velocity.tracking)
-TRACKING_FRACTION = 1e-3
+#: the stroke's correction time towards the history, as a fraction of the run's duration (Velocity.tracking):
+#: the stroke follows the history to 2e-8 m in the 6000 s ramp (4e-6 m uncorrected, the integration's error
+#: accumulated); at 1e-3 the correction still let the stroke pass 0.44 m by 7e-9 m and come back at the ramp's
+#: end, which turned the seals' friction round (the seed strut's final force 289.0 kN against 295.0 kN)
+TRACKING_FRACTION = 1e-5
 
 
 def stroke_drive(name: str, stroke: object, duration: float) -> Component:
