@@ -51,7 +51,7 @@ def frictionless(name: str) -> dict:
 def test_quasi_static_full_ramp_frictionless(name):
     """The default 6000 s ramp to 0.44 m with all friction zero (once CVODE max_num_steps at t = 4300-5600 s:
     the frictionless floating piston's 280 Hz mode held BDF3-5's steps by stability, see quasi_static_test).
-    The stroke follows the closed-form ramp to 1e-6 of 0.44 m (measured 2e-8 m); on the naval strut
+    The stroke follows the closed-form ramp to 1e-6 of 0.44 m (measured 3e-8 m); on the naval strut
     (isothermal walls) the force from 0.25 m to 0.44 m, the floating piston seated and then floating, is
     the isothermal equilibrium's (measured within 1.1e-4)."""
     overrides = {**frictionless(name), **(ISOTHERMAL if name == "naval_two_stage" else {})}
