@@ -165,8 +165,18 @@ def stroke_drive(name: str, stroke: object, duration: float) -> Component:
     return Velocity.tracking(name, stroke, tracking_time=TRACKING_FRACTION * duration)
 
 
-#: BDF order of the quasi-static rig: the A-stable (indeed L-stable) orders 1-2 (see quasi_static_test)
+#: BDF order of the quasi-static rig where a separator floats free: the A-stable orders 1-2 (see quasi_static_test)
 QUASI_STATIC_MAX_ORDER = 2
+#: the struts' separator friction components (None when the file's friction is zero)
+SEPARATOR_FRICTIONS = ("piston_friction", "support_friction")
+
+
+def free_separator(strut: Component) -> bool:
+    """True when a secondary stage's separator (floating piston, support) has no friction: off its stops it is
+    then a mass between gas springs, a lightly damped mode (see quasi_static_test)."""
+    return any(hasattr(strut, name) and getattr(strut, name) is None for name in SEPARATOR_FRICTIONS)
+
+
 #: steps per output interval: the floating piston's ringing after lift-off is resolved for ~20 s (~1e5 steps)
 QUASI_STATIC_MAX_STEPS = 1_000_000
 
@@ -180,7 +190,7 @@ def quasi_static_test(
     atol=1e-9,
     max_events=200000,
     compiler=None,
-    max_order=QUASI_STATIC_MAX_ORDER,
+    max_order=None,
 ):
     """Prescribed stroke history (default: smooth ramp to 0.44 m over ``duration`` s), driven by a
     Velocity source whose position is a state (see stroke_drive: the oil mass is then conserved to
@@ -203,7 +213,8 @@ def quasi_static_test(
     ``compiler``: every rig takes it: a callable System -> CompiledModel used instead of
     ``system.compile()`` (bondsim.sweep passes one that reuses a model compiled for the same structure).
 
-    ``max_order`` (BDF order limit, default 2): after the floating piston lifts off its seat it is a mass
+    ``max_order`` (BDF order limit; default 2 where a separator has no friction, else the solver's 5):
+    after a frictionless floating piston lifts off its seat it is a mass
     between two gas springs, a mode at 260-300 Hz (naval strut) whose damping (the gases' heat exchange)
     is light: eigenvalues about −0.3 ± 1700i 1/s.  The lift-off excites it (the equilibrium velocity of
     the piston jumps from 3e-7 to 6e-5 m/s); physically the ringing decays below 1e-8 m/s within ~20 s
@@ -211,8 +222,12 @@ def quasi_static_test(
     (A(α) with α = 86°, 73°, 52°), so for such eigenvalues the step stays bound by stability to about 1/24
     of the period for the rest of the ramp whatever the tolerance (13 million steps with all friction off,
     at rtol 1e-6 and 1e-8 alike, and the ringing held at the tolerance's level by the solver itself).
-    Orders 1-2 are A-stable: the step grows once the ringing has decayed (124 000 steps in all).
+    Orders 1-2 are A-stable: the step grows once the ringing has decayed (124 000 steps in all).  With the
+    separator's friction the piston sticks and slips instead, and the solver keeps its orders (at order 2 the
+    naval ramp-end force at rtol 1e-6 was 1.1e-3 off its rtol-1e-9 value, against 1.7e-4 at order 5).
     """
+    if max_order is None:
+        max_order = QUASI_STATIC_MAX_ORDER if free_separator(strut) else 0  # (0: the solver's default)
     system = bs.System("quasi_static", energy=True)
     mount(system, strut)
     ground = system.add(Fixed("ground"))
