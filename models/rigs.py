@@ -147,8 +147,8 @@ def loading_curve(stroke, force, resolution=1e-9):
 #: the stroke's correction time towards the history, as a fraction of the run's duration (Velocity.tracking).
 #: The correction's velocity is the integration's drift rate over the tracking time's filter: near the ramp's
 #: end, where the drive slows to 1e-7 m/s, ~1e-8 m/s decides whether the seed strut's support seal sticks
-#: again.  Measured on the 6000 s ramp (seed, PR): stroke within 1.4e-8 m and the support's 5 events as with
-#: a Position drive at 1e-4; 4.8e-6 m uncorrected; at 1e-3 / 1e-5 / 1e-6 one, two and four more stick-slips
+#: again.  Measured on the 6000 s ramp (seed, PR): stroke within 2.5e-8 m and the support's 3-5 events (5 with
+#: a Position drive) at 1e-4; 4.8e-6 m uncorrected; at 1e-3 / 1e-5 / 1e-6 one, two and four more stick-slips
 #: at the ramp's end (at 1e-3 the stroke passed 0.44 m and came back: final force 289.0 kN against 295.0 kN)
 TRACKING_FRACTION = 1e-4
 
