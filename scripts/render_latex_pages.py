@@ -24,7 +24,7 @@ from bondsim.latex import export_latex
 
 FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures" / "latex"
 #: document → pages shown in docs/latex.md
-PAGES = {"flat": (1, 12), "reduced": (1, 13)}
+PAGES = {"flat": (1, 13), "reduced": (1, 13)}
 RESOLUTION = 90  # dpi: legible on screen, small in the repository
 
 
