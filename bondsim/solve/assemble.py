@@ -233,7 +233,7 @@ def result(run: Any, track: Track, until: int | None = None, checked: bool = Fal
     if until is not None:
         t_all, columns = t_all[:until], columns[:, :until]
     units = run.model.units
-    info = {"solver": run.options.solver, "params": run.parameter_values(), "stats": dict(run.stats)}
+    info = {"solver": run.solver, "params": run.parameter_values(), "stats": dict(run.stats)}
     events = [e for e in track.events if until is None or len(t_all) and e.time <= t_all[-1]]
     return Result(t_all, SeriesTable(names, columns), events, units, info, symbol_names=run.model.symbol_names)
 

@@ -27,7 +27,9 @@ DEFAULT_POINTS = 501
 class RunOptions:
     """solver: one of SOLVERS (resolved: never "auto"); t_start, t_end [s]; times: the
     output times [s] (> t_start, increasing; t_end is added; read-only); max_events;
-    equilibrium: False, True or a list of state names; solver: the backend options.
+    equilibrium: False, True or a list of state names; solver: the backend options;
+    fallback: the backend a segment is run again with where ``solver`` fails on it ("ida" where
+    "auto" chose CVODE for a torn DAE, else None).
     (Frozen: the runs of one model with the same options share one record.)"""
 
     solver: str
@@ -37,6 +39,7 @@ class RunOptions:
     max_events: int
     equilibrium: Any
     solver_options: SolverOptions
+    fallback: str | None = None
 
 
 def _flag(kwargs: dict, name: str) -> bool:
@@ -224,8 +227,12 @@ def validate(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
         quadratures=() if _flag(kwargs, "quadrature_error_control") else quadrature_positions(model),
         nominals=nominal_positions(model),
     )
+    fallback = None
     if solver == "auto":  # (a torn DAE runs in C CVODE where it can: 1.2-5x faster than IDA, which calls Python)
         solver = "cvode" if not model.layout.tears or native_cvode.runs_in_c(model) else "ida"
+        # the state-space form's inner Newton can fail where the DAE itself is well posed (stiff oil with
+        # air: CVODE's corrector fails at the first step), which IDA, solving states and tears together, runs
+        fallback = "ida" if model.layout.tears and solver == "cvode" else None
     return RunOptions(
         solver,
         t_start,
@@ -234,4 +241,5 @@ def validate(model: Any, t_end: Any, kwargs: dict) -> RunOptions:
         int(_number(kwargs.get("max_events", 20000), "max_events", 0)),
         kwargs.get("equilibrium", False),
         options,
+        fallback,
     )

@@ -72,6 +72,7 @@ class Run:
         self.n_states, self.n_tears = len(model.layout.states), len(model.layout.tears)
         self.tear_names = [s.name for s in model.layout.tears]
         self.stats: dict = {}
+        self.solver = self.options.solver  # the backend: the options' own until it fails and a fallback takes over
 
     def values(self, t: float, y: np.ndarray, z: np.ndarray) -> Mapping[str, float]:
         """Every variable at one instant under modes z."""
@@ -186,6 +187,21 @@ class Run:
             if t >= opt.t_end:
                 return
 
+    def integrate_task(self, task: SegmentTask, opt: RunOptions) -> Segment:
+        """The segment with the run's backend.  Where that fails and the options name a fallback, the segment
+        again from its start with the fallback, which the rest of the run keeps (``self.solver`` says which)."""
+        if self.solver == opt.fallback or opt.fallback is None:
+            return integrate_segment(task, self.solver)
+        start = task.y0.copy()
+        try:
+            return integrate_segment(task, self.solver)
+        except SegmentFailed as fail:
+            add_stats(self.stats, fail.partial.stats)
+            self.stats["fallback_segments"] = self.stats.get("fallback_segments", 0) + 1
+        task.y0[:] = start
+        self.solver = opt.fallback
+        return integrate_segment(task, self.solver)
+
     def segment(self, track: assemble.Track, t: float, y: np.ndarray, z: np.ndarray, opt: RunOptions) -> Segment:
         """One segment from (t, y) under modes z; a backend failure becomes a SimulationError."""
         code = self.model.code
@@ -205,7 +221,7 @@ class Run:
             code.native,
         )
         try:
-            seg = integrate_segment(task, opt.solver) if len(t_out) else empty_segment(len(y))
+            seg = self.integrate_task(task, opt) if len(t_out) else empty_segment(len(y))
         except SegmentFailed as fail:
             lib.raise_pending()
             add_stats(self.stats, fail.partial.stats)
