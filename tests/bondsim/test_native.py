@@ -93,15 +93,7 @@ def test_shared_sequence_of_a_large_model_equals_python_code(monkeypatch):
     small model by a zero limit)."""
     monkeypatch.setenv("BONDSIM_CACHE", "off")  # (a cached library would not be the shared form)
     monkeypatch.setattr(native, "OPTIMISE_LINES", 0)
-    sys = bs.System("pushed_chain")
-    prev = sys.add(Fixed("ground")).flange
-    for i in range(3):
-        spring, mass = sys.add(Spring(f"k{i}", k=1e4 * (i + 1))), sys.add(Mass(f"m{i}", m=1.0 + i, g=9.81))
-        sys.connect(prev, spring.flange_a)
-        sys.connect(spring.flange_b, mass.flange)
-        prev = mass.flange
-    sys.connect(prev, sys.add(Force("push", F=800.0 * sympy.sin(3 * bs.t))).flange)
-    model = sys.compile()
+    model = _pushed_chain("pushed_chain")
     assert model.code.native is not None
     units = c_source(Plan(model.reduced, model.layout))
     assert "bondsim_sequence(t, y, p, z, w);" in units[0].text
