@@ -12,7 +12,11 @@ released within microseconds, is a max() in CasADi and located events in bondsim
 settings (BDF, Newton with a dense Jacobian, rtol 1e-6, atol 1e-9), same output grid; bondsim
 runs its usual simulate (initial equations, event indicators watched, the checked result table).
 
-Two bondsim models are timed: the same equations as the CasADi model (the rig compiled without
+The CasADi model tracks the oil by pressure and temperature (seed eq. 8 and 15), so the bondsim
+model it is compared with is built with that formulation (hydraulic.OIL_STATE = LIQUID_STATE =
+"pressure", see pressure_state_strut); the strut as it ships tracks every oil volume by mass (the
+gas chamber's oil fill a torn unknown), which is timed as one more row.  Two bondsim models of the
+(p, T) strut are timed: the same equations as the CasADi model (the rig compiled without
 the energy audit: the goal's comparison), and the drop rig as it ships, whose energy audit adds
 15 quadrature states (the work, storage and dissipation of every component) that CasADi's model
 does not compute.  bondsim remembers a model's consistent start per set of its inputs
@@ -37,6 +41,7 @@ import time
 import numpy as np
 
 os.environ.setdefault("BONDSIM_CACHE", tempfile.mkdtemp(prefix="bondsim-bench-cache-"))
+from bondsim.components import hydraulic  # noqa: E402
 from bondsim.models import drop_test, load_strut  # noqa: E402
 
 from bondsim.solve import native_cvode  # noqa: E402
@@ -235,6 +240,17 @@ def compiled_drop(strut, t_out: np.ndarray, energy: bool):
     return model, lambda: model.simulate(DURATION, initial=touchdown, output=t_out, rtol=RTOL, atol=ATOL)
 
 
+def pressure_state_strut():
+    """The naval strut (ideal gas) with its oil tracked by pressure and temperature, as the CasADi model is
+    written (the switches are read when the chambers are built, so they are restored at once)."""
+    saved = hydraulic.OIL_STATE, hydraulic.LIQUID_STATE
+    hydraulic.OIL_STATE = hydraulic.LIQUID_STATE = "pressure"
+    try:
+        return load_strut("naval_two_stage", eos="ideal")
+    finally:
+        hydraulic.OIL_STATE, hydraulic.LIQUID_STATE = saved
+
+
 def compare_runs(a, b) -> bool:
     """Whether two bondsim results have the same times, series and events, bit for bit."""
     same = a.t.tobytes() == b.t.tobytes() and a.names == b.names
@@ -255,10 +271,11 @@ def compare(res, xf: np.ndarray, t_out: np.ndarray) -> None:
 
 
 def main() -> None:
-    strut = load_strut("naval_two_stage", eos="ideal")
+    strut = pressure_state_strut()
     t_out = np.linspace(0.0, DURATION, N_OUT)
     model, run_bondsim = compiled_drop(strut, t_out, energy=False)  # the rig, compiled once
     _, run_audited = compiled_drop(strut, t_out, energy=True)
+    _, run_shipped = compiled_drop(load_strut("naval_two_stage", eos="ideal"), t_out, energy=False)
     res = run_bondsim()
     par = res.info["params"]
     late = [e.name for e in res.events if e.time > FREE_AFTER]
@@ -278,7 +295,7 @@ def main() -> None:
     xf = np.hstack([x0[:, None], np.array(integrator(x0=x0)["xf"])])
     fresh = start_solved(run_bondsim)
     assert compare_runs(fresh(), run_bondsim()), "the remembered start must give the same run"
-    wall, cpu = best_times(run_bondsim, run_audited, lambda: integrator(x0=x0), fresh)
+    wall, cpu = best_times(run_bondsim, run_audited, lambda: integrator(x0=x0), fresh, run_shipped)
 
     print(
         f"naval two-stage strut, ideal gas, drop from touchdown to {DURATION:g} s, {N_OUT} outputs; "
@@ -303,11 +320,12 @@ def main() -> None:
         ("bondsim, same equations", 0),
         ("bondsim, same eq., start solved", 3),
         ("bondsim, with energy audit", 1),
+        ("bondsim, as shipped (oil by mass)", 4),
         ("CasADi + CVODES", 2),
     )
     for label, k in rows:
         ratios = f"{wall[k] / wall[2]:8.2f} {cpu[k] / cpu[2]:6.2f}" if k != 2 else ""
-        print(f"  {label:31s} {wall[k] * 1e3:8.2f} {cpu[k] * 1e3:9.2f}   {ratios}")
+        print(f"  {label:34s} {wall[k] * 1e3:8.2f} {cpu[k] * 1e3:9.2f}   {ratios}")
     ratio = wall[0] / wall[2]
     print(
         f"bondsim / CasADi = {ratio:.2f} on the same equations  "
@@ -315,6 +333,7 @@ def main() -> None:
     )
     print(
         f"  start solved in every run: {wall[3] / wall[2]:.2f}; with the energy audit: {wall[1] / wall[2]:.2f}; "
+        f"as shipped: {wall[4] / wall[2]:.2f}; "
         f"machine load average {os.getloadavg()[0]:.1f}"
     )
 
