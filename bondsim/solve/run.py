@@ -189,16 +189,15 @@ class Run:
 
     def integrate_task(self, task: SegmentTask, opt: RunOptions) -> Segment:
         """The segment with the run's backend.  Where that fails and the options name a fallback, the segment
-        again from its start with the fallback, which the rest of the run keeps (``self.solver`` says which)."""
+        again from its start (no backend writes into ``task.y0``) with the fallback, which the rest of the run
+        keeps (``self.solver`` says which)."""
         if self.solver == opt.fallback or opt.fallback is None:
             return integrate_segment(task, self.solver)
-        start = task.y0.copy()
         try:
             return integrate_segment(task, self.solver)
         except SegmentFailed as fail:
             add_stats(self.stats, fail.partial.stats)
             self.stats["fallback_segments"] = self.stats.get("fallback_segments", 0) + 1
-        task.y0[:] = start
         self.solver = opt.fallback
         return integrate_segment(task, self.solver)
 
