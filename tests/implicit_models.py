@@ -4,6 +4,7 @@ equilibrium tests.  (In tests/, not tests/bondsim/, which must not shadow the bo
 from __future__ import annotations
 
 import sympy
+from bondsim.components import EndStop, Fixed, Mass
 
 import bondsim as bs
 from bondsim import der
@@ -40,3 +41,15 @@ class SoftSpring(bs.Component):
             sympy.Eq(self.flange_b.f, self.f),
             sympy.Eq(self.flange_a.f, -self.f),
         ]
+
+
+def dropped_on(spring: bs.Component, name: str) -> bs.CompiledModel:
+    """A 1 kg body under gravity released at 0.05 m onto ``spring`` (ports flange_a, flange_b), in
+    parallel with a stop at 0: a torn DAE with events where the spring's force is implicit."""
+    sys = bs.System(name)
+    ground, body = sys.add(Fixed("ground")), sys.add(Mass("body", m=1.0, g=9.81, s_start=0.05))
+    sys.add(spring)
+    stop = sys.add(EndStop("stop", x_min=0.0, x_max=10.0, Kb=1e4, Db=20.0, Pd=1e-3))
+    sys.connect(ground.flange, spring.flange_a, stop.flange_a)
+    sys.connect(spring.flange_b, stop.flange_b, body.flange)
+    return sys.compile()

@@ -17,7 +17,7 @@ import bondsim as bs
 from bondsim.structure import TornBlock
 
 sys.path.append(str(Path(__file__).resolve().parents[1]))  # tests/bondsim must not shadow bondsim
-from implicit_models import Implicit, SoftSpring  # noqa: E402
+from implicit_models import Implicit, SoftSpring, dropped_on  # noqa: E402
 
 SOLVERS = ["auto", "cvode", "ida", "scipy-radau", "scipy-bdf", "scipy-lsoda"]
 TOL = {"rtol": 1e-9, "atol": 1e-12}
@@ -48,13 +48,7 @@ def torn_dae():
 
 
 def dae_with_events():
-    sys = bs.System("soft_drop")
-    ground, body = sys.add(Fixed("ground")), sys.add(Mass("body", m=1.0, g=9.81, s_start=0.05))
-    spring = sys.add(SoftSpring("spring"))
-    stop = sys.add(EndStop("stop", x_min=0.0, x_max=10.0, Kb=1e4, Db=20.0, Pd=1e-3))
-    sys.connect(ground.flange, spring.flange_a, stop.flange_a)
-    sys.connect(spring.flange_b, stop.flange_b, body.flange)
-    return sys.compile(), {"initial": {"body.s": 0.05}}, 0.4
+    return dropped_on(SoftSpring("spring"), "soft_drop"), {"initial": {"body.s": 0.05}}, 0.4
 
 
 def prescribed_motion():

@@ -5,10 +5,12 @@ to rounding), against closed forms of implicit loops whose roots are known, and 
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy
-from bondsim.components import EndStop, Fixed, Mass
 from scipy.optimize import brentq
 
 import bondsim as bs
@@ -16,6 +18,9 @@ import bondsim.codegen.build as native
 from bondsim import der
 from bondsim.solve import native_cvode
 from bondsim.solve.torn import NEWTON_TOLERANCE
+
+sys.path.append(str(Path(__file__).resolve().parents[1]))  # tests/bondsim must not shadow bondsim
+from implicit_models import dropped_on  # noqa: E402
 
 pytestmark = pytest.mark.skipif(
     native.compiler() is None or native_cvode.cvode_driver() is None, reason="C CVODE driver unavailable"
@@ -103,13 +108,7 @@ def _decay() -> bs.CompiledModel:
 
 def _bouncing() -> bs.CompiledModel:
     """A mass on the implicit spring under gravity, released at 0.05 m onto a stop at 0."""
-    sys = bs.System("torn_c_bounce")
-    ground, body = sys.add(Fixed("ground")), sys.add(Mass("body", m=1.0, g=9.81, s_start=0.05))
-    spring = sys.add(ImplicitLinearSpring("spring"))
-    stop = sys.add(EndStop("stop", x_min=0.0, x_max=10.0, Kb=1e4, Db=20.0, Pd=1e-3))
-    sys.connect(ground.flange, spring.flange_a, stop.flange_a)
-    sys.connect(spring.flange_b, stop.flange_b, body.flange)
-    return sys.compile()
+    return dropped_on(ImplicitLinearSpring("spring"), "torn_c_bounce")
 
 
 def _in_python(model: bs.CompiledModel, monkeypatch: pytest.MonkeyPatch, *args, **kwargs) -> bs.Result:
