@@ -1,15 +1,16 @@
 """The oil volumes' state choices side by side, every rig of the seed and naval struts (Peng-Robinson), pure oil,
 0.1 % free air, stiff oil (bulk modulus 1e12 Pa, expansion 1e-9 1/K) and stiff oil with 0.1 % air: "pressure"
-(every oil volume by (p, T): the former default), "mass" (the default: OilChamber by its mass excess over the
-present volume's content at a reference density, q = (m - rho_ref*V)/V_ref, hydraulic.OIL_STATE; the gas
-chamber's oil fill by (p, T), hydraulic.LIQUID_STATE) and "all-mass" (the gas chamber's oil fill by mass too: a
-DAE).
+(every oil volume by (p, T): the former default), "mass" (OilChamber by its mass excess over the present
+volume's content at a reference density, q = (m - rho_ref*V)/V_ref, hydraulic.OIL_STATE; the gas chamber's oil
+fill by (p, T), hydraulic.LIQUID_STATE = "pressure") and "all-mass" (the default: the gas chamber's oil fill by
+mass too, a torn DAE that CVODE integrates in C).
 
 Prints per case: the run time (warm: the second of two runs, the model compiled and cached), the oil mass's
 largest relative drift summed over all oil volumes (by "mass" the gas chamber's oil fill, tracked by (p, T), can
-drift, and where the stroke is prescribed (quasi-static) the chambers' excesses integrate the known volume rate
-to the solver's tolerance), the quasi-static forces at the study's checkpoints, the drop's and the dynamic
-test's peak force and stroke, and the ratios of the run times to the (p, T) run's.
+drift; a stroke history that is a bare Python callable is driven by a Position source, whose prescribed
+volume rate the chambers' excesses integrate to the solver's tolerance), the quasi-static forces at the
+study's checkpoints, the drop's and the dynamic test's peak force and stroke, and the ratios of the run times
+to the (p, T) run's.
 
 Run: ``python benchmarks/oil_state.py [--cases base,air,stiff,stiff-air] [--struts seed_two_stage,naval_two_stage]
 [--states mass,all-mass]``
